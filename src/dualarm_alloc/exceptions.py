@@ -1,0 +1,149 @@
+"""The exceptions of dualarm_alloc.
+
+Every error the library raises derives from :class:`AllocationError`. Each
+subclass also derives from the built-in exception it refines, so callers that
+catch ``ValueError`` or ``ImportError`` keep working.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "AllocationError",
+    "BackendNotFound",
+    "ConvergenceError",
+    "GeometryError",
+    "InfeasibleError",
+    "InputError",
+    "LoopClosureError",
+    "SingularConfigurationError",
+    "SolverError",
+    "UnreachablePoseError",
+]
+
+
+class AllocationError(Exception):
+    """Root of every error raised by dualarm_alloc."""
+
+
+class InputError(AllocationError, ValueError):
+    """An argument has the wrong shape, a non-finite entry or a forbidden value.
+
+    Parameters
+    ----------
+    field : str
+        Name of the offending argument, as the caller wrote it.
+    message : str
+        What was expected and what was given.
+    """
+
+    def __init__(self, field: str, message: str) -> None:
+        super().__init__(f"{field}: {message}")
+        self.field = field
+
+
+class GeometryError(InputError):
+    """A robot geometry that cannot exist (non-positive length, too few joints)."""
+
+
+class LoopClosureError(AllocationError, RuntimeError):
+    """The closed chain cannot be closed on the requested task-hand pose."""
+
+
+class UnreachablePoseError(LoopClosureError):
+    """The task-hand pose lies outside what the dependent joints can reach.
+
+    Attributes
+    ----------
+    distance : float
+        Distance between the two ends the dependent sub-chain must join [m].
+    reach : tuple of float
+        The interval ``(min, max)`` of distances the sub-chain can span [m].
+    """
+
+    def __init__(self, message: str, distance: float, reach: tuple[float, float]) -> None:
+        super().__init__(message)
+        self.distance = distance
+        self.reach = reach
+
+
+class ConvergenceError(LoopClosureError):
+    """Newton's method on the loop-closure equations did not converge.
+
+    Attributes
+    ----------
+    residual : float
+        Norm of the loop-closure residual at the last iterate.
+    iterations : int
+        Iterations performed.
+    """
+
+    def __init__(self, message: str, residual: float, iterations: int) -> None:
+        super().__init__(message)
+        self.residual = residual
+        self.iterations = iterations
+
+
+class SingularConfigurationError(AllocationError, np.linalg.LinAlgError):
+    """A matrix the computation must invert is singular at this configuration.
+
+    Attributes
+    ----------
+    matrix : str
+        Name of the matrix (``"G_v"``, ``"J_e"``, ...).
+    condition : float
+        Its 2-norm condition number (``inf`` when exactly singular).
+    """
+
+    def __init__(self, matrix: str, condition: float, limit: float) -> None:
+        super().__init__(
+            f"{matrix} is singular at this configuration: condition number "
+            f"{condition:.3g} exceeds the limit {limit:.3g}"
+        )
+        self.matrix = matrix
+        self.condition = condition
+        self.limit = limit
+
+
+class BackendNotFound(AllocationError, ImportError):
+    """A QP backend was asked for by name but is not installed or not known."""
+
+
+class InfeasibleError(AllocationError, ValueError):
+    """The hard constraints of an allocation problem contradict each other.
+
+    Attributes
+    ----------
+    problem : object
+        The prioritised problem that was handed to the backend.
+    diagnostic : str
+        Which constraints conflict, as far as could be determined.
+    """
+
+    def __init__(self, message: str, problem: Any = None, diagnostic: str = "") -> None:
+        super().__init__(message if not diagnostic else f"{message}: {diagnostic}")
+        self.problem = problem
+        self.diagnostic = diagnostic
+
+
+class SolverError(AllocationError, RuntimeError):
+    """A backend failed (its own error, an iteration limit, a bad status).
+
+    Attributes
+    ----------
+    problem : object
+        The problem that was handed to the backend.
+    backend : str
+        The backend's registry name.
+    raw : object
+        What the backend returned, when it returned anything.
+    """
+
+    def __init__(self, message: str, problem: Any = None, backend: str = "", raw: Any = None):
+        super().__init__(message)
+        self.problem = problem
+        self.backend = backend
+        self.raw = raw

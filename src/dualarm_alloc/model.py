@@ -1,0 +1,362 @@
+"""The robot: a planar closed chain clamp - arm - platform - arm - task point.
+
+:class:`DualArm` holds the geometry (DESIGN Sect. 1) and is the entry point to
+the kinematics (:meth:`DualArm.kinematics`) and to loop closure
+(:meth:`DualArm.close_loop`). Lengths are in metres, angles in radians.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from . import _validate as check
+from ._validate import FloatArray, IntArray
+from .exceptions import ConvergenceError, GeometryError, InputError, UnreachablePoseError
+from .kinematics import (
+    G_V_CONDITION_LIMIT,
+    Kinematics,
+    chain_layout,
+    chain_points,
+    compute_kinematics,
+    wrap_angle,
+)
+
+__all__ = ["DualArm", "VehicleBox"]
+
+
+@dataclass(frozen=True)
+class VehicleBox:
+    """The vehicle hull, a box whose front face carries both shoulders.
+
+    Parameters
+    ----------
+    width : float
+        Extent along the platform link (J6 to J3) [m]. Paper: 0.30.
+    length : float
+        Extent perpendicular to the platform link, in the plane [m]. Paper: 0.80.
+    height : float
+        Extent out of the plane [m]. Paper: 0.30.
+    offset : float
+        Signed distance from B to the box centre along the platform link's
+        left normal (the link direction turned by +90 deg) [m]. The default
+        +0.40 puts the centre half a length behind the front face, on the
+        side away from the arms in the paper's configurations (the shoulders
+        sit on the front face).
+    """
+
+    width: float = 0.30
+    length: float = 0.80
+    height: float = 0.30
+    offset: float = 0.40
+
+    def __post_init__(self) -> None:
+        for name in ("width", "length", "height"):
+            object.__setattr__(self, name, check.length(f"vehicle.{name}", getattr(self, name)))
+        object.__setattr__(self, "offset", check.scalar("vehicle.offset", self.offset))
+
+    def scaled(self, factor: float) -> VehicleBox:
+        """The same box; the vehicle does not change with the arms' size factor."""
+        return self
+
+
+@dataclass(frozen=True)
+class DualArm:
+    """A dual-arm robot forming a planar closed chain with its platform.
+
+    Parameters
+    ----------
+    clamp_hand : float
+        ``r_o``, the rigid clamping hand from O along +y to the first clamp
+        joint [m].
+    clamp_links : sequence of float
+        Links of the clamping arm from the clamp outward (paper: ``r_3, r_4``).
+        An arm of ``k`` joints has ``k - 1`` links; the last clamp joint is a
+        shoulder and carries the platform link [m].
+    platform : float
+        ``r_b``, the platform link between the two shoulders [m].
+    task_links : sequence of float
+        Links of the task arm from the task hand inward (paper: ``r_1, r_2``)
+        [m].
+    task_hand : float
+        ``r_e``, the rigid task hand ending at E [m].
+    b_fraction : float
+        Where B lies on the platform link, from the clamp-arm shoulder
+        (0.5 = midpoint).
+    vehicle : VehicleBox
+        The hull that the current pushes on.
+    dependent : sequence of int, optional
+        The three dependent joints (paper order, 0-based). Default: the three
+        clamp joints nearest the clamp, or, for a shorter clamping arm, all of
+        its joints and the innermost task joints.
+
+    Examples
+    --------
+    >>> robot = DualArm.paper()
+    >>> robot.n_joints, robot.dependent
+    (6, (3, 4, 5))
+    """
+
+    clamp_hand: float
+    clamp_links: Sequence[float]
+    platform: float
+    task_links: Sequence[float]
+    task_hand: float
+    b_fraction: float = 0.5
+    vehicle: VehicleBox = field(default_factory=VehicleBox)
+    dependent: Sequence[int] | None = None
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "clamp_hand", check.length("clamp_hand", self.clamp_hand))
+        set_(self, "platform", check.length("platform", self.platform))
+        set_(self, "task_hand", check.length("task_hand", self.task_hand))
+        for name in ("clamp_links", "task_links"):
+            links = tuple(getattr(self, name))
+            set_(self, name, tuple(check.length(f"{name}[{i}]", v) for i, v in enumerate(links)))
+        frac = check.scalar("b_fraction", self.b_fraction)
+        if not 0.0 <= frac <= 1.0:
+            raise GeometryError("b_fraction", f"must lie in [0, 1], got {frac}")
+        set_(self, "b_fraction", frac)
+        if not isinstance(self.vehicle, VehicleBox):
+            raise InputError("vehicle", f"expected a VehicleBox, got {type(self.vehicle)}")
+        n = self.n_joints
+        if n < 4:
+            raise GeometryError("joints", f"a closed chain needs at least 4 joints, got {n}")
+        dep = self._default_dependent() if self.dependent is None else tuple(self.dependent)
+        if (
+            len(dep) != 3
+            or len(set(dep)) != 3
+            or not all(isinstance(i, (int, np.integer)) and 0 <= i < n for i in dep)
+        ):
+            raise InputError(
+                "dependent", f"expected 3 distinct joint indices in [0, {n}), got {dep}"
+            )
+        set_(self, "dependent", tuple(sorted(int(i) for i in dep)))
+
+    def _default_dependent(self) -> tuple[int, ...]:
+        nt, nc = self.n_task, self.n_clamp
+        clamp = list(range(nt, nt + min(nc, 3)))
+        task = list(range(nt - 1, nt - 1 - (3 - len(clamp)), -1))
+        return tuple(sorted(clamp + task))
+
+    # -- construction --------------------------------------------------------
+
+    @classmethod
+    def paper(cls, **overrides: Any) -> DualArm:
+        """The paper's 3 + 3 robot (Sect. 4.1): lengths 0.1/0.3/0.2/0.25/0.2/0.3/0.1 m."""
+        base: dict[str, Any] = dict(
+            clamp_hand=0.10,
+            clamp_links=(0.30, 0.20),
+            platform=0.25,
+            task_links=(0.30, 0.20),
+            task_hand=0.10,
+        )
+        base.update(overrides)
+        return cls(**base)
+
+    def scaled(self, factor: float) -> DualArm:
+        """The paper's size factor: every arm length times ``factor``.
+
+        The platform link and the vehicle box belong to the vehicle and are
+        kept, as in the paper's Fig. 7 ("the same mobile platform").
+        """
+        f = check.scalar("factor", factor, positive=True)
+        return replace(
+            self,
+            clamp_hand=self.clamp_hand * f,
+            clamp_links=tuple(v * f for v in self.clamp_links),
+            task_links=tuple(v * f for v in self.task_links),
+            task_hand=self.task_hand * f,
+        )
+
+    # -- sizes ---------------------------------------------------------------
+
+    @property
+    def n_task(self) -> int:
+        """Joints of the task arm."""
+        return len(self.task_links) + 1
+
+    @property
+    def n_clamp(self) -> int:
+        """Joints of the clamping arm."""
+        return len(self.clamp_links) + 1
+
+    @property
+    def n_joints(self) -> int:
+        """All joints."""
+        return self.n_task + self.n_clamp
+
+    @cached_property
+    def independent(self) -> tuple[int, ...]:
+        """The joints that are not dependent, in paper order."""
+        dep = set(self.dependent or ())
+        return tuple(i for i in range(self.n_joints) if i not in dep)
+
+    @cached_property
+    def _indices(self) -> tuple[tuple[int, ...], tuple[int, ...]]:
+        """``(dependent, independent)`` as plain tuples, for the kinematics."""
+        return tuple(self.dependent or ()), self.independent
+
+    @cached_property
+    def _layout(self) -> tuple[IntArray, FloatArray, FloatArray]:
+        return chain_layout(self)
+
+    # -- kinematics ----------------------------------------------------------
+
+    def kinematics(
+        self, q: ArrayLike, *, condition_limit: float = G_V_CONDITION_LIMIT
+    ) -> Kinematics:
+        """Positions, poses and all Jacobians at ``q``.
+
+        Parameters
+        ----------
+        q : (n,) array_like
+            Joint angles, paper order [rad].
+        condition_limit : float
+            Largest accepted condition number of ``G_v``.
+
+        Raises
+        ------
+        InputError
+            If ``q`` has the wrong shape or a non-finite entry.
+        SingularConfigurationError
+            If ``G_v`` is singular at ``q``.
+        """
+        qv = check.vector("q", q, self.n_joints).copy()
+        return compute_kinematics(self, qv, condition_limit=condition_limit)
+
+    def task_pose(self, q: ArrayLike) -> FloatArray:
+        """Task-hand pose ``(x_E, y_E, theta_e)`` at ``q`` [m, m, rad]."""
+        qv = check.vector("q", q, self.n_joints)
+        points, phi = chain_points(self, qv)
+        return np.array([points[-1, 0], points[-1, 1], phi[-1] + np.pi])
+
+    def loop_residual(self, q: ArrayLike, x_e: ArrayLike) -> FloatArray:
+        """Loop-closure residual ``g(q) = fk_E(q) - x_e`` (Eq. 4), angle wrapped."""
+        g = self.task_pose(q) - check.vector("x_e", x_e, 3)
+        g[2] = float(wrap_angle(g[2]))
+        return g
+
+    def reach(self, q: ArrayLike, x_e: ArrayLike) -> tuple[float, float, float]:
+        """How far apart the dependent sub-chain's ends are, and what it spans.
+
+        With the independent joints of ``q`` held and the hand at ``x_e``, the
+        chain up to the first dependent joint and the chain from the last one
+        to E are rigid, and so are the two bodies between the dependent
+        joints. The loop closes iff ``lo <= d <= hi``.
+
+        Returns
+        -------
+        d, lo, hi : float
+            Distance to span and the reachable interval [m].
+        """
+        qv = check.vector("q", q, self.n_joints)
+        xe = check.vector("x_e", x_e, 3)
+        order, sign, lengths = self._layout
+        pos = {int(j): k for k, j in enumerate(order)}
+        k1, k2, k3 = sorted(pos[d] for d in self._indices[0])
+        points, _ = chain_points(self, qv)
+        p1 = points[k1]
+        # Walk inward from E to the last dependent joint.
+        ang = xe[2] - np.pi
+        p3 = xe[:2].copy()
+        for k in range(self.n_joints - 1, k3 - 1, -1):
+            p3 = p3 - lengths[k] * np.array([np.cos(ang), np.sin(ang)])
+            if k > k3:
+                ang = ang - sign[k] * qv[order[k]]
+
+        def span(a: int, b: int) -> float:
+            rel = np.cumsum(np.concatenate(([0.0], sign[a + 1 : b] * qv[order[a + 1 : b]])))
+            v = lengths[a:b, None] * np.column_stack((np.cos(rel), np.sin(rel)))
+            return float(np.linalg.norm(v.sum(axis=0)))
+
+        a, b = span(k1, k2), span(k2, k3)
+        return float(np.linalg.norm(p3 - p1)), abs(a - b), a + b
+
+    def close_loop(
+        self,
+        q0: ArrayLike,
+        x_e: ArrayLike,
+        *,
+        tol: float = 1e-12,
+        max_iter: int = 50,
+    ) -> FloatArray:
+        """Solve the dependent joints so that the hand sits at ``x_e`` (Eq. 4).
+
+        Newton's method on :math:`g(q) = 0` in the dependent joints, with the
+        independent joints of ``q0`` held; ``q0``'s dependent entries are the
+        initial guess and select the branch (elbow up or down).
+
+        Parameters
+        ----------
+        q0 : (n,) array_like
+            Independent joint angles and the initial guess for the dependent
+            ones [rad].
+        x_e : (3,) array_like
+            Task-hand pose ``(x_E, y_E, theta_e)`` [m, m, rad].
+        tol : float
+            Convergence threshold on ``|g|_inf`` [m and rad].
+        max_iter : int
+            Newton iterations allowed.
+
+        Returns
+        -------
+        (n,) ndarray
+            The closed configuration.
+
+        Raises
+        ------
+        UnreachablePoseError
+            If no value of the dependent joints closes the loop.
+        ConvergenceError
+            If Newton does not reach ``tol`` (for instance at a singular
+            ``G_v``, or from a guess across a singularity).
+        """
+        q: FloatArray = check.vector("q0", q0, self.n_joints).copy()
+        xe = check.vector("x_e", x_e, 3)
+        d, lo, hi = self.reach(q, xe)
+        slack = 1e-12 * max(1.0, hi)
+        if d > hi + slack or d < lo - slack:
+            raise UnreachablePoseError(
+                f"task-hand pose {xe} is out of reach: the dependent joints "
+                f"{self.dependent} must span {d:.6g} m but can span [{lo:.6g}, {hi:.6g}] m",
+                distance=d,
+                reach=(lo, hi),
+            )
+        dep = np.array(self.dependent)
+        order, sign, _ = self._layout
+        g = self.loop_residual(q, xe)
+        iterations = 0
+        for iterations in range(1, max_iter + 1):  # noqa: B007 - reported after the loop
+            points, _ = chain_points(self, q)
+            J = np.empty((3, self.n_joints))
+            diff = points[-1][None, :] - points[:-1]
+            J[:, order] = np.vstack((-diff[:, 1] * sign, diff[:, 0] * sign, sign))
+            try:
+                step = np.linalg.lstsq(J[:, dep], -g, rcond=None)[0]
+            except np.linalg.LinAlgError:  # pragma: no cover - lstsq rarely raises
+                break
+            # Backtrack so that the residual never grows (robust near the reach boundary).
+            t, g_norm = 1.0, float(np.linalg.norm(g))
+            while True:
+                trial = q.copy()
+                trial[dep] += t * step
+                g_new = self.loop_residual(trial, xe)
+                if np.linalg.norm(g_new) < g_norm or t < 1e-4:
+                    break
+                t *= 0.5
+            q, g = trial, g_new
+            if np.max(np.abs(g)) <= tol:
+                return q
+        raise ConvergenceError(
+            f"Newton did not close the loop in {iterations} iterations: |g| = "
+            f"{np.linalg.norm(g):.3g} (tol {tol:g}); G_v may be singular here",
+            residual=float(np.linalg.norm(g)),
+            iterations=iterations,
+        )

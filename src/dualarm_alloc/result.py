@@ -1,0 +1,165 @@
+"""Value objects returned by the library: the audit and the allocation result."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+
+import numpy as np
+
+from ._validate import FloatArray
+
+__all__ = ["AllocationResult", "Audit", "LevelResidual", "Residuals", "Status"]
+
+
+def _freeze(obj: object) -> None:
+    """Make every ndarray attribute of a value object read-only."""
+    for value in vars(obj).values():
+        if isinstance(value, np.ndarray):
+            value.setflags(write=False)
+
+
+class Status(str, Enum):
+    """Outcome of an allocation.
+
+    ``OPTIMAL``: every priority level is met (closed forms always report it;
+    they see no limits). ``TASK_DEGRADED``: the task wrench cannot be met
+    within the hard limits. ``COMPENSATION_PARTIAL``: the task is met but part
+    of the platform wrench is left for the vehicle (``AllocationResult.s_r``).
+    ``SINGULAR``: a damped fallback was used at a singular configuration.
+    """
+
+    OPTIMAL = "optimal"
+    TASK_DEGRADED = "task_degraded"
+    COMPENSATION_PARTIAL = "compensation_partial"
+    SINGULAR = "singular"
+
+
+@dataclass(frozen=True, eq=False)
+class Audit:
+    r"""Wrenches a torque really produces in the closed chain (DESIGN Sect. 3).
+
+    Attributes
+    ----------
+    w_e : (3,) ndarray
+        Wrench the robot exerts on the environment at E, moment about E
+        [N, N, N·m].
+    s : (3,) ndarray
+        Wrench on the platform at B from anything but the arms that keeps it
+        in equilibrium (thrust, or what the vehicle must fight); ``s = 0``
+        means compensated [N, N, N·m].
+    w_O : (3,) ndarray
+        Wrench the robot exerts on the clamped structure at O, moment about O
+        [N, N, N·m].
+    residual : float
+        Joint-space equilibrium residual of Eq. (S) [N·m]; zero (to rounding)
+        for six joints, and the part of ``tau`` no wrench can balance for more.
+    """
+
+    w_e: FloatArray
+    s: FloatArray
+    w_O: FloatArray
+    residual: float = 0.0
+
+    def __post_init__(self) -> None:
+        _freeze(self)
+
+    def __repr__(self) -> str:
+        def f(a: FloatArray) -> str:
+            return np.array2string(a, precision=4)
+
+        return f"Audit(w_e={f(self.w_e)}, s={f(self.s)}, w_O={f(self.w_O)})"
+
+
+@dataclass(frozen=True, eq=False)
+class LevelResidual:
+    """Residual of one priority level.
+
+    Attributes
+    ----------
+    name : str
+        ``"task"``, ``"compensation"`` or ``"effort"``.
+    value : ndarray
+        The residual vector (for ``effort``, the scalar cost as a 1-vector).
+    """
+
+    name: str
+    value: FloatArray
+
+    @property
+    def norm(self) -> float:
+        """Euclidean norm of the residual."""
+        return float(np.linalg.norm(self.value))
+
+
+@dataclass(frozen=True, eq=False)
+class Residuals:
+    r"""Residuals of the task and compensation levels, in both bookkeepings.
+
+    Attributes
+    ----------
+    task : (3,) ndarray
+        Audited task error :math:`w_e - f_e` [N, N, N·m].
+    compensation : (3,) ndarray
+        Audited platform wrench left, ``s`` [N, N, N·m].
+    task_paper : (3,) ndarray
+        The paper's serial bookkeeping :math:`(J_e^T)^+ \tau - f_e`.
+    compensation_paper : (n-3,) ndarray
+        The paper's parallel bookkeeping :math:`\Gamma^T \tau + J_b^T w_d` [N·m].
+    """
+
+    task: FloatArray
+    compensation: FloatArray
+    task_paper: FloatArray
+    compensation_paper: FloatArray
+
+    def __post_init__(self) -> None:
+        _freeze(self)
+
+
+@dataclass(frozen=True, eq=False)
+class AllocationResult:
+    """What an allocator decided, and what it really does.
+
+    Attributes
+    ----------
+    tau : (n,) ndarray
+        Joint torques, paper order [N·m].
+    audit : Audit
+        The wrenches ``tau`` produces with the disturbance (statics audit).
+    residuals : Residuals
+        Task and compensation residuals, audited and in the paper's terms.
+    method : str
+        ``"paper"``, ``"exact"`` or ``"qp"``.
+    status : Status
+        Outcome.
+    solve_time : float
+        Wall time of the allocation, audit excluded [s].
+    solver : str or None
+        Backend that solved a QP, ``None`` for closed forms or when the QP was
+        skipped because the unconstrained optimum was feasible.
+    u : (m,) ndarray or None
+        Thruster commands, when the vehicle has thrusters.
+    s_r : (3,) ndarray or None
+        Platform wrench left after arms and thrusters, for the vehicle's own
+        controller [N, N, N·m].
+    levels : tuple of LevelResidual
+        Residual of every priority level, in priority order (QP only).
+    active : tuple of str
+        Hard constraints active at the solution (QP only).
+    """
+
+    tau: FloatArray
+    audit: Audit
+    residuals: Residuals
+    method: str
+    status: Status = Status.OPTIMAL
+    solve_time: float = 0.0
+    solver: str | None = None
+    u: FloatArray | None = None
+    s_r: FloatArray | None = None
+    levels: tuple[LevelResidual, ...] = field(default_factory=tuple)
+    active: tuple[str, ...] = field(default_factory=tuple)
+
+    def __post_init__(self) -> None:
+        _freeze(self)

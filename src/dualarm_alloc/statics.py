@@ -1,0 +1,196 @@
+r"""Statics of the closed chain: the wrench audit and a free-body check.
+
+Joint equilibrium of the chain held at O, with rigid grasps at O and E
+(DESIGN Sect. 3):
+
+.. math::
+
+    \tau = J_e^T w_e - J_B^T (w_d + s)                                  \tag{S}
+
+Given :math:`\tau` and :math:`w_d`, (S) fixes :math:`(w_e, s)`: that is the
+audit. :func:`free_body_audit` finds the same wrenches without any Jacobian,
+from the equilibrium of every link under its pin forces.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from . import _validate as check
+from ._validate import FloatArray
+from .exceptions import GeometryError, SingularConfigurationError
+from .kinematics import Kinematics, chain_points
+from .result import Audit
+
+if TYPE_CHECKING:
+    from .model import DualArm
+
+__all__ = ["audit", "free_body_audit", "move_wrench"]
+
+#: Largest condition number of ``[J_e^T, -J_B^T]`` for which the audit is
+#: trusted; beyond it the split of a torque into contact and platform
+#: wrenches is not determined by the statics.
+AUDIT_CONDITION_LIMIT = 1e10
+
+
+def move_wrench(w: ArrayLike, at: ArrayLike, to: ArrayLike) -> FloatArray:
+    """Express a planar wrench ``(f_x, f_y, m)`` about another point.
+
+    Parameters
+    ----------
+    w : (3,) array_like
+        Wrench with its moment about ``at`` [N, N, N·m].
+    at, to : (2,) array_like
+        Old and new reference points [m].
+
+    Returns
+    -------
+    (3,) ndarray
+        The same wrench with its moment about ``to``.
+    """
+    w = np.asarray(w, dtype=float)
+    r = np.asarray(at, dtype=float) - np.asarray(to, dtype=float)
+    return np.array([w[0], w[1], w[2] + r[0] * w[1] - r[1] * w[0]])
+
+
+def _kin(robot: DualArm, q: ArrayLike | Kinematics) -> Kinematics:
+    return q if isinstance(q, Kinematics) else robot.kinematics(q)
+
+
+def audit(robot: DualArm, q: ArrayLike | Kinematics, tau: ArrayLike, w_d: ArrayLike) -> Audit:
+    r"""The wrenches that ``tau`` and the disturbance produce in the closed chain.
+
+    Solves :math:`[J_e^T,\ -J_B^T]\,[w_e;\ s] = \tau + J_B^T w_d` (least squares
+    for more than six joints, where the residual is reported) and closes the
+    balance :math:`w_O = (w_d + s)|_O - w_e|_O`.
+
+    Parameters
+    ----------
+    robot : DualArm
+        The robot.
+    q : (n,) array_like or Kinematics
+        Configuration [rad], or its prepared kinematics.
+    tau : (n,) array_like
+        Joint torques, paper order [N·m].
+    w_d : (3,) array_like
+        Disturbance wrench on the platform at B [N, N, N·m].
+
+    Returns
+    -------
+    Audit
+        ``w_e`` (on the environment, about E), ``s`` (on the platform, about B),
+        ``w_O`` (on the clamp, about O).
+
+    Raises
+    ------
+    GeometryError
+        For fewer than six joints, where (S) does not fix ``(w_e, s)``.
+    SingularConfigurationError
+        If ``[J_e^T, -J_B^T]`` is singular at ``q``.
+    """
+    kin = _kin(robot, q)
+    n = kin.n
+    t = check.vector("tau", tau, n)
+    wd = check.vector("w_d", w_d, 3)
+    if n < 6:
+        raise GeometryError(
+            "joints", f"the audit needs at least 6 joints to fix (w_e, s); this robot has {n}"
+        )
+    M = np.hstack((kin.J_e.T, -kin.J_B.T))
+    rhs = t + kin.J_B.T @ wd
+    cond = float(np.linalg.cond(M))
+    if not np.isfinite(cond) or cond > AUDIT_CONDITION_LIMIT:
+        raise SingularConfigurationError("[J_e^T, -J_B^T]", cond, AUDIT_CONDITION_LIMIT)
+    if n == 6:
+        x = np.linalg.solve(M, rhs)
+        res = 0.0
+    else:
+        x = np.linalg.lstsq(M, rhs, rcond=None)[0]
+        res = float(np.linalg.norm(M @ x - rhs))
+    w_e, s = x[:3], x[3:]
+    origin = np.zeros(2)
+    w_O = move_wrench(wd + s, kin.x_b[:2], origin) - move_wrench(w_e, kin.x_e[:2], origin)
+    return Audit(w_e=w_e, s=s, w_O=w_O, residual=res)
+
+
+def free_body_audit(
+    robot: DualArm, q: ArrayLike, tau: ArrayLike, w_d: ArrayLike
+) -> Audit:
+    """The audit by link-by-link free-body equilibrium, without Jacobians.
+
+    Each body (clamp hand, every link, the platform, task hand) is in
+    equilibrium under its pin forces, the joint torques on both sides of each
+    joint, the grasp wrenches at O and E, and ``w_d + s`` at B. Unknowns: the
+    pin force of every joint, the grasp wrench at O, ``w_e`` and ``s``; all
+    moments are taken about O. Used by the tests as an independent check of
+    :func:`audit`.
+
+    Parameters
+    ----------
+    robot : DualArm
+        The robot.
+    q : (n,) array_like
+        Configuration [rad].
+    tau : (n,) array_like
+        Joint torques, paper order [N·m].
+    w_d : (3,) array_like
+        Disturbance wrench on the platform at B [N, N, N·m].
+
+    Returns
+    -------
+    Audit
+        As :func:`audit`; ``residual`` is the norm of the unbalanced body
+        equations.
+    """
+    n = robot.n_joints
+    qv = check.vector("q", q, n)
+    t = check.vector("tau", tau, n)
+    wd = check.vector("w_d", w_d, 3)
+    order, sign, _ = robot._layout
+    points, phi = chain_points(robot, qv)
+    nc = robot.n_clamp
+    plat = points[nc - 1]
+    b = plat + robot.b_fraction * robot.platform * np.array([np.cos(phi[nc - 1]),
+                                                             np.sin(phi[nc - 1])])
+    e = points[n]
+    n_body, n_unk = n + 1, 2 * n + 9
+    A = np.zeros((3 * n_body, n_unk))
+    rhs = np.zeros(3 * n_body)
+    i_RO, i_we, i_s = 2 * n, 2 * n + 3, 2 * n + 6
+
+    def force(body: int, col: int, p: FloatArray, scale: float) -> None:
+        # Force unknowns (col, col+1) applied at p on body, moments about O.
+        r = 3 * body
+        A[r, col] += scale
+        A[r + 1, col + 1] += scale
+        A[r + 2, col] += -p[1] * scale
+        A[r + 2, col + 1] += p[0] * scale
+
+    for k in range(n):  # pin k joins body k (inboard) and body k+1 (outboard)
+        force(k + 1, 2 * k, points[k], 1.0)
+        force(k, 2 * k, points[k], -1.0)
+        torque = sign[k] * t[order[k]]
+        rhs[3 * (k + 1) + 2] -= torque
+        rhs[3 * k + 2] += torque
+    # Ground on the clamp hand at O (moment about O).
+    force(0, i_RO, np.zeros(2), 1.0)
+    A[2, i_RO + 2] += 1.0
+    # The environment pushes back on the task hand with -w_e at E.
+    force(n, i_we, e, -1.0)
+    A[3 * n + 2, i_we + 2] += -1.0
+    # The platform carries s (unknown) and w_d (known) at B.
+    r = 3 * nc
+    force(nc, i_s, b, 1.0)
+    A[r + 2, i_s + 2] += 1.0
+    rhs[r : r + 2] -= wd[:2]
+    rhs[r + 2] -= wd[2] + b[0] * wd[1] - b[1] * wd[0]
+
+    x, *_ = np.linalg.lstsq(A, rhs, rcond=None)
+    res = float(np.linalg.norm(A @ x - rhs))
+    sol = np.asarray(x, dtype=np.float64)
+    return Audit(
+        w_e=sol[i_we : i_we + 3], s=sol[i_s : i_s + 3], w_O=-sol[i_RO : i_RO + 3], residual=res
+    )

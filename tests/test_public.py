@@ -1,0 +1,53 @@
+"""The public face and the command line."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+
+import dualarm_alloc
+from conftest import DESIGN_F_E, DESIGN_W_D
+from dualarm_alloc.cli import main
+
+
+def test_all_names_exist() -> None:
+    assert len(set(dualarm_alloc.__all__)) == len(dualarm_alloc.__all__)
+    for name in dualarm_alloc.__all__:
+        assert hasattr(dualarm_alloc, name), name
+    from dualarm_alloc import DualArm, allocate, audit  # noqa: F401
+
+
+def test_core_import_pulls_in_no_qp_backend_or_plotting() -> None:
+    code = (
+        "import sys, dualarm_alloc;"
+        "bad=[m for m in ('cvxpy','osqp','daqp','qpsolvers','matplotlib','clarabel')"
+        " if m in sys.modules]; print(bad)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+def test_cli_allocate_prints_both_methods(capsys) -> None:
+    assert main(["allocate"]) == 0
+    out = capsys.readouterr().out
+    assert "method paper" in out and "method exact" in out
+    # Eq. (10)'s audited contact wrench of the DESIGN example.
+    assert "84.3500" in out and "-45.8348" in out
+    assert "-4.5503" in out and "71.8607" in out  # tau* of the DESIGN example
+
+
+def test_cli_rejects_bad_input_with_exit_code_2(capsys) -> None:
+    assert main(["allocate", "--q", "1 2 3"]) == 2
+    assert "InputError: q" in capsys.readouterr().err
+
+
+def test_cli_entry_point_is_installed() -> None:
+    out = subprocess.run(
+        [sys.executable, "-m", "dualarm_alloc.cli", "allocate", "--f-e",
+         " ".join(map(str, DESIGN_F_E)), "--w-d", " ".join(map(str, DESIGN_W_D))],
+        capture_output=True, text=True, check=True,
+    )
+    assert "w_O on clamp" in out.stdout
+    assert np.isfinite(float(out.stdout.split("tau [N·m]")[1].split()[0]))
