@@ -32,8 +32,14 @@ def test_positions_follow_the_chain_by_hand() -> None:
     """The paper's Eq. (4), corrected, written out term by term."""
     r = DualArm.paper()
     q1, q2, q3, q4, q5, q6 = q = np.array([-1.1, -1.3, 1.0, 0.97, -1.2, -0.9])
-    a = [q4, q4 + q5, q4 + q5 + q6, q4 + q5 + q6 - q3, q4 + q5 + q6 - q3 - q2,
-         q4 + q5 + q6 - q3 - q2 - q1]
+    a = [
+        q4,
+        q4 + q5,
+        q4 + q5 + q6,
+        q4 + q5 + q6 - q3,
+        q4 + q5 + q6 - q3 - q2,
+        q4 + q5 + q6 - q3 - q2 - q1,
+    ]
     lengths = [0.3, 0.2, 0.25, 0.2, 0.3, 0.1]
     x = sum(L * np.cos(t) for L, t in zip(lengths, a, strict=True))
     y = 0.1 + sum(L * np.sin(t) for L, t in zip(lengths, a, strict=True))

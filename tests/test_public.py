@@ -45,9 +45,19 @@ def test_cli_rejects_bad_input_with_exit_code_2(capsys) -> None:
 
 def test_cli_entry_point_is_installed() -> None:
     out = subprocess.run(
-        [sys.executable, "-m", "dualarm_alloc.cli", "allocate", "--f-e",
-         " ".join(map(str, DESIGN_F_E)), "--w-d", " ".join(map(str, DESIGN_W_D))],
-        capture_output=True, text=True, check=True,
+        [
+            sys.executable,
+            "-m",
+            "dualarm_alloc.cli",
+            "allocate",
+            "--f-e",
+            " ".join(map(str, DESIGN_F_E)),
+            "--w-d",
+            " ".join(map(str, DESIGN_W_D)),
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
     )
     assert "w_O on clamp" in out.stdout
     assert np.isfinite(float(out.stdout.split("tau [N·m]")[1].split()[0]))

@@ -28,8 +28,9 @@ def test_audit_agrees_with_free_body_solver_on_random_cases(robot: DualArm) -> N
         assert a.residual < STATICS_TOL and b.residual < STATICS_TOL
         for name in ("w_e", "s", "w_O"):
             x, y = getattr(a, name), getattr(b, name)
-            np.testing.assert_allclose(x, y, rtol=0, atol=STATICS_TOL * max(1.0, *abs(y)),
-                                       err_msg=name)
+            np.testing.assert_allclose(
+                x, y, rtol=0, atol=STATICS_TOL * max(1.0, *abs(y)), err_msg=name
+            )
 
 
 def test_audit_recovers_the_wrenches_that_built_the_torque(robot: DualArm) -> None:

@@ -25,8 +25,9 @@ __all__ = ["METHODS", "allocate", "residuals"]
 METHODS = ("paper", "exact")
 
 
-def residuals(kin: Kinematics, tau: FloatArray, f_e: FloatArray, w_d: FloatArray,
-              aud: Audit) -> Residuals:
+def residuals(
+    kin: Kinematics, tau: FloatArray, f_e: FloatArray, w_d: FloatArray, aud: Audit
+) -> Residuals:
     """Task and compensation residuals of ``tau``, audited and in the paper's terms."""
     return Residuals(
         task=aud.w_e - f_e,
@@ -89,9 +90,7 @@ def allocate(
     wd = check.vector("w_d", w_d, 3)
     W = None if weight is None else check.spd("weight", weight, kin.n)
     if options:
-        raise InputError(
-            "options", f"method {method!r} takes no options, got {sorted(options)}"
-        )
+        raise InputError("options", f"method {method!r} takes no options, got {sorted(options)}")
     t0 = perf_counter()
     if method == "paper":
         tau = paper_torque(kin, fe, wd, W)

@@ -148,8 +148,9 @@ def compute_kinematics(
     points, phi = chain_points(robot, q)
     e = points[n]
     b_base = points[nc - 1]
-    b = b_base + robot.b_fraction * robot.platform * np.array([np.cos(phi[nc - 1]),
-                                                               np.sin(phi[nc - 1])])
+    b = b_base + robot.b_fraction * robot.platform * np.array(
+        [np.cos(phi[nc - 1]), np.sin(phi[nc - 1])]
+    )
     J_e = np.empty((3, n))
     J_e[:, order] = _columns(e, points[:n], sign)
     J_B = np.zeros((3, n))
@@ -175,6 +176,16 @@ def compute_kinematics(
     for arr in (x_e, x_b, J_b):
         arr.setflags(write=False)
     return Kinematics(
-        q=q, joints=joints, x_e=x_e, x_b=x_b, J_e=J_e, J_B=J_B,
-        independent=ind, dependent=dep, G_u=G_u, G_v=G_v, Gamma=Gamma, J_b=J_b,
+        q=q,
+        joints=joints,
+        x_e=x_e,
+        x_b=x_b,
+        J_e=J_e,
+        J_B=J_B,
+        independent=ind,
+        dependent=dep,
+        G_u=G_u,
+        G_v=G_v,
+        Gamma=Gamma,
+        J_b=J_b,
     )

@@ -116,9 +116,7 @@ def audit(robot: DualArm, q: ArrayLike | Kinematics, tau: ArrayLike, w_d: ArrayL
     return Audit(w_e=w_e, s=s, w_O=w_O, residual=res)
 
 
-def free_body_audit(
-    robot: DualArm, q: ArrayLike, tau: ArrayLike, w_d: ArrayLike
-) -> Audit:
+def free_body_audit(robot: DualArm, q: ArrayLike, tau: ArrayLike, w_d: ArrayLike) -> Audit:
     """The audit by link-by-link free-body equilibrium, without Jacobians.
 
     Each body (clamp hand, every link, the platform, task hand) is in
@@ -153,8 +151,9 @@ def free_body_audit(
     points, phi = chain_points(robot, qv)
     nc = robot.n_clamp
     plat = points[nc - 1]
-    b = plat + robot.b_fraction * robot.platform * np.array([np.cos(phi[nc - 1]),
-                                                             np.sin(phi[nc - 1])])
+    b = plat + robot.b_fraction * robot.platform * np.array(
+        [np.cos(phi[nc - 1]), np.sin(phi[nc - 1])]
+    )
     e = points[n]
     n_body, n_unk = n + 1, 2 * n + 9
     A = np.zeros((3 * n_body, n_unk))
