@@ -10,7 +10,7 @@ from numpy.typing import ArrayLike
 
 from . import _validate as check
 from ._validate import FloatArray
-from .closed_form import exact_torque, paper_task_wrench, paper_torque
+from .closed_form import exact_torque, paper_torque
 from .exceptions import InputError
 from .kinematics import Kinematics
 from .result import AllocationResult, Audit, Residuals, Status
@@ -22,19 +22,23 @@ if TYPE_CHECKING:
 __all__ = ["METHODS", "allocate", "residuals"]
 
 #: Names accepted by ``allocate(..., method=...)``.
-METHODS = ("paper", "exact")
+METHODS = ("paper", "exact", "qp")
 
 
 def residuals(
-    kin: Kinematics, tau: FloatArray, f_e: FloatArray, w_d: FloatArray, aud: Audit
+    kin: Kinematics,
+    tau: FloatArray,
+    f_e: FloatArray,
+    w_d: FloatArray,
+    aud: Audit,
+    thrust: FloatArray | None = None,
 ) -> Residuals:
-    """Task and compensation residuals of ``tau``, audited and in the paper's terms."""
-    return Residuals(
-        task=aud.w_e - f_e,
-        compensation=aud.s.copy(),
-        task_paper=paper_task_wrench(kin, tau) - f_e,
-        compensation_paper=kin.Gamma.T @ tau + kin.J_b.T @ w_d,
-    )
+    """Task and compensation residuals of ``tau``, audited and in the paper's terms.
+
+    ``thrust`` is the thrusters' wrench ``B_u u`` at B, if any.
+    """
+    left = aud.s if thrust is None else aud.s - thrust
+    return Residuals(aud.w_e - f_e, left, kin.J_e, kin.Gamma, kin.J_b, tau, f_e, w_d)
 
 
 def allocate(
@@ -61,15 +65,50 @@ def allocate(
         [N, N, N·m].
     w_d : (3,) array_like
         Disturbance wrench on the platform at B, moment about B [N, N, N·m].
-    method : {"exact", "paper"}
+    method : {"exact", "paper", "qp"}
         ``"exact"``: :math:`\tau^* = J_e^T f_e - J_B^T w_d`. ``"paper"``:
-        Eq. (10) (see :mod:`dualarm_alloc.closed_form`).
+        Eq. (10) (see :mod:`dualarm_alloc.closed_form`). ``"qp"``: the
+        prioritised QP with hard limits (see :mod:`dualarm_alloc.qp`).
     weight : (n, n) array_like, optional
         SPD torque metric for the generalised inverse of ``"paper"``
         (``M^{-1}`` for the inertia-weighted inverse), or the effort weight of
         ``"qp"``.
     **options
-        Options of the QP method; none are accepted by the closed forms.
+        Options of ``method="qp"``; the closed forms accept none:
+
+        limits : Limits, optional
+            Torque box (and rate bound) [N·m].
+        thrusters : Thrusters, optional
+            Vehicle thrusters, with their bounds and cost.
+        statics : {"loop", "paper"}
+            ``"loop"`` (default): the audited closed-chain statics.
+            ``"paper"``: the paper's bookkeeping; reproduces Eq. (10) when
+            no limit is active.
+        backend : str or Backend, optional
+            Registry name (``available_backends()``) or an instance;
+            ``None`` picks the default (DAQP when installed).
+        priority : {"strict", "weighted"}
+            Strict lexicographic (default) or one weighted QP.
+        order : sequence of str
+            Permutation of ``("task", "compensation", "effort")``.
+        row_weights : mapping of str to array_like, optional
+            Per-row weights of a level's residual (default 1: plain SI
+            Euclidean norm).
+        priority_weights : mapping of str to float, optional
+            Level weights of ``priority="weighted"`` (default task 1e6,
+            compensation 1e3, effort 1).
+        tau_prev : (n,) array_like, optional
+            Previous torque, for ``Limits.rate`` [N·m].
+        task_band : (3,) array_like, optional
+            Tolerance of the task wrench, element by element: the task level
+            is met anywhere in ``f_e ± task_band`` [N, N, N·m].
+        clamp_limits : WrenchLimits, optional
+            Capacity of the clamp: polygon on ``w_O`` (moment about O).
+        contact_limits : WrenchLimits, optional
+            Capacity of the task contact: polygon on ``w_e`` (moment about E).
+        skip_unconstrained : bool
+            Return the unconstrained optimum without building a QP when it
+            is within the limits (default True).
 
     Returns
     -------
@@ -89,6 +128,15 @@ def allocate(
     fe = check.vector("f_e", f_e, 3)
     wd = check.vector("w_d", w_d, 3)
     W = None if weight is None else check.spd("weight", weight, kin.n)
+    if method == "qp":
+        from .qp import allocate_qp
+
+        try:
+            return allocate_qp(robot, kin, fe, wd, weight=W, **options)
+        except TypeError as exc:
+            if "unexpected keyword" in str(exc):
+                raise InputError("options", str(exc).split("() ")[-1]) from exc
+            raise
     if options:
         raise InputError("options", f"method {method!r} takes no options, got {sorted(options)}")
     t0 = perf_counter()

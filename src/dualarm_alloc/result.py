@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import Enum
+from functools import cached_property
 
 import numpy as np
 
@@ -101,20 +102,43 @@ class Residuals:
     task : (3,) ndarray
         Audited task error :math:`w_e - f_e` [N, N, N·m].
     compensation : (3,) ndarray
-        Audited platform wrench left, ``s`` [N, N, N·m].
+        Audited platform wrench left for the vehicle's own controller after
+        the arms and the thrusters: ``s - B_u u`` (``s`` without thrusters)
+        [N, N, N·m].
     task_paper : (3,) ndarray
-        The paper's serial bookkeeping :math:`(J_e^T)^+ \tau - f_e`.
+        The paper's serial bookkeeping :math:`(J_e^T)^+ \tau - f_e`
+        (computed when first read).
     compensation_paper : (n-3,) ndarray
-        The paper's parallel bookkeeping :math:`\Gamma^T \tau + J_b^T w_d` [N·m].
+        The paper's parallel bookkeeping :math:`\Gamma^T \tau + J_b^T w_d`
+        [N·m] (computed when first read).
     """
 
     task: FloatArray
     compensation: FloatArray
-    task_paper: FloatArray
-    compensation_paper: FloatArray
+    _J_e: FloatArray = field(repr=False)
+    _Gamma: FloatArray = field(repr=False)
+    _J_b: FloatArray = field(repr=False)
+    _tau: FloatArray = field(repr=False)
+    _f_e: FloatArray = field(repr=False)
+    _w_d: FloatArray = field(repr=False)
 
     def __post_init__(self) -> None:
         _freeze(self)
+
+    @cached_property
+    def task_paper(self) -> FloatArray:
+        r""":math:`(J_e^T)^+ \tau - f_e` [N, N, N·m]."""
+        J = self._J_e
+        out: FloatArray = np.linalg.solve(J @ J.T, J @ self._tau) - self._f_e
+        out.setflags(write=False)
+        return out
+
+    @cached_property
+    def compensation_paper(self) -> FloatArray:
+        r""":math:`\Gamma^T \tau + J_b^T w_d` [N·m]."""
+        out: FloatArray = self._Gamma.T @ self._tau + self._J_b.T @ self._w_d
+        out.setflags(write=False)
+        return out
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,0 +1,115 @@
+r"""The backend-facing problem: one convex QP in least-squares form.
+
+.. math::
+
+    \min_x \tfrac12 \|R x - r\|^2 \quad\text{s.t.}\quad
+    l_b \le x \le u_b,\qquad l_C \le C x \le u_C
+
+Infinite bounds mean "no bound". Rows with :math:`l_C = u_C` are equalities.
+A backend is a class with ``name``, ``exact`` and ``solve(qp) -> QPSolution``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+from functools import cached_property
+from typing import Any, ClassVar
+
+import numpy as np
+
+from .._validate import FloatArray
+
+__all__ = ["QP", "Backend", "QPSolution", "QPStatus"]
+
+
+@dataclass(frozen=True, eq=False)
+class QP:
+    """One QP handed to a backend; see the module docstring."""
+
+    R: FloatArray
+    r: FloatArray
+    lb: FloatArray
+    ub: FloatArray
+    C: FloatArray
+    cl: FloatArray
+    cu: FloatArray
+    tag: str = ""
+    """Which step of a cascade this QP is; backends that keep a workspace
+    between calls (OSQP) keep one per tag, so that a warm start comes from
+    the same level at the previous time step."""
+
+    @property
+    def n(self) -> int:
+        """Number of variables."""
+        return int(self.R.shape[1])
+
+    @cached_property
+    def H(self) -> FloatArray:
+        """Hessian ``R^T R``."""
+        H: FloatArray = self.R.T @ self.R
+        return H
+
+    @cached_property
+    def f(self) -> FloatArray:
+        """Linear term ``-R^T r``."""
+        f: FloatArray = -(self.R.T @ self.r)
+        return f
+
+    def violation(self, x: FloatArray) -> float:
+        """Largest violation of the bounds and rows at ``x``."""
+        v = 0.0
+        if x.size:
+            v = max(
+                v, float(np.max(self.lb - x, initial=0.0)), float(np.max(x - self.ub, initial=0.0))
+            )
+        if self.C.shape[0]:
+            Cx = self.C @ x
+            v = max(
+                v,
+                float(np.max(self.cl - Cx, initial=0.0)),
+                float(np.max(Cx - self.cu, initial=0.0)),
+            )
+        return v
+
+
+class QPStatus(str, Enum):
+    """What the backend reports."""
+
+    OPTIMAL = "optimal"
+    INFEASIBLE = "infeasible"
+    MAX_ITER = "max_iter"
+    ERROR = "error"
+
+
+@dataclass(frozen=True, eq=False)
+class QPSolution:
+    """A backend's answer: the primal point, a status and the raw output."""
+
+    x: FloatArray
+    status: QPStatus
+    iterations: int = 0
+    raw: Any = None
+
+
+class Backend:
+    """Base of every backend: subclasses set ``name`` and implement ``solve``.
+
+    Attributes
+    ----------
+    name : str
+        Registry name.
+    exact : bool
+        True for active-set or interior-point solvers that reach the optimum
+        to rounding; False for first-order solvers (OSQP).
+    """
+
+    name: ClassVar[str] = ""
+    exact: ClassVar[bool] = True
+
+    def solve(self, qp: QP) -> QPSolution:  # pragma: no cover - abstract
+        """Solve ``qp``; never raises for an infeasible problem, reports it."""
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}()"

@@ -1,0 +1,212 @@
+r"""Strict lexicographic solution of a :class:`PrioritisedProblem`.
+
+Each level is one QP on what the levels above left free:
+
+* an equality level's optimal :math:`A_k x^*` is unique (the optimal residual
+  of a convex least-squares problem is), so the level is kept by restricting
+  :math:`x = x^* + Z y` with :math:`Z` an orthonormal basis of
+  :math:`\mathrm{null}(A_k Z_\text{prev})`, found by SVD. Duplicate and
+  rank-deficient rows drop out there; they never reach the backend as
+  dependent equality constraints.
+* a band level gets one slack per row; its optimal slack :math:`w^*` is
+  unique, and the level is kept as :math:`l + w^* \le A x \le u + w^*`.
+
+A level whose unconstrained optimum already satisfies the hard constraints
+is solved without the backend.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validate import FloatArray
+from ..backends.base import QP, Backend, QPStatus
+from ..exceptions import InfeasibleError, SolverError
+from .problem import Level, PrioritisedProblem
+
+__all__ = ["HierarchySolution", "diagnose_infeasible", "solve_strict"]
+
+#: Singular values of a level's rows below this fraction of the largest
+#: count as zero: rows that close to dependent are treated as duplicates.
+RANK_TOL = 1e-9
+#: A point violating no hard constraint by more than this is feasible [units
+#: of the constraint: N·m for torques].
+FEAS_TOL = 1e-10
+#: Widening of a band level's kept interval, against rounding.
+KEEP_TOL = 1e-12
+
+
+@dataclass(frozen=True, eq=False)
+class HierarchySolution:
+    """The lexicographic optimum and how it was reached.
+
+    Attributes
+    ----------
+    x : (N,) ndarray
+        Solution.
+    residuals : tuple of ndarray
+        Weighted residual of every level at ``x``, in level order.
+    qp_solves : int
+        How many QPs went to the backend (0: every level was unconstrained).
+    """
+
+    x: FloatArray
+    residuals: tuple[FloatArray, ...]
+    qp_solves: int
+
+
+def _hard_rows(
+    problem: PrioritisedProblem,
+    x0: FloatArray,
+    Z: FloatArray,
+    extra: list[tuple[FloatArray, FloatArray, FloatArray]],
+    identity: bool,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Hard constraints in the reduced variable ``y`` of ``x = x0 + Z y``."""
+    d = Z.shape[1]
+    rows, lo, hi = [problem.C @ Z], [problem.cl - problem.C @ x0], [problem.cu - problem.C @ x0]
+    for A, low, up in extra:
+        rows.append(A @ Z)
+        ax = A @ x0
+        lo.append(low - ax)
+        hi.append(up - ax)
+    if identity:
+        lb, ub = problem.lb - x0, problem.ub - x0
+    else:
+        finite = np.isfinite(problem.lb) | np.isfinite(problem.ub)
+        rows.append(Z[finite])
+        lo.append(problem.lb[finite] - x0[finite])
+        hi.append(problem.ub[finite] - x0[finite])
+        lb, ub = np.full(d, -np.inf), np.full(d, np.inf)
+    return lb, ub, np.vstack(rows), np.concatenate(lo), np.concatenate(hi)
+
+
+def _solve(backend: Backend, qp: QP, problem: PrioritisedProblem, level: Level) -> FloatArray:
+    try:
+        sol = backend.solve(qp)
+    except Exception as exc:  # a solver's own error becomes ours
+        raise SolverError(
+            f"backend {backend.name!r} failed on level {level.name!r}: {exc}",
+            problem=problem,
+            backend=backend.name,
+        ) from exc
+    if sol.status is QPStatus.INFEASIBLE:
+        raise InfeasibleError(
+            "the hard constraints contradict each other",
+            problem=problem,
+            diagnostic=diagnose_infeasible(problem, backend),
+        )
+    if sol.status is not QPStatus.OPTIMAL or not np.all(np.isfinite(sol.x)):
+        raise SolverError(
+            f"backend {backend.name!r} returned status {sol.status.value} on level {level.name!r}",
+            problem=problem,
+            backend=backend.name,
+            raw=sol.raw,
+        )
+    return sol.x
+
+
+def solve_strict(problem: PrioritisedProblem, backend: Backend) -> HierarchySolution:
+    """Solve ``problem`` level by level, each level's optimum kept exactly.
+
+    Raises
+    ------
+    InfeasibleError
+        If the hard constraints contradict each other (with a diagnostic of
+        the rows that conflict).
+    SolverError
+        If the backend fails or stops early.
+    """
+    n = problem.n
+    x0 = np.zeros(n)
+    Z = np.eye(n)
+    identity = True
+    extra: list[tuple[FloatArray, FloatArray, FloatArray]] = []
+    solves = 0
+    for index, level in enumerate(problem.levels):
+        if Z.shape[1] == 0:
+            break
+        A, d = level.A, level.weights
+        AZ = A @ Z
+        eq = level.lower == level.upper
+        if level.is_equality:
+            R, r = d[:, None] * AZ, d * (level.lower - A @ x0)
+            y = np.linalg.lstsq(R, r, rcond=None)[0]
+            x = x0 + Z @ y
+            if problem.violation(x) > FEAS_TOL or any(
+                np.max(np.abs(Ae @ x - np.clip(Ae @ x, le, ue)), initial=0.0) > FEAS_TOL
+                for Ae, le, ue in extra
+            ):
+                lb, ub, C, cl, cu = _hard_rows(problem, x0, Z, extra, identity)
+                qp = QP(R, r, lb, ub, C, cl, cu, tag=f"{index}:{level.name}")
+                x = x0 + Z @ _solve(backend, qp, problem, level)
+                solves += 1
+        else:
+            k, dz = A.shape[0], Z.shape[1]
+            lb, ub, C, cl, cu = _hard_rows(problem, x0, Z, extra, identity)
+            ax = A @ x0
+            R = np.hstack((np.zeros((k, dz)), np.diag(d)))
+            C = np.vstack((np.hstack((C, np.zeros((C.shape[0], k)))), np.hstack((AZ, -np.eye(k)))))
+            qp = QP(
+                R,
+                np.zeros(k),
+                np.concatenate((lb, np.full(k, -np.inf))),
+                np.concatenate((ub, np.full(k, np.inf))),
+                C,
+                np.concatenate((cl, level.lower - ax)),
+                np.concatenate((cu, level.upper - ax)),
+                tag=f"{index}:{level.name}:band",
+            )
+            yw = _solve(backend, qp, problem, level)
+            solves += 1
+            x = x0 + Z @ yw[:dz]
+            Ax = A @ x
+            w = Ax - np.clip(Ax, level.lower, level.upper)
+            band = ~eq
+            widen = KEEP_TOL * np.maximum(1.0, np.abs(Ax[band]))
+            extra.append(
+                (A[band], level.lower[band] + w[band] - widen, level.upper[band] + w[band] + widen)
+            )
+            AZ = AZ[eq]
+        if AZ.shape[0]:
+            _, S, Vt = np.linalg.svd(AZ)
+            rank = int(np.sum(S > RANK_TOL * max(1.0, float(S[0])))) if S.size else 0
+            Z = Z @ Vt[rank:].T
+            identity = False
+        x0 = x
+    residuals = tuple(level.residual(x0) for level in problem.levels)
+    return HierarchySolution(x=x0, residuals=residuals, qp_solves=solves)
+
+
+def diagnose_infeasible(problem: PrioritisedProblem, backend: Backend) -> str:
+    r"""Name the hard rows that cannot hold together.
+
+    Solves :math:`\min \|w\|^2` with :math:`l_C \le C x - w \le u_C` and
+    the variable bounds kept; rows with a non-zero slack conflict.
+    """
+    p, n = problem.C.shape
+    if p == 0:
+        return "the variable bounds are empty"
+    R = np.hstack((np.zeros((p, n)), np.eye(p)))
+    C = np.hstack((problem.C, -np.eye(p)))
+    qp = QP(
+        R,
+        np.zeros(p),
+        np.concatenate((problem.lb, np.full(p, -np.inf))),
+        np.concatenate((problem.ub, np.full(p, np.inf))),
+        C,
+        problem.cl,
+        problem.cu,
+    )
+    try:
+        sol = backend.solve(qp)
+    except Exception as exc:
+        return f"(no diagnostic: {exc})"
+    if sol.status is not QPStatus.OPTIMAL:
+        return "(no diagnostic: the relaxed problem did not solve)"
+    w = sol.x[n:]
+    bad = np.flatnonzero(np.abs(w) > 1e-7 * max(1.0, float(np.abs(w).max())))
+    parts = [f"{problem.row_names[i]} off by {w[i]:+.4g}" for i in bad]
+    return "conflicting rows: " + ", ".join(parts) if parts else "(no row found)"

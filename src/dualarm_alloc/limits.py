@@ -1,0 +1,228 @@
+"""Hard limits of an allocation, as small immutable value objects.
+
+All torques in N·m, forces in N, moments in N·m; thrust commands in the units
+of the thruster matrix (commonly N).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from . import _validate as check
+from ._validate import FloatArray
+from .exceptions import InputError
+
+__all__ = ["Limits", "Thrusters", "WrenchLimits"]
+
+
+def _per_joint(field: str, value: Any, n: int) -> FloatArray:
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    out = check.vector(field, arr, n) if arr.ndim == 1 else None
+    if out is None:
+        raise InputError(field, f"expected a scalar or shape ({n},), got {arr.shape}")
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class Limits:
+    r"""Per-joint torque box, and an optional rate bound.
+
+    Parameters
+    ----------
+    tau_max : float or (n,) array_like
+        Upper torque bound [N·m]; a scalar applies to every joint.
+    tau_min : float or (n,) array_like, optional
+        Lower torque bound [N·m]; default ``-tau_max``.
+    rate : float or (n,) array_like, optional
+        Largest change from the previous torque per allocation,
+        :math:`|\tau - \tau_\text{prev}| \le` ``rate`` [N·m]; needs
+        ``tau_prev`` in :func:`allocate`.
+
+    Examples
+    --------
+    >>> Limits(tau_max=20.0).bounds(6)[0]
+    array([-20., -20., -20., -20., -20., -20.])
+    """
+
+    tau_max: Any
+    tau_min: Any = None
+    rate: Any = None
+
+    def bounds(self, n: int, tau_prev: ArrayLike | None = None) -> tuple[FloatArray, FloatArray]:
+        """The effective ``(lower, upper)`` torque bounds for ``n`` joints [N·m].
+
+        Raises
+        ------
+        InputError
+            For a wrong shape, a non-finite entry, ``tau_min > tau_max``, a
+            rate bound without ``tau_prev`` or a rate box that misses the
+            torque box.
+        """
+        hi = _per_joint("limits.tau_max", self.tau_max, n)
+        lo = -hi if self.tau_min is None else _per_joint("limits.tau_min", self.tau_min, n)
+        bad = np.flatnonzero(lo > hi)
+        if bad.size:
+            raise InputError(
+                "limits.tau_min", f"above tau_max at joints {bad.tolist()}: {lo[bad]} > {hi[bad]}"
+            )
+        if self.rate is not None:
+            rate = _per_joint("limits.rate", self.rate, n)
+            if np.any(rate < 0):
+                raise InputError("limits.rate", f"must be non-negative, got {rate}")
+            if tau_prev is None:
+                raise InputError("tau_prev", "Limits.rate needs the previous torque tau_prev")
+            prev = check.vector("tau_prev", tau_prev, n)
+            lo, hi = np.maximum(lo, prev - rate), np.minimum(hi, prev + rate)
+            bad = np.flatnonzero(lo > hi)
+            if bad.size:
+                raise InputError(
+                    "limits.rate",
+                    f"the rate box around tau_prev misses the torque box at joints {bad.tolist()}",
+                )
+        return lo, hi
+
+
+@dataclass(frozen=True, eq=False)
+class Thrusters:
+    """Vehicle thrusters: the platform receives ``B_u @ u`` at B.
+
+    Parameters
+    ----------
+    B_u : (3, m) array_like
+        Wrench at B per unit command [N, N, N·m per unit].
+    u_min, u_max : float or (m,) array_like
+        Command bounds.
+    cost : float, (m,) or (m, m) array_like
+        Thrust cost ``u^T C u`` in the effort level: a scalar times the
+        identity, a diagonal, or an SPD matrix.
+    """
+
+    B_u: Any
+    u_min: Any
+    u_max: Any
+    cost: Any = 1.0
+
+    def __post_init__(self) -> None:
+        B = check.matrix("thrusters.B_u", self.B_u, (3, None))
+        m = B.shape[1]
+        if m == 0:
+            raise InputError("thrusters.B_u", "needs at least one thruster column")
+        lo = _per_joint("thrusters.u_min", self.u_min, m)
+        hi = _per_joint("thrusters.u_max", self.u_max, m)
+        if np.any(lo > hi):
+            raise InputError("thrusters.u_min", f"above u_max: {lo} > {hi}")
+        c = np.asarray(self.cost, dtype=float)
+        if c.ndim == 0:
+            c = np.full(m, float(c))
+        if c.ndim == 1:
+            c = check.vector("thrusters.cost", c, m)
+            if np.any(c <= 0):
+                raise InputError("thrusters.cost", f"must be positive, got {c}")
+            C = np.diag(c)
+        else:
+            C = check.spd("thrusters.cost", c, m)
+        for name, value in (("B_u", B), ("u_min", lo), ("u_max", hi), ("cost", C)):
+            value.setflags(write=False)
+            object.__setattr__(self, name, value)
+
+    @property
+    def m(self) -> int:
+        """Number of thrusters."""
+        return int(self.B_u.shape[1])
+
+    @classmethod
+    def planar(cls, f_max: float, m_max: float, cost: float = 1.0) -> Thrusters:
+        """Three ideal thrusters acting directly on ``(f_x, f_y, m)`` at B."""
+        fm = check.scalar("f_max", f_max, positive=True)
+        mm = check.scalar("m_max", m_max, positive=True)
+        hi = np.array([fm, fm, mm])
+        return cls(np.eye(3), -hi, hi, cost)
+
+
+@dataclass(frozen=True, eq=False)
+class WrenchLimits:
+    """A linear capacity ``G @ w <= h`` on a planar wrench ``(f_x, f_y, m)``.
+
+    Parameters
+    ----------
+    G : (k, 3) array_like
+        Rows of the polygon.
+    h : (k,) array_like
+        Right-hand sides [N or N·m].
+
+    Use :meth:`box` or :meth:`friction` to build the common cases.
+    """
+
+    G: Any
+    h: Any
+
+    def __post_init__(self) -> None:
+        G = check.matrix("wrench_limits.G", self.G, (None, 3))
+        h = check.vector("wrench_limits.h", self.h, G.shape[0])
+        object.__setattr__(self, "G", G)
+        object.__setattr__(self, "h", h)
+
+    @classmethod
+    def box(cls, lower: ArrayLike, upper: ArrayLike) -> WrenchLimits:
+        """``lower <= w <= upper`` element by element [N, N, N·m]."""
+        lo = check.vector("lower", lower, 3)
+        hi = check.vector("upper", upper, 3)
+        if np.any(lo > hi):
+            raise InputError("lower", f"above upper: {lo} > {hi}")
+        return cls(np.vstack((np.eye(3), -np.eye(3))), np.concatenate((hi, -lo)))
+
+    @classmethod
+    def friction(
+        cls,
+        mu: float,
+        normal: ArrayLike,
+        *,
+        preload: float = 0.0,
+        max_normal: float | None = None,
+        max_moment: float | None = None,
+    ) -> WrenchLimits:
+        r"""A friction polygon for a grasp that presses along ``normal``.
+
+        With :math:`f_n = f\cdot n + p` (``p`` the clamp's squeeze preload) and
+        :math:`f_t = f\cdot t`: :math:`|f_t| \le \mu f_n`, :math:`f_n \ge 0`,
+        optionally :math:`f\cdot n \le` ``max_normal`` and
+        :math:`|m| \le` ``max_moment``.
+
+        Parameters
+        ----------
+        mu : float
+            Friction coefficient, positive.
+        normal : (2,) array_like
+            Direction into the surface, in the world frame (normalised here).
+        preload : float
+            Clamp squeeze force that adds to the normal force [N].
+        max_normal, max_moment : float, optional
+            Capacities [N], [N·m].
+        """
+        mu_ = check.scalar("mu", mu, positive=True)
+        nv = check.vector("normal", normal, 2)
+        norm = float(np.linalg.norm(nv))
+        if norm == 0.0:
+            raise InputError("normal", "must be a non-zero direction")
+        nx, ny = nv / norm
+        p = check.scalar("preload", preload)
+        rows = [
+            [-nx, -ny, 0.0],
+            [-ny - mu_ * nx, nx - mu_ * ny, 0.0],
+            [ny - mu_ * nx, -nx - mu_ * ny, 0.0],
+        ]
+        h = [p, mu_ * p, mu_ * p]
+        if max_normal is not None:
+            rows.append([nx, ny, 0.0])
+            h.append(check.scalar("max_normal", max_normal, positive=True))
+        if max_moment is not None:
+            mm = check.scalar("max_moment", max_moment, positive=True)
+            rows += [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]
+            h += [mm, mm]
+        return cls(np.array(rows), np.array(h))

@@ -1,0 +1,436 @@
+r"""The prioritised QP allocator: problem building, fast path and result.
+
+Loop statics (DESIGN Sect. 4). With the contact wrench :math:`w_e`, the
+platform remainder :math:`s_r` and the thrust commands :math:`u` as variables
+:math:`x = (w_e, s_r, u)`, Eq. (S) *defines* the torque,
+
+.. math::
+
+    \tau(x) = J_e^T w_e - J_B^T (w_d + B_u u + s_r),
+
+so (S) holds exactly for every :math:`x` and the audit of :math:`\tau(x)` is
+:math:`x` itself. Hard: :math:`\tau_\min \le \tau(x) \le \tau_\max` (with the
+rate box), :math:`u_\min \le u \le u_\max`, optional polygons on :math:`w_O`
+and :math:`w_e`. Levels (default order):
+
+1. task: :math:`w_e = f_e` (or within a band around it);
+2. compensation: :math:`s_r = 0`;
+3. effort: :math:`\min\ \tau^T W \tau + u^T C u`.
+
+Paper statics: :math:`x = \tau`; levels :math:`(J_e^T)^+ \tau = f_e`,
+:math:`\Gamma^T \tau = -J_b^T w_d`, :math:`\tau^T W \tau`. Without an active
+limit the first two fix :math:`\tau` and reproduce Eq. (10).
+
+When the unconstrained lexicographic optimum is within the limits no QP is
+built or solved (``AllocationResult.solver is None``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from time import perf_counter
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from . import _validate as check
+from ._validate import FloatArray
+from .backends import get_backend
+from .backends.base import Backend
+from .closed_form import paper_torque
+from .exceptions import InputError, SolverError
+from .hierarchy import Level, PrioritisedProblem, solve_strict, solve_weighted
+from .kinematics import Kinematics
+from .limits import Limits, Thrusters, WrenchLimits
+from .result import AllocationResult, Audit, LevelResidual, Status
+from .statics import audit as _audit
+
+if TYPE_CHECKING:
+    from .model import DualArm
+
+__all__ = ["DEFAULT_ORDER", "STATUS_TOL", "QPLayout", "allocate_qp", "build_problem"]
+
+DEFAULT_ORDER = ("task", "compensation", "effort")
+#: Default level weights of ``priority="weighted"``.
+DEFAULT_PRIORITY_WEIGHTS = {"task": 1e6, "compensation": 1e3, "effort": 1.0}
+#: A level residual (N, N·m) above this, relative to max(1, |target|), sets
+#: the status ``task_degraded`` or ``compensation_partial``.
+STATUS_TOL = 1e-6
+#: Hard constraints this close (relative) to a bound are reported active.
+ACTIVE_TOL = 1e-7
+#: Torques past their bound by at most this (relative) are projected back;
+#: beyond it the backend's answer is rejected.
+CLIP_TOL = 1e-6
+
+
+@dataclass(frozen=True, eq=False)
+class QPLayout:
+    """How to read torques and wrenches off the problem's variables.
+
+    ``tau = T @ x + t0``; ``w_e``, ``s_r``, ``u`` are slices of ``x`` (loop
+    statics) or ``None`` (paper statics, where ``x`` is ``tau``).
+    """
+
+    statics: str
+    T: FloatArray
+    t0: FloatArray
+    B_u: FloatArray | None
+
+    def tau(self, x: FloatArray) -> FloatArray:
+        """Torque of the variables ``x`` [N·m]."""
+        out: FloatArray = self.T @ x + self.t0
+        return out
+
+
+def _row_weights(row_weights: Mapping[str, ArrayLike] | None, name: str, k: int) -> FloatArray:
+    if not row_weights or name not in row_weights:
+        return np.ones(k)
+    w = np.asarray(row_weights[name], dtype=float)
+    w = np.full(k, float(w)) if w.ndim == 0 else check.vector(f"row_weights[{name!r}]", w, k)
+    if np.any(w <= 0) or not np.all(np.isfinite(w)):
+        raise InputError(f"row_weights[{name!r}]", f"must be positive and finite, got {w}")
+    return w
+
+
+def build_problem(
+    robot: DualArm,
+    kin: Kinematics,
+    f_e: FloatArray,
+    w_d: FloatArray,
+    *,
+    statics: str = "loop",
+    limits: Limits | None = None,
+    thrusters: Thrusters | None = None,
+    tau_prev: ArrayLike | None = None,
+    task_band: ArrayLike | None = None,
+    clamp_limits: WrenchLimits | None = None,
+    contact_limits: WrenchLimits | None = None,
+    weight: FloatArray | None = None,
+    order: Sequence[str] = DEFAULT_ORDER,
+    row_weights: Mapping[str, ArrayLike] | None = None,
+) -> tuple[PrioritisedProblem, QPLayout]:
+    """Build the backend-free prioritised problem of one allocation.
+
+    Parameters are those of :func:`allocate_qp`.
+
+    Returns
+    -------
+    problem : PrioritisedProblem
+        Hard constraints and levels in the requested order.
+    layout : QPLayout
+        How to read ``tau`` off the solution.
+    """
+    n = kin.n
+    if statics not in ("loop", "paper"):
+        raise InputError("statics", f"expected 'loop' or 'paper', got {statics!r}")
+    if sorted(order) != sorted(DEFAULT_ORDER):
+        raise InputError("order", f"expected a permutation of {DEFAULT_ORDER}, got {tuple(order)}")
+    band = None if task_band is None else check.vector("task_band", task_band, 3)
+    if band is not None and np.any(band < 0):
+        raise InputError("task_band", f"must be non-negative, got {band}")
+    L = np.eye(n) if weight is None else np.linalg.cholesky(weight)
+    tau_lo, tau_hi = (None, None) if limits is None else limits.bounds(n, tau_prev)
+    if limits is None and tau_prev is not None:
+        check.vector("tau_prev", tau_prev, n)
+
+    if statics == "paper":
+        for name, value in (
+            ("thrusters", thrusters),
+            ("clamp_limits", clamp_limits),
+            ("contact_limits", contact_limits),
+        ):
+            if value is not None:
+                raise InputError(name, "is only modelled with statics='loop'")
+        J = kin.J_e
+        P = np.linalg.solve(J @ J.T, J)  # (J_e^T)^+
+        rows = {
+            "task": (P, f_e),
+            "compensation": (kin.Gamma.T, -(kin.J_b.T @ w_d)),
+            "effort": (L.T, np.zeros(n)),
+        }
+        lb = np.full(n, -np.inf) if tau_lo is None else tau_lo
+        ub = np.full(n, np.inf) if tau_hi is None else tau_hi
+        C, cl, cu = np.zeros((0, n)), np.zeros(0), np.zeros(0)
+        names = tuple(f"tau[{i}]" for i in range(n))
+        layout = QPLayout("paper", np.eye(n), np.zeros(n), None)
+    else:
+        m = 0 if thrusters is None else thrusters.m
+        N = 6 + m
+        JeT, JBT = kin.J_e.T, kin.J_B.T
+        T = np.hstack((JeT, -JBT) if thrusters is None else (JeT, -JBT, -JBT @ thrusters.B_u))
+        t0 = -(JBT @ w_d)
+        sel = np.eye(N)
+        effort_A = L.T @ T
+        effort_b = -(L.T @ t0)
+        if thrusters is not None:
+            Lc = np.linalg.cholesky(thrusters.cost)
+            effort_A = np.vstack((effort_A, Lc.T @ sel[6:]))
+            effort_b = np.concatenate((effort_b, np.zeros(m)))
+        rows = {
+            "task": (sel[:3], f_e),
+            "compensation": (sel[3:6], np.zeros(3)),
+            "effort": (effort_A, effort_b),
+        }
+        lb, ub = np.full(N, -np.inf), np.full(N, np.inf)
+        if thrusters is not None:
+            lb[6:], ub[6:] = thrusters.u_min, thrusters.u_max
+        C_rows: list[FloatArray] = []
+        cl_rows: list[FloatArray] = []
+        cu_rows: list[FloatArray] = []
+        name_rows: list[str] = []
+        if tau_lo is not None and tau_hi is not None:
+            C_rows.append(T)
+            cl_rows.append(tau_lo - t0)
+            cu_rows.append(tau_hi - t0)
+            name_rows += [f"tau[{i}]" for i in range(n)]
+        if clamp_limits is not None:
+            o = np.zeros(2)
+            TB = _transport(kin.x_b[:2], o)
+            TE = _transport(kin.x_e[:2], o)
+            parts = [-TE, TB] + ([] if thrusters is None else [TB @ thrusters.B_u])
+            C_rows.append(clamp_limits.G @ np.hstack(parts))
+            k = clamp_limits.G.shape[0]
+            cl_rows.append(np.full(k, -np.inf))
+            cu_rows.append(clamp_limits.h - clamp_limits.G @ (TB @ w_d))
+            name_rows += [f"w_O[{i}]" for i in range(k)]
+        if contact_limits is not None:
+            k = contact_limits.G.shape[0]
+            C_rows.append(contact_limits.G @ sel[:3])
+            cl_rows.append(np.full(k, -np.inf))
+            cu_rows.append(contact_limits.h)
+            name_rows += [f"w_e[{i}]" for i in range(k)]
+        C = np.vstack(C_rows) if C_rows else np.zeros((0, N))
+        cl = np.concatenate(cl_rows) if cl_rows else np.zeros(0)
+        cu = np.concatenate(cu_rows) if cu_rows else np.zeros(0)
+        var_names = ["w_e[0]", "w_e[1]", "w_e[2]", "s_r[0]", "s_r[1]", "s_r[2]"]
+        names = tuple(name_rows + var_names + [f"u[{i}]" for i in range(m)])
+        layout = QPLayout("loop", T, t0, None if thrusters is None else thrusters.B_u)
+
+    levels = []
+    for name in order:
+        A, b = rows[name]
+        w = _row_weights(row_weights, name, A.shape[0])
+        if name == "task" and band is not None:
+            levels.append(Level(name, A, b - band, b + band, w))
+        else:
+            levels.append(Level.equality(name, A, b, w))
+    return PrioritisedProblem(lb, ub, C, cl, cu, tuple(levels), names), layout
+
+
+def _transport(at: FloatArray, to: FloatArray) -> FloatArray:
+    """Matrix that moves a wrench's moment from point ``at`` to ``to``."""
+    r = at - to
+    return np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-r[1], r[0], 1.0]])
+
+
+def _unconstrained(
+    kin: Kinematics,
+    f_e: FloatArray,
+    w_d: FloatArray,
+    statics: str,
+    thrusters: Thrusters | None,
+    weight: FloatArray | None,
+) -> tuple[FloatArray, FloatArray | None]:
+    """The lexicographic optimum without hard limits: ``(tau, u)``."""
+    if statics == "paper":
+        return paper_torque(kin, f_e, w_d), None
+    tau0: FloatArray = kin.J_e.T @ f_e - kin.J_B.T @ w_d
+    if thrusters is None:
+        return tau0, None
+    # u minimises |tau0 - J_B^T B_u u|_W^2 + u^T C u.
+    G = kin.J_B.T @ thrusters.B_u
+    WG = G if weight is None else weight @ G
+    u = np.linalg.solve(G.T @ WG + thrusters.cost, WG.T @ tau0)
+    tau: FloatArray = tau0 - G @ u
+    return tau, u
+
+
+def allocate_qp(
+    robot: DualArm,
+    kin: Kinematics,
+    f_e: FloatArray,
+    w_d: FloatArray,
+    *,
+    weight: FloatArray | None = None,
+    limits: Limits | None = None,
+    thrusters: Thrusters | None = None,
+    statics: str = "loop",
+    backend: str | Backend | None = None,
+    priority: str = "strict",
+    order: Sequence[str] = DEFAULT_ORDER,
+    row_weights: Mapping[str, ArrayLike] | None = None,
+    priority_weights: Mapping[str, float] | None = None,
+    tau_prev: ArrayLike | None = None,
+    task_band: ArrayLike | None = None,
+    clamp_limits: WrenchLimits | None = None,
+    contact_limits: WrenchLimits | None = None,
+    skip_unconstrained: bool = True,
+) -> AllocationResult:
+    """The prioritised QP allocation; called by ``allocate(..., method="qp")``.
+
+    See :func:`dualarm_alloc.allocate` for the parameters.
+    """
+    t_start = perf_counter()
+    if priority not in ("strict", "weighted"):
+        raise InputError("priority", f"expected 'strict' or 'weighted', got {priority!r}")
+    if limits is not None and not isinstance(limits, Limits):
+        raise InputError("limits", f"expected a Limits, got {type(limits).__name__}")
+    if thrusters is not None and not isinstance(thrusters, Thrusters):
+        raise InputError("thrusters", f"expected a Thrusters, got {type(thrusters).__name__}")
+    if statics not in ("loop", "paper"):
+        raise InputError("statics", f"expected 'loop' or 'paper', got {statics!r}")
+    n = kin.n
+    be = backend if isinstance(backend, Backend) else get_backend(backend)
+
+    simple = (
+        task_band is None
+        and clamp_limits is None
+        and contact_limits is None
+        and tuple(order) == DEFAULT_ORDER
+        and not row_weights
+        and priority == "strict"
+    )
+    if skip_unconstrained and simple:
+        tau, u = _unconstrained(kin, f_e, w_d, statics, thrusters, weight)
+        ok = True
+        if limits is not None:
+            lo, hi = limits.bounds(n, tau_prev)
+            ok = bool(np.all(tau >= lo) and np.all(tau <= hi))
+        if ok and u is not None and thrusters is not None:
+            ok = bool(np.all(u >= thrusters.u_min) and np.all(u <= thrusters.u_max))
+        if ok:
+            elapsed = perf_counter() - t_start
+            return _result(
+                robot,
+                kin,
+                tau,
+                u,
+                f_e,
+                w_d,
+                thrusters,
+                statics,
+                weight,
+                Status.OPTIMAL,
+                elapsed,
+                None,
+                (),
+                order,
+            )
+
+    problem, layout = build_problem(
+        robot,
+        kin,
+        f_e,
+        w_d,
+        statics=statics,
+        limits=limits,
+        thrusters=thrusters,
+        tau_prev=tau_prev,
+        task_band=task_band,
+        clamp_limits=clamp_limits,
+        contact_limits=contact_limits,
+        weight=weight,
+        order=order,
+        row_weights=row_weights,
+    )
+    if priority == "strict":
+        sol = solve_strict(problem, be)
+    else:
+        pw = {**DEFAULT_PRIORITY_WEIGHTS, **(priority_weights or {})}
+        sol = solve_weighted(problem, be, [float(pw[name]) for name in order])
+    x = sol.x
+    tau = layout.tau(x)
+    if limits is not None:
+        lo, hi = limits.bounds(n, tau_prev)
+        over = float(max(np.max(lo - tau), np.max(tau - hi), 0.0))
+        if over > CLIP_TOL * max(1.0, float(np.max(np.abs(hi))), float(np.max(np.abs(lo)))):
+            raise SolverError(
+                f"backend {be.name!r} returned a torque {over:.3g} N·m past its bound",
+                problem=problem,
+                backend=be.name,
+                raw=x,
+            )
+        tau = np.clip(tau, lo, hi)
+    u = None if thrusters is None else np.clip(x[6:], thrusters.u_min, thrusters.u_max)
+    active = problem.active(x, ACTIVE_TOL)
+    res = _result(
+        robot,
+        kin,
+        tau,
+        u,
+        f_e,
+        w_d,
+        thrusters,
+        statics,
+        weight,
+        None,
+        perf_counter() - t_start,
+        be.name,
+        active,
+        order,
+        task_band,
+    )
+    return res
+
+
+def _result(
+    robot: DualArm,
+    kin: Kinematics,
+    tau: FloatArray,
+    u: FloatArray | None,
+    f_e: FloatArray,
+    w_d: FloatArray,
+    thrusters: Thrusters | None,
+    statics: str,
+    weight: FloatArray | None,
+    status: Status | None,
+    elapsed: float,
+    solver: str | None,
+    active: tuple[str, ...],
+    order: Sequence[str],
+    task_band: ArrayLike | None = None,
+) -> AllocationResult:
+    from .allocate import residuals
+
+    aud: Audit = _audit(robot, kin, tau, w_d)
+    thrust = None if thrusters is None or u is None else thrusters.B_u @ u
+    resid = residuals(kin, tau, f_e, w_d, aud, thrust)
+    s_r = resid.compensation
+    # Level residuals in the bookkeeping the problem was solved in.
+    if statics == "paper":
+        task_vec, comp_vec = resid.task_paper, resid.compensation_paper
+    else:
+        task_vec, comp_vec = resid.task, s_r
+    if task_band is not None:
+        band = np.asarray(task_band, dtype=float)
+        task_vec = task_vec - np.clip(task_vec, -band, band)
+    L = np.eye(kin.n) if weight is None else np.linalg.cholesky(weight)
+    effort = L.T @ tau
+    if thrusters is not None and u is not None:
+        effort = np.concatenate((effort, np.linalg.cholesky(thrusters.cost).T @ u))
+    vecs = {"task": task_vec, "compensation": comp_vec, "effort": effort}
+    levels = tuple(LevelResidual(name, vecs[name]) for name in order)
+    if status is None:
+        tol_t = STATUS_TOL * max(1.0, float(np.max(np.abs(f_e))))
+        tol_c = STATUS_TOL * max(1.0, float(np.max(np.abs(w_d))))
+        if float(np.linalg.norm(task_vec)) > tol_t:
+            status = Status.TASK_DEGRADED
+        elif float(np.linalg.norm(comp_vec)) > tol_c:
+            status = Status.COMPENSATION_PARTIAL
+        else:
+            status = Status.OPTIMAL
+    return AllocationResult(
+        tau=tau,
+        audit=aud,
+        residuals=resid,
+        method="qp",
+        status=status,
+        solve_time=elapsed,
+        solver=solver,
+        u=u,
+        s_r=s_r,
+        levels=levels,
+        active=active,
+    )
