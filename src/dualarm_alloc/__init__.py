@@ -18,7 +18,9 @@ from .exceptions import (
     SolverError,
     UnreachablePoseError,
 )
+from .backends import available_backends, get_backend, register_backend
 from .kinematics import Kinematics
+from .limits import Limits, Thrusters, WrenchLimits
 from .model import DualArm, VehicleBox
 from .result import AllocationResult, Audit, LevelResidual, Residuals, Status
 from .statics import audit, free_body_audit, move_wrench
@@ -37,16 +39,22 @@ __all__ = [
     "InputError",
     "Kinematics",
     "LevelResidual",
+    "Limits",
     "LoopClosureError",
     "Residuals",
     "SingularConfigurationError",
     "SolverError",
     "Status",
+    "Thrusters",
     "UnreachablePoseError",
     "VehicleBox",
+    "WrenchLimits",
     "__version__",
     "allocate",
     "audit",
+    "available_backends",
     "free_body_audit",
+    "get_backend",
     "move_wrench",
+    "register_backend",
 ]

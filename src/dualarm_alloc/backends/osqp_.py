@@ -17,6 +17,14 @@ from .base import QP, Backend, QPSolution, QPStatus
 
 OSQP_INF = 1e30
 
+_STATUS = {
+    "solved": QPStatus.OPTIMAL,
+    "solved inaccurate": QPStatus.OPTIMAL,
+    "primal infeasible": QPStatus.INFEASIBLE,
+    "primal infeasible inaccurate": QPStatus.INFEASIBLE,
+    "maximum iterations reached": QPStatus.MAX_ITER,
+}
+
 
 def _dense_csc(shape: tuple[int, int], upper: bool) -> Any:
     import scipy.sparse as sp
@@ -90,17 +98,8 @@ class OsqpBackend(Backend):
         else:
             solver, P_idx, A_idx, _, _ = self._work[key]
             solver.update(Px=H[P_idx], Ax=A[A_idx], q=qp.f, l=lo, u=hi)
-        res = solver.solve()
-        val = res.info.status_val
-        c = self._osqp.constant
-        if val in (c("OSQP_SOLVED"), c("OSQP_SOLVED_INACCURATE")):
-            status = QPStatus.OPTIMAL
-        elif val in (c("OSQP_PRIMAL_INFEASIBLE"), c("OSQP_PRIMAL_INFEASIBLE_INACCURATE")):
-            status = QPStatus.INFEASIBLE
-        elif val == c("OSQP_MAX_ITER_REACHED"):
-            status = QPStatus.MAX_ITER
-        else:
-            status = QPStatus.ERROR
+        res = solver.solve(raise_error=False)
+        status = _STATUS.get(str(res.info.status), QPStatus.ERROR)
         x = np.asarray(res.x, dtype=float) if res.x is not None else np.full(qp.n, np.nan)
         return QPSolution(x, status, int(res.info.iter), raw=res.info)
 

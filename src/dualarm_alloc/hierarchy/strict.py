@@ -92,13 +92,14 @@ def _solve(backend: Backend, qp: QP, problem: PrioritisedProblem, level: Level) 
             problem=problem,
             backend=backend.name,
         ) from exc
-    if sol.status is QPStatus.INFEASIBLE:
-        raise InfeasibleError(
-            "the hard constraints contradict each other",
-            problem=problem,
-            diagnostic=diagnose_infeasible(problem, backend),
-        )
     if sol.status is not QPStatus.OPTIMAL or not np.all(np.isfinite(sol.x)):
+        # Some backends (qpsolvers) cannot tell infeasible from failed: the
+        # relaxed problem of the diagnostic decides.
+        conflict, text = _conflicts(problem, backend)
+        if conflict or sol.status is QPStatus.INFEASIBLE:
+            raise InfeasibleError(
+                "the hard constraints contradict each other", problem=problem, diagnostic=text
+            )
         raise SolverError(
             f"backend {backend.name!r} returned status {sol.status.value} on level {level.name!r}",
             problem=problem,
@@ -186,9 +187,14 @@ def diagnose_infeasible(problem: PrioritisedProblem, backend: Backend) -> str:
     Solves :math:`\min \|w\|^2` with :math:`l_C \le C x - w \le u_C` and
     the variable bounds kept; rows with a non-zero slack conflict.
     """
+    return _conflicts(problem, backend)[1]
+
+
+def _conflicts(problem: PrioritisedProblem, backend: Backend) -> tuple[bool, str]:
     p, n = problem.C.shape
     if p == 0:
-        return "the variable bounds are empty"
+        empty = bool(np.any(problem.lb > problem.ub))
+        return empty, "the variable bounds are empty" if empty else "(no hard rows)"
     R = np.hstack((np.zeros((p, n)), np.eye(p)))
     C = np.hstack((problem.C, -np.eye(p)))
     qp = QP(
@@ -202,11 +208,13 @@ def diagnose_infeasible(problem: PrioritisedProblem, backend: Backend) -> str:
     )
     try:
         sol = backend.solve(qp)
-    except Exception as exc:
-        return f"(no diagnostic: {exc})"
+    except Exception as exc:  # a diagnostic must not hide the error it explains
+        return False, f"(no diagnostic: {exc})"
     if sol.status is not QPStatus.OPTIMAL:
-        return "(no diagnostic: the relaxed problem did not solve)"
+        return False, "(no diagnostic: the relaxed problem did not solve)"
     w = sol.x[n:]
     bad = np.flatnonzero(np.abs(w) > 1e-7 * max(1.0, float(np.abs(w).max())))
     parts = [f"{problem.row_names[i]} off by {w[i]:+.4g}" for i in bad]
-    return "conflicting rows: " + ", ".join(parts) if parts else "(no row found)"
+    if not parts:
+        return False, "(no conflicting row found)"
+    return True, "conflicting rows: " + ", ".join(parts)
