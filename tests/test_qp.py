@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import DESIGN_F_E, DESIGN_Q, DESIGN_W_D, STATICS_TOL, random_configs
 
+from conftest import DESIGN_F_E, DESIGN_Q, DESIGN_W_D, STATICS_TOL, random_configs
 from dualarm_alloc import (
     DualArm,
     InfeasibleError,
@@ -224,9 +224,8 @@ def test_thrusters_take_the_remainder_under_tight_limits(backend) -> None:
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_degenerate_levels_give_the_lexicographic_optimum(backend) -> None:
     """Duplicate rows, contradictory targets and rank-deficient levels."""
-    from reference import reference_generic
-
     from dualarm_alloc.hierarchy import Level, PrioritisedProblem, solve_strict
+    from reference import reference_generic
 
     A1 = np.array([[1.0, 0, 0, 0], [1.0, 0, 0, 0], [2.0, 0, 0, 0]])  # duplicates
     b1 = np.array([1.0, 3.0, 2.0])  # contradictory: LS optimum x0 = 1.5

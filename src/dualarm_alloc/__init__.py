@@ -6,6 +6,7 @@ the joint torques; :func:`audit` says what any torque really delivers.
 """
 
 from .allocate import allocate
+from .backends import available_backends, get_backend, register_backend
 from .exceptions import (
     AllocationError,
     BackendNotFound,
@@ -18,7 +19,6 @@ from .exceptions import (
     SolverError,
     UnreachablePoseError,
 )
-from .backends import available_backends, get_backend, register_backend
 from .kinematics import Kinematics
 from .limits import Limits, Thrusters, WrenchLimits
 from .model import DualArm, VehicleBox
