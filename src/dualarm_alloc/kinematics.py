@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ._small import inv3
 from ._validate import FloatArray, IntArray
 from .exceptions import SingularConfigurationError
 
@@ -33,7 +34,8 @@ __all__ = ["Kinematics", "compute_kinematics", "wrap_angle"]
 
 #: Largest condition number of ``G_v`` accepted before the configuration is
 #: called singular. Beyond it ``G_v^{-1} G_u`` loses more than 10 of the 16
-#: significant digits of a double.
+#: significant digits of a double. The number tested is the Frobenius-norm
+#: condition, at most 3 times the 2-norm one.
 G_V_CONDITION_LIMIT = 1e10
 
 
@@ -159,12 +161,12 @@ def compute_kinematics(
     dep, ind = robot._indices
     G_u = J_e[:, ind]
     G_v = J_e[:, dep]
-    cond = np.linalg.cond(G_v)
-    if not np.isfinite(cond) or cond > condition_limit:
-        raise SingularConfigurationError("G_v", float(cond), condition_limit)
+    G_v_inv, cond = inv3(G_v)
+    if G_v_inv is None or cond > condition_limit:
+        raise SingularConfigurationError("G_v", cond, condition_limit)
     Gamma = np.zeros((n, n - 3))
     Gamma[ind, np.arange(n - 3)] = 1.0
-    Gamma[dep, :] = -np.linalg.solve(G_v, G_u)
+    Gamma[dep, :] = -(G_v_inv @ G_u)
 
     joints = np.empty((n, 2))
     joints[order] = points[:n]

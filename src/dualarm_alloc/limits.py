@@ -64,6 +64,9 @@ class Limits:
             rate bound without ``tau_prev`` or a rate box that misses the
             torque box.
         """
+        cached = self.__dict__.get("_cache")
+        if tau_prev is None and cached is not None and cached[0] == n:
+            return cached[1], cached[2]
         hi = _per_joint("limits.tau_max", self.tau_max, n)
         lo = -hi if self.tau_min is None else _per_joint("limits.tau_min", self.tau_min, n)
         bad = np.flatnonzero(lo > hi)
@@ -85,6 +88,10 @@ class Limits:
                     "limits.rate",
                     f"the rate box around tau_prev misses the torque box at joints {bad.tolist()}",
                 )
+        else:
+            lo.setflags(write=False)
+            hi.setflags(write=False)
+            object.__setattr__(self, "_cache", (n, lo, hi))
         return lo, hi
 
 

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _validate as check
+from ._small import inv3
 from ._validate import FloatArray
 from .exceptions import GeometryError, SingularConfigurationError
 from .kinematics import Kinematics, chain_points
@@ -28,7 +29,7 @@ from .result import Audit
 if TYPE_CHECKING:
     from .model import DualArm
 
-__all__ = ["audit", "free_body_audit", "move_wrench"]
+__all__ = ["audit", "clamp_wrench", "free_body_audit", "move_wrench"]
 
 #: Largest condition number of ``[J_e^T, -J_B^T]`` for which the audit is
 #: trusted; beyond it the split of a torque into contact and platform
@@ -99,21 +100,41 @@ def audit(robot: DualArm, q: ArrayLike | Kinematics, tau: ArrayLike, w_d: ArrayL
         raise GeometryError(
             "joints", f"the audit needs at least 6 joints to fix (w_e, s); this robot has {n}"
         )
-    M = np.hstack((kin.J_e.T, -kin.J_B.T))
     rhs = t + kin.J_B.T @ wd
-    cond = float(np.linalg.cond(M))
-    if not np.isfinite(cond) or cond > AUDIT_CONDITION_LIMIT:
-        raise SingularConfigurationError("[J_e^T, -J_B^T]", cond, AUDIT_CONDITION_LIMIT)
-    if n == 6:
-        x = np.linalg.solve(M, rhs)
-        res = 0.0
+    res = 0.0
+    if robot.n_task == 3 and robot.n_clamp == 3:
+        # (S) is block triangular: the task-arm rows fix w_e, the clamp rows then s.
+        A_inv, c_a = inv3(kin.J_e[:, :3].T)
+        B_inv, c_b = inv3(kin.J_B[:, 3:].T)
+        cond = max(c_a, c_b)
+        if A_inv is None or B_inv is None or cond > AUDIT_CONDITION_LIMIT:
+            raise SingularConfigurationError("[J_e^T, -J_B^T]", cond, AUDIT_CONDITION_LIMIT)
+        w_e = A_inv @ rhs[:3]
+        s = B_inv @ (kin.J_e[:, 3:].T @ w_e - rhs[3:])
     else:
-        x = np.linalg.lstsq(M, rhs, rcond=None)[0]
-        res = float(np.linalg.norm(M @ x - rhs))
-    w_e, s = x[:3], x[3:]
-    origin = np.zeros(2)
-    w_O = move_wrench(wd + s, kin.x_b[:2], origin) - move_wrench(w_e, kin.x_e[:2], origin)
-    return Audit(w_e=w_e, s=s, w_O=w_O, residual=res)
+        M = np.hstack((kin.J_e.T, -kin.J_B.T))
+        cond = float(np.linalg.cond(M))
+        if not np.isfinite(cond) or cond > AUDIT_CONDITION_LIMIT:
+            raise SingularConfigurationError("[J_e^T, -J_B^T]", cond, AUDIT_CONDITION_LIMIT)
+        if n == 6:
+            x = np.linalg.solve(M, rhs)
+        else:
+            x = np.linalg.lstsq(M, rhs, rcond=None)[0]
+            res = float(np.linalg.norm(M @ x - rhs))
+        w_e, s = x[:3], x[3:]
+    return Audit(w_e=w_e, s=s, w_O=clamp_wrench(kin, w_e, s, wd), residual=res)
+
+
+def clamp_wrench(kin: Kinematics, w_e: FloatArray, s: FloatArray, w_d: FloatArray) -> FloatArray:
+    """The wrench on the clamp at O from the balance of the whole robot.
+
+    :math:`w_O = (w_d + s)|_O - w_e|_O` [N, N, N·m], moment about O.
+    """
+    fx, fy, m = (w_d + s).tolist()
+    ex, ey, em = w_e.tolist()
+    bx, by = kin.x_b[0], kin.x_b[1]
+    px, py = kin.x_e[0], kin.x_e[1]
+    return np.array([fx - ex, fy - ey, (m + bx * fy - by * fx) - (em + px * ey - py * ex)])
 
 
 def free_body_audit(robot: DualArm, q: ArrayLike, tau: ArrayLike, w_d: ArrayLike) -> Audit:

@@ -35,15 +35,16 @@ _KNOWN: dict[str, tuple[str, str, str]] = {
     "qpsolvers": ("qpsolvers_", "qpsolvers", "qpsolvers"),
     "cvxpy": ("cvxpy_", "cvxpy", "cvxpy"),
 }
-_CUSTOM: dict[str, Callable[[], Backend]] = {}
+_CUSTOM: dict[str, Callable[..., Backend]] = {}
 _INSTANCES: dict[str, Backend] = {}
+_DEFAULT = "\0default"
 
 #: The default backend is the first available of these: exact and fast first.
 DEFAULT_PREFERENCE = ("daqp", "qpsolvers", "cvxpy", "osqp")
 
 
-def register_backend(name: str, factory: Callable[[], Backend]) -> None:
-    """Add a backend under ``name``; ``factory()`` returns a :class:`Backend`."""
+def register_backend(name: str, factory: Callable[..., Backend]) -> None:
+    """Add a backend under ``name``; ``factory(**options)`` returns a :class:`Backend`."""
     _CUSTOM[name] = factory
     _INSTANCES.pop(name, None)
 
@@ -70,6 +71,9 @@ def get_backend(name: str | None = None, **options: object) -> Backend:
         If ``name`` is unknown or its solver is not installed; the message
         says which ``pip install`` brings it.
     """
+    if name is None and not options and _DEFAULT in _INSTANCES:
+        return _INSTANCES[_DEFAULT]
+    default = name is None
     if name is None:
         for candidate in DEFAULT_PREFERENCE:
             if _installed(_KNOWN[candidate][1]):
@@ -98,4 +102,6 @@ def get_backend(name: str | None = None, **options: object) -> Backend:
         )
     if not options:
         _INSTANCES[name] = backend
+        if default:
+            _INSTANCES[_DEFAULT] = backend
     return backend
