@@ -14,14 +14,14 @@ from ._validate import FloatArray
 
 
 def inv3(a: FloatArray) -> tuple[FloatArray | None, float]:
-    """Inverse of a 3 x 3 matrix by its adjugate, and a condition estimate.
+    r"""Inverse of a 3 x 3 matrix by its adjugate, and a condition estimate.
 
     Returns
     -------
     inverse : (3, 3) ndarray or None
         ``None`` when the determinant is exactly zero.
     condition : float
-        :math:`\\|A\\|_F \\|A^{-1}\\|_F`, which bounds the 2-norm condition
+        :math:`\|A\|_F \|A^{-1}\|_F`, which bounds the 2-norm condition
         number from above within a factor of 3; ``inf`` when singular.
     """
     (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a.tolist()
@@ -37,10 +37,21 @@ def inv3(a: FloatArray) -> tuple[FloatArray | None, float]:
     c20 = a01 * a12 - a02 * a11
     c21 = a02 * a10 - a00 * a12
     c22 = a00 * a11 - a01 * a10
-    inv = [[c00 / det, c10 / det, c20 / det],
-           [c01 / det, c11 / det, c21 / det],
-           [c02 / det, c12 / det, c22 / det]]
-    fa = math.sqrt(a00 * a00 + a01 * a01 + a02 * a02 + a10 * a10 + a11 * a11 + a12 * a12
-                   + a20 * a20 + a21 * a21 + a22 * a22)
+    inv = [
+        [c00 / det, c10 / det, c20 / det],
+        [c01 / det, c11 / det, c21 / det],
+        [c02 / det, c12 / det, c22 / det],
+    ]
+    fa = math.sqrt(
+        a00 * a00
+        + a01 * a01
+        + a02 * a02
+        + a10 * a10
+        + a11 * a11
+        + a12 * a12
+        + a20 * a20
+        + a21 * a21
+        + a22 * a22
+    )
     fi = math.sqrt(sum(v * v for row in inv for v in row))
     return np.array(inv), fa * fi

@@ -19,6 +19,7 @@ sign :math:`\sigma_k` the column for a point :math:`x` outboard of it is
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -37,6 +38,10 @@ __all__ = ["Kinematics", "compute_kinematics", "wrap_angle"]
 #: significant digits of a double. The number tested is the Frobenius-norm
 #: condition, at most 3 times the 2-norm one.
 G_V_CONDITION_LIMIT = 1e10
+#: Largest condition number of the statics matrix ``[J_e^T, -J_B^T]`` (or of
+#: its diagonal blocks) for which the audit is trusted; beyond it the split of
+#: a torque into contact and platform wrenches is not fixed by the statics.
+AUDIT_CONDITION_LIMIT = 1e10
 
 
 def wrap_angle(a: FloatArray | float) -> FloatArray | float:
@@ -93,6 +98,25 @@ class Kinematics:
     def n(self) -> int:
         """Number of joints."""
         return int(self.q.shape[0])
+
+    @cached_property
+    def blocks(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+        r"""The blocks of (S) for three task and three clamp joints.
+
+        Returns :math:`(J_{e,t}^{-T}, J_{B,c}^{-T}, J_{e,t}^T, J_{e,c}^T,
+        J_{B,c}^T)`, computed once per configuration.
+
+        Raises
+        ------
+        SingularConfigurationError
+            If either inverted block is singular.
+        """
+        At, c_a = inv3(self.J_e[:, :3].T)
+        Bt, c_b = inv3(self.J_B[:, 3:].T)
+        cond = max(c_a, c_b)
+        if At is None or Bt is None or cond > AUDIT_CONDITION_LIMIT:
+            raise SingularConfigurationError("[J_e^T, -J_B^T]", cond, AUDIT_CONDITION_LIMIT)
+        return At, Bt, self.J_e[:, :3].T, self.J_e[:, 3:].T, self.J_B[:, 3:].T
 
 
 def chain_layout(robot: DualArm) -> tuple[IntArray, FloatArray, FloatArray]:

@@ -27,6 +27,7 @@ built or solved (``AllocationResult.solver is None``).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from time import perf_counter
@@ -42,10 +43,12 @@ from .backends.base import Backend
 from .closed_form import paper_torque
 from .exceptions import InputError, SolverError
 from .hierarchy import Level, PrioritisedProblem, solve_strict, solve_weighted
+from .hierarchy.boxls import box_qp
 from .kinematics import Kinematics
 from .limits import Limits, Thrusters, WrenchLimits
 from .result import AllocationResult, Audit, LevelResidual, Status
 from .statics import audit as _audit
+from .statics import clamp_wrench
 
 if TYPE_CHECKING:
     from .model import DualArm
@@ -247,6 +250,55 @@ def _unconstrained(
     return tau, u
 
 
+def _within(x: list[float], lo: list[float], hi: list[float]) -> bool:
+    return all(a <= v <= b for v, a, b in zip(x, lo, hi, strict=True))
+
+
+def _box_level(
+    G: FloatArray, h: FloatArray, lo: list[float], hi: list[float], x_free: FloatArray
+) -> tuple[FloatArray, list[int], bool]:
+    """``min |G x - h|`` over a box; ``x_free`` is the unconstrained optimum.
+
+    Returns the minimiser, the active flags and whether a QP was solved.
+    """
+    if _within(x_free.tolist(), lo, hi):
+        return x_free, [0, 0, 0], False
+    H = G.T @ G
+    c = G.T @ h
+    x, active = box_qp(H.tolist(), c.tolist(), lo, hi)
+    return np.array(x), active, True
+
+
+def _decoupled(
+    kin: Kinematics,
+    f_e: FloatArray,
+    w_d: FloatArray,
+    lo: list[float],
+    hi: list[float],
+) -> tuple[FloatArray, FloatArray, FloatArray, tuple[str, ...], bool]:
+    r"""The strict default problem of a 3 + 3 robot without thrusters, exactly.
+
+    (S) is block triangular there: :math:`w_e = J_{e,t}^{-T} \tau_t` depends on
+    the task-arm torques only, and with :math:`w_e` fixed
+    :math:`s = J_{B,c}^{-T}(J_{e,c}^T w_e - \tau_c) - w_d` on the clamping-arm
+    torques only. Each level is a strictly convex least squares in a box of
+    three torques, with a unique minimiser, so the effort level has nothing
+    left to choose.
+
+    Returns ``(tau, w_e, s, active, solved)``.
+    """
+    At, Bt, JeT_t, JeT_c, JBT_c = kin.blocks
+    tau_t, act_t, q1 = _box_level(At, f_e, lo[:3], hi[:3], JeT_t @ f_e)
+    w_e = At @ tau_t if q1 else f_e
+    JeTw = JeT_c @ w_e
+    tau_c, act_c, q2 = _box_level(-Bt, w_d - Bt @ JeTw, lo[3:], hi[3:], JeTw - JBT_c @ w_d)
+    s = Bt @ (JeTw - tau_c) - w_d if q2 else np.zeros(3)
+    tau = np.concatenate((tau_t, tau_c))
+    flags = act_t + act_c
+    active = tuple(f"tau[{i}]:{'upper' if a > 0 else 'lower'}" for i, a in enumerate(flags) if a)
+    return tau, w_e, s, active, q1 or q2
+
+
 def allocate_qp(
     robot: DualArm,
     kin: Kinematics,
@@ -282,8 +334,6 @@ def allocate_qp(
     if statics not in ("loop", "paper"):
         raise InputError("statics", f"expected 'loop' or 'paper', got {statics!r}")
     n = kin.n
-    be = backend if isinstance(backend, Backend) else get_backend(backend)
-
     simple = (
         task_band is None
         and clamp_limits is None
@@ -292,6 +342,37 @@ def allocate_qp(
         and not row_weights
         and priority == "strict"
     )
+    if (
+        backend is None
+        and simple
+        and statics == "loop"
+        and thrusters is None
+        and limits is not None
+        and robot.n_task == 3
+        and robot.n_clamp == 3
+    ):
+        lo, hi = limits.bounds(n, tau_prev)
+        tau, w_e, s, active, solved = _decoupled(kin, f_e, w_d, lo.tolist(), hi.tolist())
+        elapsed = perf_counter() - t_start
+        aud = Audit(w_e=w_e, s=s, w_O=clamp_wrench(kin, w_e, s, w_d))
+        return _result(
+            robot,
+            kin,
+            tau,
+            None,
+            f_e,
+            w_d,
+            None,
+            statics,
+            weight,
+            None,
+            elapsed,
+            "boxls" if solved else None,
+            active,
+            order,
+            aud=aud,
+        )
+    be = backend if isinstance(backend, Backend) else get_backend(backend)
     if skip_unconstrained and simple:
         tau, u = _unconstrained(kin, f_e, w_d, statics, thrusters, weight)
         ok = True
@@ -375,6 +456,10 @@ def allocate_qp(
     return res
 
 
+def _norm(v: FloatArray) -> float:
+    return math.sqrt(sum(x * x for x in v.tolist()))
+
+
 def _result(
     robot: DualArm,
     kin: Kinematics,
@@ -391,10 +476,12 @@ def _result(
     active: tuple[str, ...],
     order: Sequence[str],
     task_band: ArrayLike | None = None,
+    aud: Audit | None = None,
 ) -> AllocationResult:
     from .allocate import residuals
 
-    aud: Audit = _audit(robot, kin, tau, w_d)
+    if aud is None:
+        aud = _audit(robot, kin, tau, w_d)
     thrust = None if thrusters is None or u is None else thrusters.B_u @ u
     resid = residuals(kin, tau, f_e, w_d, aud, thrust)
     s_r = resid.compensation
@@ -406,18 +493,17 @@ def _result(
     if task_band is not None:
         band = np.asarray(task_band, dtype=float)
         task_vec = task_vec - np.clip(task_vec, -band, band)
-    L = np.eye(kin.n) if weight is None else np.linalg.cholesky(weight)
-    effort = L.T @ tau
+    effort = tau if weight is None else np.linalg.cholesky(weight).T @ tau
     if thrusters is not None and u is not None:
         effort = np.concatenate((effort, np.linalg.cholesky(thrusters.cost).T @ u))
     vecs = {"task": task_vec, "compensation": comp_vec, "effort": effort}
     levels = tuple(LevelResidual(name, vecs[name]) for name in order)
     if status is None:
-        tol_t = STATUS_TOL * max(1.0, float(np.max(np.abs(f_e))))
-        tol_c = STATUS_TOL * max(1.0, float(np.max(np.abs(w_d))))
-        if float(np.linalg.norm(task_vec)) > tol_t:
+        tol_t = STATUS_TOL * max(1.0, *map(abs, f_e.tolist()))
+        tol_c = STATUS_TOL * max(1.0, *map(abs, w_d.tolist()))
+        if _norm(task_vec) > tol_t:
             status = Status.TASK_DEGRADED
-        elif float(np.linalg.norm(comp_vec)) > tol_c:
+        elif _norm(comp_vec) > tol_c:
             status = Status.COMPENSATION_PARTIAL
         else:
             status = Status.OPTIMAL

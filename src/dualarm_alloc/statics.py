@@ -20,21 +20,15 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _validate as check
-from ._small import inv3
 from ._validate import FloatArray
 from .exceptions import GeometryError, SingularConfigurationError
-from .kinematics import Kinematics, chain_points
+from .kinematics import AUDIT_CONDITION_LIMIT, Kinematics, chain_points
 from .result import Audit
 
 if TYPE_CHECKING:
     from .model import DualArm
 
 __all__ = ["audit", "clamp_wrench", "free_body_audit", "move_wrench"]
-
-#: Largest condition number of ``[J_e^T, -J_B^T]`` for which the audit is
-#: trusted; beyond it the split of a torque into contact and platform
-#: wrenches is not determined by the statics.
-AUDIT_CONDITION_LIMIT = 1e10
 
 
 def move_wrench(w: ArrayLike, at: ArrayLike, to: ArrayLike) -> FloatArray:
@@ -104,13 +98,9 @@ def audit(robot: DualArm, q: ArrayLike | Kinematics, tau: ArrayLike, w_d: ArrayL
     res = 0.0
     if robot.n_task == 3 and robot.n_clamp == 3:
         # (S) is block triangular: the task-arm rows fix w_e, the clamp rows then s.
-        A_inv, c_a = inv3(kin.J_e[:, :3].T)
-        B_inv, c_b = inv3(kin.J_B[:, 3:].T)
-        cond = max(c_a, c_b)
-        if A_inv is None or B_inv is None or cond > AUDIT_CONDITION_LIMIT:
-            raise SingularConfigurationError("[J_e^T, -J_B^T]", cond, AUDIT_CONDITION_LIMIT)
+        A_inv, B_inv, _, JeT_c, _ = kin.blocks
         w_e = A_inv @ rhs[:3]
-        s = B_inv @ (kin.J_e[:, 3:].T @ w_e - rhs[3:])
+        s = B_inv @ (JeT_c @ w_e - rhs[3:])
     else:
         M = np.hstack((kin.J_e.T, -kin.J_B.T))
         cond = float(np.linalg.cond(M))
