@@ -356,3 +356,32 @@ def test_friction_polygon_rows() -> None:
     inside = np.array([2.0, -4.0, 1.0])  # f_n = 4 + 10, |f_t| = 2 <= 7
     outside = np.array([8.0, -4.0, 0.0])  # |f_t| = 8 > 7
     assert np.all(poly.G @ inside <= poly.h) and not np.all(poly.G @ outside <= poly.h)
+
+
+def test_default_path_boxls_matches_the_reference_cascade() -> None:
+    """The 3 + 3 default path (two exact box least squares) against cvxpy + Clarabel."""
+    from reference import reference_loop
+
+    solved = 0
+    for kin, f_e, w_d, lim in cases(20, seed=34, factor=(0.1, 0.9)):
+        lo, hi = lim.bounds(6)
+        res = allocate(ROBOT, kin, f_e, w_d, method="qp", limits=lim)
+        assert res.solver in (None, "boxls")
+        solved += res.solver == "boxls"
+        assert np.all(res.tau <= hi + BOUND) and np.all(res.tau >= lo - BOUND)
+        norms, tau_ref = reference_loop(kin, f_e, w_d, lo, hi)
+        got = {lv.name: lv.norm for lv in res.levels}
+        for name in ("task", "compensation"):
+            assert got[name] == pytest.approx(norms[name], abs=1e-6 * max(1.0, norms[name]))
+        close(res.tau, tau_ref, 1e-6)
+        fb = free_body_audit(ROBOT, kin.q, res.tau, w_d)
+        close(res.audit.w_e, fb.w_e, STATICS_TOL)
+        close(res.audit.s, fb.s, STATICS_TOL)
+        close(res.audit.w_O, fb.w_O, STATICS_TOL)
+    assert solved >= 15  # the limits did bind
+
+
+def test_none_method_leaves_the_disturbance_on_the_platform() -> None:
+    res = allocate(ROBOT, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="none")
+    close(res.audit.s, -DESIGN_W_D, STATICS_TOL)
+    close(res.audit.w_e, DESIGN_F_E, STATICS_TOL)

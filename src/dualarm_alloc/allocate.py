@@ -22,7 +22,7 @@ if TYPE_CHECKING:
 __all__ = ["METHODS", "allocate", "residuals"]
 
 #: Names accepted by ``allocate(..., method=...)``.
-METHODS = ("paper", "exact", "qp")
+METHODS = ("none", "paper", "exact", "qp")
 
 
 def residuals(
@@ -65,8 +65,10 @@ def allocate(
         [N, N, N·m].
     w_d : (3,) array_like
         Disturbance wrench on the platform at B, moment about B [N, N, N·m].
-    method : {"exact", "paper", "qp"}
-        ``"exact"``: :math:`\tau^* = J_e^T f_e - J_B^T w_d`. ``"paper"``:
+    method : {"exact", "paper", "qp", "none"}
+        ``"exact"``: :math:`\tau^* = J_e^T f_e - J_B^T w_d`. ``"none"``: the
+        task torque :math:`J_e^T f_e` without compensation (Eq. 3 with
+        :math:`\tau_0 = 0`; its audit shows :math:`s = -w_d`). ``"paper"``:
         Eq. (10) (see :mod:`dualarm_alloc.closed_form`). ``"qp"``: the
         prioritised QP with hard limits (see :mod:`dualarm_alloc.qp`).
     weight : (n, n) array_like, optional
@@ -142,6 +144,10 @@ def allocate(
     t0 = perf_counter()
     if method == "paper":
         tau = paper_torque(kin, fe, wd, W)
+    elif method == "none":
+        if W is not None:
+            raise InputError("weight", "method 'none' takes no weight")
+        tau = kin.J_e.T @ fe
     else:
         if W is not None:
             raise InputError("weight", "method 'exact' has a unique torque and takes no weight")

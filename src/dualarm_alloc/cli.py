@@ -1,7 +1,9 @@
 """Command-line interface: ``dualarm-alloc COMMAND``.
 
+``reproduce``
+    The paper's scenario end to end: CSV tables, figures and a report.
 ``allocate``
-    Torques and audits of the closed forms (and the QP when limits are given)
+    Torques and audits of the closed forms (and the QP with ``--tau-max``)
     for one configuration; defaults are the DESIGN example.
 """
 
@@ -53,10 +55,66 @@ def _table(results: Sequence[AllocationResult], f_e: np.ndarray) -> str:
     return "\n".join(lines)
 
 
+class Progress:
+    """A progress bar on stderr: redrawn in place on a terminal, a line per quarter in a log."""
+
+    def __init__(self, label: str) -> None:
+        self.label = label
+        self.tty = sys.stderr.isatty()
+        self._last = -1
+
+    def __call__(self, done: int, total: int) -> None:
+        pct = 100 * done // max(total, 1)
+        step = 1 if self.tty else 25
+        if pct // step == self._last // step and done != total:
+            return
+        self._last = pct
+        bar = f"{self.label:<12} [{'#' * (pct // 4):<25}] {pct:3d}%"
+        if self.tty:
+            print("\r" + bar, end="\n" if done == total else "", file=sys.stderr, flush=True)
+        else:
+            print(bar, file=sys.stderr, flush=True)
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .scenario.figures import write_figures
+    from .scenario.report import write_csv, write_report, write_sweep_csv
+    from .scenario.run import ScenarioConfig, run_scenario, size_sweep
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    config = ScenarioConfig(steps=args.steps, seed=args.seed, backend=args.backend)
+    res = run_scenario(config, progress=Progress("scenario"))
+    write_csv(res, out / "scenario.csv")
+    sweep = None
+    if not args.no_sweep:
+        sweep = size_sweep(
+            config, current_scale=res.current_scale, progress=Progress("size sweep")
+        )
+        write_sweep_csv(sweep, out / "size_sweep.csv")
+    figures = [] if args.no_figures else write_figures(res, sweep, out)
+    write_report(res, sweep, out / "report.md", figures)
+    print(
+        f"wrote {out / 'scenario.csv'}, {len(figures)} figures and {out / 'report.md'} "
+        f"(scenario {res.elapsed:.1f} s)"
+    )
+    return 0
+
+
 def _cmd_allocate(args: argparse.Namespace) -> int:
     robot = DualArm.paper().scaled(args.size)
     q, f_e, w_d = np.array(args.q), np.array(args.f_e), np.array(args.w_d)
-    results = [allocate(robot, q, f_e, w_d, method=m) for m in ("paper", "exact")]
+    results = [allocate(robot, q, f_e, w_d, method=m) for m in ("none", "paper", "exact")]
+    if args.tau_max is not None:
+        from .limits import Limits
+
+        results.append(
+            allocate(
+                robot, q, f_e, w_d, method="qp", limits=Limits(args.tau_max), backend=args.backend
+            )
+        )
     print(f"q   = {_fmt(q)} rad")
     print(f"f_e = {_fmt(f_e)}   w_d = {_fmt(w_d)}\n")
     print(_table(results, f_e))
@@ -67,11 +125,21 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``dualarm-alloc``."""
     p = argparse.ArgumentParser(prog="dualarm-alloc", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("reproduce", help="the paper's scenario: tables, figures, report")
+    r.add_argument("--out", default="out", help="output folder (default: out)")
+    r.add_argument("--seed", type=int, default=0, help="seed of the current (default 0)")
+    r.add_argument("--backend", default=None, help="QP backend (default: the library's)")
+    r.add_argument("--steps", type=int, default=1001, help="time steps (default 1001)")
+    r.add_argument("--no-sweep", action="store_true", help="skip the size-factor sweep")
+    r.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    r.set_defaults(func=_cmd_reproduce)
     a = sub.add_parser("allocate", help="torques and audits for one configuration")
     a.add_argument("--q", type=_floats, default=list(DESIGN_Q), help="6 joint angles [rad]")
     a.add_argument("--f-e", type=_floats, default=list(DESIGN_F_E), help="task wrench [N N Nm]")
     a.add_argument("--w-d", type=_floats, default=list(DESIGN_W_D), help="disturbance [N N Nm]")
     a.add_argument("--size", type=float, default=1.0, help="size factor of the arms")
+    a.add_argument("--tau-max", type=float, default=None, help="also run the QP with this limit")
+    a.add_argument("--backend", default=None, help="QP backend for --tau-max")
     a.set_defaults(func=_cmd_allocate)
     return p
 

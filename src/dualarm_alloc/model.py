@@ -237,6 +237,16 @@ class DualArm:
         points, phi = chain_points(self, qv)
         return np.array([points[-1, 0], points[-1, 1], phi[-1] + np.pi])
 
+    def task_jacobian(self, q: ArrayLike) -> FloatArray:
+        """``J_e`` alone, without the closed-loop quantities (3 x n)."""
+        qv = check.vector("q", q, self.n_joints)
+        order, sign, _ = self._layout
+        points, _ = chain_points(self, qv)
+        diff = points[-1][None, :] - points[:-1]
+        J = np.empty((3, self.n_joints))
+        J[:, order] = np.vstack((-diff[:, 1] * sign, diff[:, 0] * sign, sign))
+        return J
+
     def loop_residual(self, q: ArrayLike, x_e: ArrayLike) -> FloatArray:
         """Loop-closure residual ``g(q) = fk_E(q) - x_e`` (Eq. 4), angle wrapped."""
         g = self.task_pose(q) - check.vector("x_e", x_e, 3)
@@ -330,14 +340,10 @@ class DualArm:
                 reach=(lo, hi),
             )
         dep = np.array(self.dependent)
-        order, sign, _ = self._layout
         g = self.loop_residual(q, xe)
         iterations = 0
         for iterations in range(1, max_iter + 1):  # noqa: B007 - reported after the loop
-            points, _ = chain_points(self, q)
-            J = np.empty((3, self.n_joints))
-            diff = points[-1][None, :] - points[:-1]
-            J[:, order] = np.vstack((-diff[:, 1] * sign, diff[:, 0] * sign, sign))
+            J = self.task_jacobian(q)
             try:
                 step = np.linalg.lstsq(J[:, dep], -g, rcond=None)[0]
             except np.linalg.LinAlgError:  # pragma: no cover - lstsq rarely raises
