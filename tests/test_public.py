@@ -61,3 +61,16 @@ def test_cli_entry_point_is_installed() -> None:
     )
     assert "w_O on clamp" in out.stdout
     assert np.isfinite(float(out.stdout.split("tau [N·m]")[1].split()[0]))
+
+
+def test_inputs_are_not_frozen_or_aliased() -> None:
+    from dualarm_alloc import DualArm, Limits, allocate
+
+    f_e, w_d = DESIGN_F_E.copy(), DESIGN_W_D.copy()
+    q = np.array([-1.1, -1.3, 1.0, np.pi / 2 - 0.6, -1.2, -0.9])
+    for method, opts in (("exact", {}), ("qp", {"limits": Limits(500.0)})):
+        res = allocate(DualArm.paper(), q, f_e, w_d, method=method, **opts)
+        f_e[0] += 1.0  # the caller's arrays stay writable ...
+        w_d[0] += 1.0
+        assert res.audit.w_e[0] != f_e[0]  # ... and the result does not alias them
+        assert not res.tau.flags.writeable

@@ -23,7 +23,8 @@ def vector(field: str, value: Any, size: int | None = None) -> FloatArray:
         If the value is not a 1-D array of ``size`` finite numbers.
     """
     try:
-        arr = np.asarray(value, dtype=float)
+        # A copy: results keep these arrays read-only, the caller's must stay writable.
+        arr = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
         raise InputError(field, f"expected an array of numbers, got {value!r}") from exc
     if arr.ndim != 1 or (size is not None and arr.shape[0] != size):

@@ -13,9 +13,9 @@ from ._validate import FloatArray
 __all__ = ["AllocationResult", "Audit", "LevelResidual", "Residuals", "Status"]
 
 
-def _freeze(obj: object) -> None:
-    """Make every ndarray attribute of a value object read-only."""
-    for value in vars(obj).values():
+def _freeze(*arrays: object) -> None:
+    """Make the given arrays (those a value object owns) read-only."""
+    for value in arrays:
         if isinstance(value, np.ndarray):
             value.setflags(write=False)
 
@@ -63,7 +63,7 @@ class Audit:
     residual: float = 0.0
 
     def __post_init__(self) -> None:
-        _freeze(self)
+        _freeze(self.w_e, self.s, self.w_O)
 
     def __repr__(self) -> str:
         def f(a: FloatArray) -> str:
@@ -123,7 +123,7 @@ class Residuals:
     _w_d: FloatArray = field(repr=False)
 
     def __post_init__(self) -> None:
-        _freeze(self)
+        _freeze(self.task, self.compensation)
 
     @cached_property
     def task_paper(self) -> FloatArray:
@@ -186,4 +186,4 @@ class AllocationResult:
     active: tuple[str, ...] = field(default_factory=tuple)
 
     def __post_init__(self) -> None:
-        _freeze(self)
+        _freeze(self.tau, self.u, self.s_r)

@@ -129,7 +129,7 @@ class CurrentModel:
         rng = np.random.default_rng(seed)
         speed = self.speed.sample(steps, dt, rng)
         angle = self.angle.sample(steps, dt, rng)
-        t: FloatArray = np.arange(steps) * dt
+        t = np.arange(steps, dtype=np.float64) * np.float64(dt)
         return CurrentSeries(t, speed, angle)
 
     def scaled(self, factor: float) -> CurrentModel:
