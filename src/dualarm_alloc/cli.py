@@ -103,6 +103,22 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .bench.runner import run_benchmark
+
+    out = Path(args.out)
+    rows = run_benchmark(
+        quick=args.quick,
+        out=out,
+        seed=args.seed,
+        log=lambda m: print(m, file=sys.stderr, flush=True),
+    )
+    print(f"wrote {len(rows)} rows to {out / 'latest.csv'} and {out / 'report.md'}")
+    return 0
+
+
 def _cmd_allocate(args: argparse.Namespace) -> int:
     robot = DualArm.paper().scaled(args.size)
     q, f_e, w_d = np.array(args.q), np.array(args.f_e), np.array(args.w_d)
@@ -133,6 +149,11 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--no-sweep", action="store_true", help="skip the size-factor sweep")
     r.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     r.set_defaults(func=_cmd_reproduce)
+    b = sub.add_parser("bench", help="the benchmark suite: closed forms, QPs and peers")
+    b.add_argument("--quick", action="store_true", help="a small smoke run (< 60 s)")
+    b.add_argument("--out", default="benchmarks/results", help="default: benchmarks/results")
+    b.add_argument("--seed", type=int, default=0)
+    b.set_defaults(func=_cmd_bench)
     a = sub.add_parser("allocate", help="torques and audits for one configuration")
     a.add_argument("--q", type=_floats, default=list(DESIGN_Q), help="6 joint angles [rad]")
     a.add_argument("--f-e", type=_floats, default=list(DESIGN_F_E), help="task wrench [N N Nm]")

@@ -111,12 +111,21 @@ class Kinematics:
         SingularConfigurationError
             If either inverted block is singular.
         """
-        At, c_a = inv3(self.J_e[:, :3].T)
-        Bt, c_b = inv3(self.J_B[:, 3:].T)
-        cond = max(c_a, c_b)
+        At, Bt, cond = self._block_inverses
         if At is None or Bt is None or cond > AUDIT_CONDITION_LIMIT:
             raise SingularConfigurationError("[J_e^T, -J_B^T]", cond, AUDIT_CONDITION_LIMIT)
         return At, Bt, self.J_e[:, :3].T, self.J_e[:, 3:].T, self.J_B[:, 3:].T
+
+    @cached_property
+    def block_condition(self) -> float:
+        """Frobenius condition number of the worse of the two diagonal blocks of (S)."""
+        return self._block_inverses[2]
+
+    @cached_property
+    def _block_inverses(self) -> tuple[FloatArray | None, FloatArray | None, float]:
+        At, c_a = inv3(self.J_e[:, :3].T)
+        Bt, c_b = inv3(self.J_B[:, 3:].T)
+        return At, Bt, max(c_a, c_b)
 
 
 def chain_layout(robot: DualArm) -> tuple[IntArray, FloatArray, FloatArray]:

@@ -46,12 +46,17 @@ from .hierarchy import Level, PrioritisedProblem, solve_strict, solve_weighted
 from .hierarchy.boxls import box_qp
 from .kinematics import Kinematics
 from .limits import Limits, Thrusters, WrenchLimits
-from .result import AllocationResult, Audit, LevelResidual, Status
+from .result import AllocationResult, Audit, LevelResidual, Residuals, Status
 from .statics import audit as _audit
 from .statics import clamp_wrench
 
 if TYPE_CHECKING:
     from .model import DualArm
+
+try:  # the box least squares use DAQP when it is there, pure Python otherwise
+    import daqp as _daqp
+except ImportError:  # pragma: no cover - exercised where daqp is absent
+    _daqp = None
 
 __all__ = ["DEFAULT_ORDER", "STATUS_TOL", "QPLayout", "allocate_qp", "build_problem"]
 
@@ -63,6 +68,10 @@ DEFAULT_PRIORITY_WEIGHTS = {"task": 1e6, "compensation": 1e3, "effort": 1.0}
 STATUS_TOL = 1e-6
 #: Hard constraints this close (relative) to a bound are reported active.
 ACTIVE_TOL = 1e-7
+#: The box least squares of the default 3 + 3 path work on torques, where the
+#: Hessian's condition is the square of the statics blocks'; beyond this
+#: block condition the general path (variables w_e, s_r; condition 1) is used.
+BOXLS_CONDITION_LIMIT = 1e3
 #: Torques past their bound by at most this (relative) are projected back;
 #: beyond it the backend's answer is rejected.
 CLIP_TOL = 1e-6
@@ -254,28 +263,40 @@ def _within(x: list[float], lo: list[float], hi: list[float]) -> bool:
     return all(a <= v <= b for v, a, b in zip(x, lo, hi, strict=True))
 
 
-def _box_level(
-    G: FloatArray, h: FloatArray, lo: list[float], hi: list[float], x_free: FloatArray
-) -> tuple[FloatArray, list[int], bool]:
-    """``min |G x - h|`` over a box; ``x_free`` is the unconstrained optimum.
+_NO_ROWS = np.zeros((0, 3))
+_SENSE3 = np.zeros(3, dtype=np.int32)
 
-    Returns the minimiser, the active flags and whether a QP was solved.
-    """
-    if _within(x_free.tolist(), lo, hi):
-        return x_free, [0, 0, 0], False
+
+def _box(G: FloatArray, h: FloatArray, lo: list[float], hi: list[float]) -> FloatArray:
+    """``min |G x - h|`` over the box of three torques: DAQP when installed, else boxls."""
     H = G.T @ G
     c = G.T @ h
-    x, active = box_qp(H.tolist(), c.tolist(), lo, hi)
-    return np.array(x), active, True
+    if _daqp is not None:
+        x, _, flag, _ = _daqp.solve(
+            H, -c, _NO_ROWS, np.array(hi), np.array(lo), _SENSE3, primal_tol=1e-12
+        )
+        if flag == 1:
+            out: FloatArray = np.clip(x, lo, hi)
+            return out
+    xs, _ = box_qp(H.tolist(), c.tolist(), lo, hi)
+    return np.array(xs)
 
 
-def _decoupled(
+def _active_names(tau: list[float], lo: list[float], hi: list[float]) -> tuple[str, ...]:
+    out = [f"tau[{i}]:upper" for i, (v, b) in enumerate(zip(tau, hi, strict=True)) if v >= b]
+    out += [f"tau[{i}]:lower" for i, (v, b) in enumerate(zip(tau, lo, strict=True)) if v <= b]
+    return tuple(out)
+
+
+def _default_33(
     kin: Kinematics,
     f_e: FloatArray,
     w_d: FloatArray,
     lo: list[float],
     hi: list[float],
-) -> tuple[FloatArray, FloatArray, FloatArray, tuple[str, ...], bool]:
+    t_start: float,
+    order: Sequence[str],
+) -> AllocationResult:
     r"""The strict default problem of a 3 + 3 robot without thrusters, exactly.
 
     (S) is block triangular there: :math:`w_e = J_{e,t}^{-T} \tau_t` depends on
@@ -283,20 +304,54 @@ def _decoupled(
     :math:`s = J_{B,c}^{-T}(J_{e,c}^T w_e - \tau_c) - w_d` on the clamping-arm
     torques only. Each level is a strictly convex least squares in a box of
     three torques, with a unique minimiser, so the effort level has nothing
-    left to choose.
-
-    Returns ``(tau, w_e, s, active, solved)``.
+    left to choose. A level whose unconstrained optimum is inside its box
+    costs two matrix-vector products.
     """
     At, Bt, JeT_t, JeT_c, JBT_c = kin.blocks
-    tau_t, act_t, q1 = _box_level(At, f_e, lo[:3], hi[:3], JeT_t @ f_e)
-    w_e = At @ tau_t if q1 else f_e
+    tau_t = JeT_t @ f_e
+    solved = False
+    if not _within(tau_t.tolist(), lo[:3], hi[:3]):
+        tau_t = _box(At, f_e, lo[:3], hi[:3])
+        w_e = At @ tau_t
+        solved = True
+    else:
+        w_e = f_e
     JeTw = JeT_c @ w_e
-    tau_c, act_c, q2 = _box_level(-Bt, w_d - Bt @ JeTw, lo[3:], hi[3:], JeTw - JBT_c @ w_d)
-    s = Bt @ (JeTw - tau_c) - w_d if q2 else np.zeros(3)
+    tau_c = JeTw - JBT_c @ w_d
+    if not _within(tau_c.tolist(), lo[3:], hi[3:]):
+        tau_c = _box(-Bt, w_d - Bt @ JeTw, lo[3:], hi[3:])
+        s = Bt @ (JeTw - tau_c) - w_d
+        solved = True
+    else:
+        s = np.zeros(3)
     tau = np.concatenate((tau_t, tau_c))
-    flags = act_t + act_c
-    active = tuple(f"tau[{i}]:{'upper' if a > 0 else 'lower'}" for i, a in enumerate(flags) if a)
-    return tau, w_e, s, active, q1 or q2
+    elapsed = perf_counter() - t_start
+    task = w_e - f_e
+    tl = tau.tolist()
+    tol_t = STATUS_TOL * max(1.0, *map(abs, f_e.tolist()))
+    tol_c = STATUS_TOL * max(1.0, *map(abs, w_d.tolist()))
+    if _norm(task) > tol_t:
+        status = Status.TASK_DEGRADED
+    elif _norm(s) > tol_c:
+        status = Status.COMPENSATION_PARTIAL
+    else:
+        status = Status.OPTIMAL
+    vecs = {"task": task, "compensation": s, "effort": tau}
+    return AllocationResult(
+        tau=tau,
+        audit=Audit(
+            w_e=w_e.copy() if w_e is f_e else w_e, s=s, w_O=clamp_wrench(kin, w_e, s, w_d)
+        ),
+        residuals=Residuals(task, s, kin.J_e, kin.Gamma, kin.J_b, tau, f_e, w_d),
+        method="qp",
+        status=status,
+        solve_time=elapsed,
+        solver="boxls" if solved else None,
+        u=None,
+        s_r=s,
+        levels=tuple(LevelResidual(name, vecs[name]) for name in order),
+        active=_active_names(tl, lo, hi) if solved else (),
+    )
 
 
 def allocate_qp(
@@ -350,28 +405,10 @@ def allocate_qp(
         and limits is not None
         and robot.n_task == 3
         and robot.n_clamp == 3
+        and kin.block_condition <= BOXLS_CONDITION_LIMIT
     ):
         lo, hi = limits.bounds(n, tau_prev)
-        tau, w_e, s, active, solved = _decoupled(kin, f_e, w_d, lo.tolist(), hi.tolist())
-        elapsed = perf_counter() - t_start
-        aud = Audit(w_e=w_e, s=s, w_O=clamp_wrench(kin, w_e, s, w_d))
-        return _result(
-            robot,
-            kin,
-            tau,
-            None,
-            f_e,
-            w_d,
-            None,
-            statics,
-            weight,
-            None,
-            elapsed,
-            "boxls" if solved else None,
-            active,
-            order,
-            aud=aud,
-        )
+        return _default_33(kin, f_e, w_d, lo.tolist(), hi.tolist(), t_start, order)
     be = backend if isinstance(backend, Backend) else get_backend(backend)
     if skip_unconstrained and simple:
         tau, u = _unconstrained(kin, f_e, w_d, statics, thrusters, weight)

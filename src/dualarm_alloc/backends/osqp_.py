@@ -9,6 +9,10 @@ recovers the active set and the optimum to ~1e-9.
 
 from __future__ import annotations
 
+import os
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
@@ -16,6 +20,26 @@ import numpy as np
 from .base import QP, Backend, QPSolution, QPStatus
 
 OSQP_INF = 1e30
+
+
+@contextmanager
+def _quiet_stdout() -> Iterator[None]:
+    """Silence C-level stdout around a solve.
+
+    OSQP 1.x prints "Polishing not needed" on every solve without an active
+    constraint, whatever ``verbose`` says (upstream osqp/osqp issue 785).
+    """
+    sys.stdout.flush()
+    saved = os.dup(1)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(devnull)
+
 
 _STATUS = {
     "solved": QPStatus.OPTIMAL,
@@ -49,11 +73,13 @@ class OsqpBackend(Backend):
         eps_rel: float = 1e-10,
         max_iter: int = 200000,
         polishing: bool = True,
+        quiet: bool = True,
         **settings: Any,
     ):
         import osqp
 
         self._osqp = osqp
+        self.quiet = quiet
         self.settings: dict[str, Any] = dict(
             eps_abs=eps_abs,
             eps_rel=eps_rel,
@@ -98,7 +124,11 @@ class OsqpBackend(Backend):
         else:
             solver, P_idx, A_idx, _, _ = self._work[key]
             solver.update(Px=H[P_idx], Ax=A[A_idx], q=qp.f, l=lo, u=hi)
-        res = solver.solve(raise_error=False)
+        if self.quiet:
+            with _quiet_stdout():
+                res = solver.solve(raise_error=False)
+        else:
+            res = solver.solve(raise_error=False)
         status = _STATUS.get(str(res.info.status), QPStatus.ERROR)
         x = np.asarray(res.x, dtype=float) if res.x is not None else np.full(qp.n, np.nan)
         return QPSolution(x, status, int(res.info.iter), raw=res.info)

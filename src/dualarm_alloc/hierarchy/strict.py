@@ -96,7 +96,7 @@ def _solve(backend: Backend, qp: QP, problem: PrioritisedProblem, level: Level) 
         # Some backends (qpsolvers) cannot tell infeasible from failed: the
         # relaxed problem of the diagnostic decides.
         conflict, text = _conflicts(problem, backend)
-        if conflict or sol.status is QPStatus.INFEASIBLE:
+        if conflict:
             raise InfeasibleError(
                 "the hard constraints contradict each other", problem=problem, diagnostic=text
             )

@@ -1,0 +1,200 @@
+r"""What a user would reach for instead, written plainly.
+
+All of them use the natural variables :math:`x = (\tau, w_e, s_r, u)` with
+Eq. (S) as an equality constraint:
+
+* ``cvxpy_cascade``: one cvxpy problem per level (Clarabel), each level kept as
+  the linear equality ``A x = A x*``; also the accuracy reference.
+* ``cvxpy_weighted``: one cvxpy problem, levels weighted 1e6 / 1e3 / 1.
+* ``qpsolvers_cascade``: one ``qpsolvers.solve_qp`` per level (DAQP), levels
+  kept as equality constraints.
+* ``daqp_hierarchy``: DAQP's own prioritised mode (``break_points``), the task
+  and compensation rows as soft levels, the effort as the objective.
+* ``daqp_raw_cascade``: three ``daqp.solve`` calls on matrices prepared once.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from .._validate import FloatArray
+from .sets import Case
+
+__all__ = ["PEERS", "Outcome"]
+
+Outcome = tuple[FloatArray, FloatArray | None, bool]
+CLARABEL = {"tol_gap_abs": 1e-11, "tol_gap_rel": 1e-11, "tol_feas": 1e-11, "max_iter": 500}
+
+
+def _blocks(case: Case) -> dict[str, Any]:
+    kin = case.kin
+    n = kin.n
+    m = 0 if case.thrusters is None else case.thrusters.m
+    N = n + 6 + m
+    # (S): tau - J_e^T w_e + J_B^T s_r + J_B^T B_u u = -J_B^T w_d
+    Aeq = np.zeros((n, N))
+    Aeq[:, :n] = np.eye(n)
+    Aeq[:, n : n + 3] = -kin.J_e.T
+    Aeq[:, n + 3 : n + 6] = kin.J_B.T
+    if m:
+        Aeq[:, n + 6 :] = kin.J_B.T @ case.thrusters.B_u  # type: ignore[union-attr]
+    beq = -(kin.J_B.T @ case.w_d)
+    lo, hi = case.limits.bounds(n)
+    lb = np.full(N, -np.inf)
+    ub = np.full(N, np.inf)
+    lb[:n], ub[:n] = lo, hi
+    S = np.eye(N)
+    levels = [(S[n : n + 3], case.f_e), (S[n + 3 : n + 6], np.zeros(3))]
+    effort = [S[:n]]
+    if m:
+        Lc = np.linalg.cholesky(case.thrusters.cost)  # type: ignore[union-attr]
+        lb[n + 6 :], ub[n + 6 :] = case.thrusters.u_min, case.thrusters.u_max  # type: ignore[union-attr]
+        effort.append(Lc.T @ S[n + 6 :])
+    levels.append((np.vstack(effort), np.zeros(n + m)))
+    return {"n": n, "m": m, "N": N, "Aeq": Aeq, "beq": beq, "lb": lb, "ub": ub, "levels": levels}
+
+
+def _split(b: dict[str, Any], x: FloatArray) -> tuple[FloatArray, FloatArray | None]:
+    n, m = b["n"], b["m"]
+    return x[:n], (x[n + 6 :] if m else None)
+
+
+def cvxpy_cascade(case: Case) -> Callable[[], Outcome]:
+    """One cvxpy + Clarabel problem per level (built anew at every call)."""
+    import cvxpy as cp
+
+    b = _blocks(case)
+
+    def run() -> Outcome:
+        x = cp.Variable(b["N"])
+        fin = np.isfinite(b["lb"])
+        cons = [b["Aeq"] @ x == b["beq"], x[fin] >= b["lb"][fin], x[fin] <= b["ub"][fin]]
+        ok = True
+        for A, t in b["levels"]:
+            prob = cp.Problem(cp.Minimize(cp.sum_squares(A @ x - t)), cons)
+            prob.solve(solver=cp.CLARABEL, **CLARABEL)
+            ok &= prob.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
+            if x.value is None:
+                return np.full(b["n"], np.nan), None, False
+            cons = [*cons, A @ x == A @ x.value]
+        tau, u = _split(b, np.asarray(x.value))
+        return tau, u, ok
+
+    return run
+
+
+def cvxpy_weighted(case: Case) -> Callable[[], Outcome]:
+    """One cvxpy + Clarabel problem, levels weighted 1e6 / 1e3 / 1."""
+    import cvxpy as cp
+
+    b = _blocks(case)
+
+    def run() -> Outcome:
+        x = cp.Variable(b["N"])
+        fin = np.isfinite(b["lb"])
+        cons = [b["Aeq"] @ x == b["beq"], x[fin] >= b["lb"][fin], x[fin] <= b["ub"][fin]]
+        obj = sum(
+            w * cp.sum_squares(A @ x - t)
+            for w, (A, t) in zip((1e6, 1e3, 1.0), b["levels"], strict=True)
+        )
+        prob = cp.Problem(cp.Minimize(obj), cons)
+        prob.solve(solver=cp.CLARABEL, **CLARABEL)
+        if x.value is None:
+            return np.full(b["n"], np.nan), None, False
+        tau, u = _split(b, np.asarray(x.value))
+        return tau, u, prob.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
+
+    return run
+
+
+def qpsolvers_cascade(case: Case) -> Callable[[], Outcome]:
+    """One qpsolvers.solve_qp (DAQP) per level, levels kept as equalities."""
+    import qpsolvers
+
+    b = _blocks(case)
+    lb = np.where(np.isfinite(b["lb"]), b["lb"], -1e20)
+    ub = np.where(np.isfinite(b["ub"]), b["ub"], 1e20)
+
+    def run() -> Outcome:
+        A_eq, b_eq = b["Aeq"], b["beq"]
+        x = None
+        for A, t in b["levels"]:
+            x = qpsolvers.solve_qp(
+                A.T @ A, -(A.T @ t), A=A_eq, b=b_eq, lb=lb, ub=ub, solver="daqp"
+            )
+            if x is None:
+                return np.full(b["n"], np.nan), None, False
+            A_eq, b_eq = np.vstack((A_eq, A)), np.concatenate((b_eq, A @ x))
+        tau, u = _split(b, np.asarray(x))
+        return tau, u, True
+
+    return run
+
+
+def daqp_hierarchy(case: Case) -> Callable[[], Outcome]:
+    """DAQP's prioritised mode: hard (S) and bounds, soft task, soft compensation."""
+    import daqp
+
+    b = _blocks(case)
+    (A1, t1), (A2, t2), (A3, _) = b["levels"]
+    # DAQP's hierarchy needs a definite Hessian: 1e-12 gives exit flag -8, 1e-6 works.
+    H = A3.T @ A3 + 1e-6 * np.eye(b["N"])
+    A = np.vstack((b["Aeq"], A1, A2))
+    bu = np.concatenate((np.minimum(b["ub"], 1e30), b["beq"], t1, t2))
+    bl = np.concatenate((np.maximum(b["lb"], -1e30), b["beq"], t1, t2))
+    sense = np.zeros(bu.shape[0], dtype=np.int32)
+    sense[b["N"] :] = 5
+    N0 = b["N"] + b["Aeq"].shape[0]
+    bp = np.array([N0, N0 + 3, N0 + 6], dtype=np.int32)
+    f = np.zeros(b["N"])
+
+    def run() -> Outcome:
+        x, _, flag, _ = daqp.solve(H, f, A, bu, bl, sense, break_points=bp)
+        tau, u = _split(b, np.asarray(x))
+        return tau, u, flag in (1, 2)
+
+    return run
+
+
+def daqp_raw_cascade(case: Case) -> Callable[[], Outcome]:
+    """Three daqp.solve calls on matrices prepared once; only the kept levels change."""
+    import daqp
+
+    b = _blocks(case)
+    N = b["N"]
+    bl0 = np.maximum(b["lb"], -1e30)
+    bu0 = np.minimum(b["ub"], 1e30)
+    prepared = []
+    rows = [b["Aeq"]]
+    for A, t in b["levels"]:
+        C = np.vstack(rows)
+        sense = np.concatenate((np.zeros(N), np.full(C.shape[0], 5))).astype(np.int32)
+        prepared.append((A.T @ A, -(A.T @ t), C, sense, A))
+        rows.append(A)
+
+    def run() -> Outcome:
+        rhs = [b["beq"]]
+        x = None
+        for H, f, C, sense, A in prepared:
+            r = np.concatenate(rhs)
+            bu, bl = np.concatenate((bu0, r)), np.concatenate((bl0, r))
+            x, _, flag, _ = daqp.solve(H, f, C, bu, bl, sense)
+            if flag not in (1, 2):
+                return np.full(b["n"], np.nan), None, False
+            rhs.append(A @ x)
+        tau, u = _split(b, np.asarray(x))
+        return tau, u, True
+
+    return run
+
+
+PEERS: dict[str, tuple[str, Callable[[Case], Callable[[], Outcome]]]] = {
+    "cvxpy_cascade": ("cvxpy", cvxpy_cascade),
+    "cvxpy_weighted": ("cvxpy", cvxpy_weighted),
+    "qpsolvers_cascade": ("qpsolvers", qpsolvers_cascade),
+    "daqp_hierarchy": ("daqp", daqp_hierarchy),
+    "daqp_raw_cascade": ("daqp", daqp_raw_cascade),
+}

@@ -1,0 +1,238 @@
+"""The benchmark's batch scaling rows and its Markdown report."""
+
+from __future__ import annotations
+
+import datetime as _dt
+import math
+import platform
+from collections.abc import Callable, Sequence
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["batch_rows", "shifted_geometric_mean", "write_report"]
+
+#: Shift of the shifted geometric mean [us] (qpbenchmark's convention, in our unit).
+SGM_SHIFT_US = 10.0
+#: Issue 3's latency targets [us].
+TARGETS = {"trajectory_median": 15.0, "binding_median": 35.0, "p99": 60.0, "step_median": 40.0}
+BINDING = ("bind_compensation", "bind_task")
+
+
+def shifted_geometric_mean(values: Sequence[float], shift: float = SGM_SHIFT_US) -> float:
+    """``exp(mean(log(v + shift))) - shift``."""
+    v = np.asarray(values, dtype=float)
+    return float(np.exp(np.mean(np.log(v + shift))) - shift)
+
+
+def batch_rows(quick: bool, log: Callable[[str], None]) -> list[dict[str, Any]]:
+    """Time ``allocate_batch`` on the paper trajectory repeated to 10, 1e3 (and 1e5) rows."""
+    from ..batch import allocate_batch
+    from ..limits import Limits
+    from ..scenario.run import ScenarioConfig, run_scenario
+
+    traj = run_scenario(ScenarioConfig(steps=101))
+    sizes = (10, 1000) if quick else (10, 1000, 100_000)
+    rows = []
+    for size in sizes:
+        reps = -(-size // len(traj.t))
+        Q = np.tile(traj.q, (reps, 1))[:size]
+        F = np.tile(traj.f_e, (reps, 1))[:size]
+        D = np.tile(traj.w_d, (reps, 1))[:size]
+        for method in ("exact", "paper", "qp"):
+            lim = Limits(traj.config.tau_max) if method == "qp" else None
+            allocate_batch(traj.robot, Q[:10], F[:10], D[:10], method=method, limits=lim)
+            best = math.inf
+            for _ in range(3 if size < 100_000 else 1):
+                res = allocate_batch(traj.robot, Q, F, D, method=method, limits=lim)
+                best = min(best, res.per_config_us)
+            rows.append(
+                {
+                    "scenario": "batch",
+                    "case": size,
+                    "method": f"batch_{method}",
+                    "backend": "default",
+                    "statics": "loop",
+                    "settings": "default",
+                    "runtime_us": best,
+                    "p99_us": math.nan,
+                    "setup_us": math.nan,
+                    "found": True,
+                    "success": bool(np.all(np.isfinite(res.tau))),
+                }
+            )
+        log(f"batch {size}: done")
+    return rows
+
+
+def _versions() -> str:
+    names = ("numpy", "scipy", "daqp", "osqp", "qpsolvers", "cvxpy", "clarabel")
+    out = []
+    for n in names:
+        try:
+            out.append(f"{n} {metadata.version(n)}")
+        except metadata.PackageNotFoundError:
+            out.append(f"{n} (not installed)")
+    return ", ".join(out)
+
+
+def _cpu() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def _label(r: dict[str, Any]) -> str:
+    return f"{r['method']} / {r['backend']} / {r['statics']}"
+
+
+def write_report(
+    rows: Sequence[dict[str, Any]],
+    pooled: dict[tuple[str, str, str, str], list[float]],
+    path: Path,
+    quick: bool,
+) -> None:
+    """Generate ``report.md`` from the rows (and the pooled per-call timings)."""
+    from .runner import PROFILE
+
+    lines = [
+        "# Benchmark report",
+        "",
+        f"Generated {_dt.datetime.now().strftime('%Y-%m-%d %H:%M')} by `dualarm-alloc bench"
+        f"{' --quick' if quick else ''}`. CPU: {_cpu()}, {__import__('os').cpu_count()} cores. "
+        f"Python {platform.python_version()}; {_versions()}.",
+        "",
+        f"Success = the method reports success AND every level residual is within "
+        f"{PROFILE['level_rtol']:g} x max(1, reference) of the cvxpy + Clarabel cascade of the "
+        f"same statics model AND no bound is exceeded by more than {PROFILE['bound_tol']:g} "
+        "N·m. Latency: median and p99 of single calls (perf_counter_ns, after warm-up, "
+        "prepared kinematics); SGM = shifted geometric mean (shift "
+        f"{SGM_SHIFT_US:g} us) of per-case medians, failures counted at 10x the slowest, "
+        "normalised to the best method of the set.",
+        "",
+    ]
+    scen = [s for s in dict.fromkeys(r["scenario"] for r in rows) if s != "batch"]
+    medians: dict[tuple[str, str], float] = {}
+    success: dict[tuple[str, str], float] = {}
+    for s in scen:
+        sub = [r for r in rows if r["scenario"] == s]
+        labels = list(dict.fromkeys(_label(r) for r in sub))
+        worst = max(r["runtime_us"] for r in sub if np.isfinite(r["runtime_us"]))
+        sgm = {}
+        for lab in labels:
+            rr = [r for r in sub if _label(r) == lab]
+            vals = [r["runtime_us"] if r["success"] else 10 * worst for r in rr]
+            sgm[lab] = shifted_geometric_mean(vals)
+        best = min(sgm.values())
+        lines += [
+            f"## {s} ({len({r['case'] for r in sub})} cases)",
+            "",
+            "| method / backend / statics | success | median [us] | p99 [us] | "
+            "setup [us] | SGM (x best) | max bound excess [N·m] |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for lab in sorted(labels, key=lambda x: sgm[x]):
+            rr = [r for r in sub if _label(r) == lab]
+            key = (s, rr[0]["method"], rr[0]["backend"], rr[0]["statics"])
+            times = [t for t in pooled.get(key, []) if np.isfinite(t)]
+            med = float(np.median(times)) if times else math.nan
+            p99 = float(np.percentile(times, 99)) if times else math.nan
+            rate = float(np.mean([r["success"] for r in rr]))
+            medians[(s, lab)], success[(s, lab)] = med, rate
+            bnd = np.nanmax([r["bound_violation"] for r in rr])
+            lines.append(
+                f"| {lab} | {100 * rate:.0f} % | {med:.1f} | {p99:.1f} | "
+                f"{np.median([r['setup_us'] for r in rr]):.0f} | "
+                f"{sgm[lab] / best:.2f} | {bnd:.2e} |"
+            )
+        lines.append("")
+    lines += _goals(medians, success, pooled)
+    brows = [r for r in rows if r["scenario"] == "batch"]
+    if brows:
+        lines += [
+            "## Batch API (`allocate_batch`), per configuration",
+            "",
+            "| method | "
+            + " | ".join(str(sz) for sz in sorted({r["case"] for r in brows}))
+            + " |",
+            "|---|" + "---|" * len({r["case"] for r in brows}),
+        ]
+        for m in dict.fromkeys(r["method"] for r in brows):
+            vals = [f"{r['runtime_us']:.2f} us" for r in brows if r["method"] == m]
+            lines.append(f"| {m} | " + " | ".join(vals) + " |")
+        lines += ["", "Targets: closed forms <= 2 us, QP <= 10 us per configuration.", ""]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def _goals(
+    medians: dict[tuple[str, str], float],
+    success: dict[tuple[str, str], float],
+    pooled: dict[tuple[str, str, str, str], list[float]],
+) -> list[str]:
+    out = ["## Goals", "", "| goal | target | measured | verdict |", "|---|---|---|---|"]
+    d = "qp / default / loop"
+
+    def verdict(ok: bool, by: float) -> str:
+        return "met" if ok else f"missed (x{by:.2f})"
+
+    def pooled_of(sets: Sequence[str], method: str = "qp") -> list[float]:
+        vals: list[float] = []
+        for s in sets:
+            vals += [t for t in pooled.get((s, method, "default", "loop"), []) if np.isfinite(t)]
+        return vals
+
+    def row(goal: str, key: str, value: float) -> str:
+        target = TARGETS[key]
+        return (
+            f"| {goal} | <= {target:g} us | {value:.1f} us | "
+            f"{verdict(value <= target, value / target)} |"
+        )
+
+    out.append(
+        row(
+            "one allocation, paper trajectory, median",
+            "trajectory_median",
+            medians.get(("paper_trajectory", d), math.nan),
+        )
+    )
+    bind = pooled_of(BINDING)
+    if bind:
+        out.append(
+            row("one allocation, limits binding, median", "binding_median", float(np.median(bind)))
+        )
+        out.append(
+            row("one allocation, limits binding, p99", "p99", float(np.percentile(bind, 99)))
+        )
+    step = pooled_of(BINDING, "qp_step")
+    if step:
+        out.append(
+            row(
+                "complete step from q, limits binding, median",
+                "step_median",
+                float(np.median(step)),
+            )
+        )
+    for peer, factor in (
+        ("cvxpy_cascade / cvxpy / loop", 100.0),
+        ("daqp_raw_cascade / daqp / loop", 1.0),
+    ):
+        ratios = []
+        for s in BINDING:
+            mine, theirs = medians.get((s, d)), medians.get((s, peer))
+            if mine and theirs and success.get((s, d), 0) >= success.get((s, peer), 0):
+                ratios.append(theirs / mine)
+        if ratios:
+            r = min(ratios)
+            name = peer.split(" / ")[0]
+            out.append(
+                f"| default QP vs {name} (limits binding, equal or better success) | "
+                f">= {factor:g}x faster | {r:.1f}x | {verdict(r >= factor, factor / r)} |"
+            )
+    out.append("")
+    return out

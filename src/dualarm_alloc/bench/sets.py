@@ -1,0 +1,154 @@
+"""Seeded scenario sets of the benchmark suite."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validate import FloatArray
+from ..allocate import allocate
+from ..exceptions import SingularConfigurationError
+from ..kinematics import Kinematics
+from ..limits import Limits, Thrusters
+from ..model import DualArm
+
+__all__ = ["SETS", "Case", "build_sets"]
+
+SETS = (
+    "paper_trajectory",
+    "random_inactive",
+    "bind_compensation",
+    "bind_task",
+    "near_singular",
+    "thrusters",
+)
+
+
+@dataclass(frozen=True, eq=False)
+class Case:
+    """One allocation problem of a set."""
+
+    scenario: str
+    index: int
+    robot: DualArm
+    kin: Kinematics
+    f_e: FloatArray
+    w_d: FloatArray
+    limits: Limits
+    thrusters: Thrusters | None = None
+
+
+def _random_kin(robot: DualArm, rng: np.random.Generator, q5: float | None = None) -> Kinematics:
+    while True:
+        q = rng.uniform(-np.pi, np.pi, 6)
+        if q5 is not None:
+            q[4] = q5
+        try:
+            kin = robot.kinematics(q)
+            _ = kin.blocks
+        except SingularConfigurationError:
+            continue
+        if q5 is not None or np.linalg.cond(kin.G_v) < 1e3:
+            return kin
+
+
+def _by_status(
+    robot: DualArm,
+    rng: np.random.Generator,
+    count: int,
+    want: str,
+    factor: tuple[float, float],
+    name: str,
+) -> list[Case]:
+    out: list[Case] = []
+    while len(out) < count:
+        kin = _random_kin(robot, rng)
+        f_e, w_d = rng.normal(0, 30, 3), rng.normal(0, 100, 3)
+        tau = allocate(robot, kin, f_e, w_d).tau
+        lim = Limits(tau_max=rng.uniform(*factor) * float(np.max(np.abs(tau))))
+        if allocate(robot, kin, f_e, w_d, method="qp", limits=lim).status.value == want:
+            out.append(Case(name, len(out), robot, kin, f_e, w_d, lim))
+    return out
+
+
+def build_sets(quick: bool = False, seed: int = 0) -> dict[str, list[Case]]:
+    """Every scenario set; ``quick`` keeps a handful of cases per set."""
+    from ..scenario.run import ScenarioConfig, run_scenario
+
+    robot = DualArm.paper()
+    rng = np.random.default_rng(seed)
+    n = 4 if quick else 40
+    sets: dict[str, list[Case]] = {}
+    traj = run_scenario(ScenarioConfig(steps=21 if quick else 201, seed=seed))
+    lim = Limits(tau_max=traj.config.tau_max)
+    sets["paper_trajectory"] = [
+        Case(
+            "paper_trajectory",
+            k,
+            robot,
+            robot.kinematics(traj.q[k]),
+            traj.f_e[k],
+            traj.w_d[k],
+            lim,
+        )
+        for k in range(len(traj.t))
+    ]
+    inactive = []
+    for k in range(n):
+        kin = _random_kin(robot, rng)
+        f_e, w_d = rng.normal(0, 30, 3), rng.normal(0, 100, 3)
+        tau = allocate(robot, kin, f_e, w_d).tau
+        inactive.append(
+            Case(
+                "random_inactive",
+                k,
+                robot,
+                kin,
+                f_e,
+                w_d,
+                Limits(tau_max=2.0 * float(np.max(np.abs(tau))) + 1.0),
+            )
+        )
+    sets["random_inactive"] = inactive
+    sets["bind_compensation"] = _by_status(
+        robot, rng, n, "compensation_partial", (0.5, 0.95), "bind_compensation"
+    )
+    sets["bind_task"] = _by_status(robot, rng, n, "task_degraded", (0.05, 0.3), "bind_task")
+    near = []
+    for k in range(n):
+        # The clamping elbow almost straight: G_v close to singular (condition 1e4-1e7).
+        kin = _random_kin(robot, rng, q5=float(rng.choice([-1, 1]) * 10 ** rng.uniform(-6, -3)))
+        f_e, w_d = rng.normal(0, 30, 3), rng.normal(0, 100, 3)
+        tau = allocate(robot, kin, f_e, w_d).tau
+        near.append(
+            Case(
+                "near_singular",
+                k,
+                robot,
+                kin,
+                f_e,
+                w_d,
+                Limits(tau_max=0.7 * float(np.max(np.abs(tau)))),
+            )
+        )
+    sets["near_singular"] = near
+    thr = []
+    for k in range(n):
+        kin = _random_kin(robot, rng)
+        f_e, w_d = rng.normal(0, 30, 3), rng.normal(0, 100, 3)
+        tau = allocate(robot, kin, f_e, w_d).tau
+        thr.append(
+            Case(
+                "thrusters",
+                k,
+                robot,
+                kin,
+                f_e,
+                w_d,
+                Limits(tau_max=0.5 * float(np.max(np.abs(tau)))),
+                Thrusters.planar(300.0, 60.0, cost=1e2),
+            )
+        )
+    sets["thrusters"] = thr
+    return sets
