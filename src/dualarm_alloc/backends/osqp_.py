@@ -22,6 +22,15 @@ from .base import QP, Backend, QPSolution, QPStatus
 OSQP_INF = 1e30
 
 
+def _libc_fflush() -> None:
+    try:
+        import ctypes
+
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError):  # pragma: no cover - no C library to flush
+        pass
+
+
 @contextmanager
 def _quiet_stdout() -> Iterator[None]:
     """Silence C-level stdout around a solve.
@@ -36,6 +45,9 @@ def _quiet_stdout() -> Iterator[None]:
         os.dup2(devnull, 1)
         yield
     finally:
+        # C stdio buffers the message when stdout is not a terminal: flush it
+        # into /dev/null before stdout is given back.
+        _libc_fflush()
         os.dup2(saved, 1)
         os.close(saved)
         os.close(devnull)

@@ -210,10 +210,13 @@ def run_benchmark(
         for case in cases:
             ref: dict[str, dict[str, float] | None] = {"loop": None, "paper": None}
             if have_cvxpy:
-                tau_r, u_r, ok_r = PEERS["cvxpy_cascade"][1](case)()
-                ref["loop"] = _metrics(case, "loop", tau_r, u_r) if ok_r else None
-                if case.thrusters is None:
-                    ref["paper"] = _paper_reference(case)
+                try:
+                    tau_r, u_r, ok_r = PEERS["cvxpy_cascade"][1](case)()
+                    ref["loop"] = _metrics(case, "loop", tau_r, u_r) if ok_r else None
+                    if case.thrusters is None:
+                        ref["paper"] = _paper_reference(case)
+                except Exception as exc:  # the reference failing is logged, not fatal
+                    log(f"  reference: {type(exc).__name__}: {exc}")
                 if ref["loop"] is None or (case.thrusters is None and ref["paper"] is None):
                     log(f"  {scenario}[{case.index}]: the reference cascade failed")
             for m in meths:

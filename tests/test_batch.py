@@ -1,0 +1,82 @@
+"""allocate_batch against one allocate call per configuration."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import STATICS_TOL, random_configs
+
+from dualarm_alloc import DualArm, InputError, Limits, allocate, free_body_audit
+from dualarm_alloc.batch import allocate_batch, batch_kinematics
+
+ROBOT = DualArm.paper()
+
+
+def batch(seed: int, count: int = 30):
+    rng = np.random.default_rng(seed)
+    Q = np.array(random_configs(ROBOT, count, seed))
+    return Q, rng.normal(0, 30, (count, 3)), rng.normal(0, 100, (count, 3))
+
+
+def test_batch_kinematics_matches_the_scalar_kinematics() -> None:
+    from conftest import robot_45
+
+    for robot in (ROBOT, robot_45()):
+        Q = np.array(random_configs(robot, 10, seed=50))
+        kin = batch_kinematics(robot, Q)
+        for k, q in enumerate(Q):
+            ref = robot.kinematics(q)
+            for name in ("x_e", "x_b", "J_e", "J_B", "Gamma", "J_b"):
+                np.testing.assert_allclose(kin[name][k], getattr(ref, name), atol=1e-10,
+                                           err_msg=name)
+
+
+@pytest.mark.parametrize("method", ["exact", "paper", "none"])
+def test_closed_forms_in_batch(method) -> None:
+    Q, F, D = batch(51)
+    res = allocate_batch(ROBOT, Q, F, D, method=method)
+    for k in range(len(Q)):
+        ref = allocate(ROBOT, Q[k], F[k], D[k], method=method)
+        np.testing.assert_allclose(res.tau[k], ref.tau, atol=1e-8 * max(1, np.abs(ref.tau).max()))
+        np.testing.assert_allclose(res.w_e[k], ref.audit.w_e, atol=1e-7 * max(1, np.abs(D[k]).max()))
+        np.testing.assert_allclose(res.s[k], ref.audit.s, atol=1e-7 * max(1, np.abs(D[k]).max()))
+        np.testing.assert_allclose(res.w_O[k], ref.audit.w_O,
+                                   atol=1e-7 * max(1, np.abs(D[k]).max()))
+
+
+def test_qp_in_batch_matches_the_scalar_qp_and_the_free_body_audit() -> None:
+    Q, F, D = batch(52, 40)
+    lim = Limits(tau_max=15.0)
+    res = allocate_batch(ROBOT, Q, F, D, method="qp", limits=lim)
+    statuses = set()
+    for k in range(len(Q)):
+        ref = allocate(ROBOT, Q[k], F[k], D[k], method="qp", limits=lim, backend="daqp")
+        np.testing.assert_allclose(res.tau[k], ref.tau, atol=1e-6 * max(1, np.abs(ref.tau).max()))
+        assert res.status[k] == ref.status.value
+        statuses.add(res.status[k])
+        fb = free_body_audit(ROBOT, Q[k], res.tau[k], D[k])
+        np.testing.assert_allclose(res.s[k], fb.s, atol=STATICS_TOL * max(1, np.abs(fb.s).max()))
+        assert np.all(np.abs(res.tau[k]) <= 15.0 + 1e-9)
+    assert {"compensation_partial", "task_degraded"} <= statuses  # limits did bind
+
+
+def test_batch_falls_back_to_a_loop_for_other_options() -> None:
+    from dualarm_alloc import Thrusters
+
+    Q, F, D = batch(53, 5)
+    thr = Thrusters.planar(300.0, 60.0, cost=10.0)
+    res = allocate_batch(ROBOT, Q, F, D, method="qp", limits=Limits(10.0), thrusters=thr)
+    for k in range(5):
+        ref = allocate(ROBOT, Q[k], F[k], D[k], method="qp", limits=Limits(10.0), thrusters=thr)
+        np.testing.assert_allclose(res.tau[k], ref.tau)
+
+
+def test_batch_input_errors() -> None:
+    Q, F, D = batch(54, 3)
+    with pytest.raises(InputError, match="q"):
+        allocate_batch(ROBOT, Q[:, :5], F, D)
+    with pytest.raises(InputError, match="batch sizes"):
+        allocate_batch(ROBOT, Q, F[:2], D)
+    D[1, 1] = np.nan
+    with pytest.raises(InputError, match="w_d"):
+        allocate_batch(ROBOT, Q, F, D)
