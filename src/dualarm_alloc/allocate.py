@@ -111,6 +111,12 @@ def allocate(
         skip_unconstrained : bool
             Return the unconstrained optimum without building a QP when it
             is within the limits (default True).
+        fallback : str or Backend, optional
+            Backend to retry with when the first one fails (a
+            :class:`SolverError`: its own exception, an iteration limit, a
+            bad status); ``AllocationResult.solver`` then names both.
+            Contradictory hard constraints (:class:`InfeasibleError`) are not
+            retried.
 
     Returns
     -------

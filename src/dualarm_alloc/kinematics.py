@@ -34,14 +34,16 @@ if TYPE_CHECKING:
 __all__ = ["Kinematics", "compute_kinematics", "wrap_angle"]
 
 #: Largest condition number of ``G_v`` accepted before the configuration is
-#: called singular. Beyond it ``G_v^{-1} G_u`` loses more than 10 of the 16
-#: significant digits of a double. The number tested is the Frobenius-norm
-#: condition, at most 3 times the 2-norm one.
-G_V_CONDITION_LIMIT = 1e10
+#: called singular (a typed :class:`SingularConfigurationError`, never a damped
+#: guess). Beyond it ``G_v^{-1} G_u`` keeps fewer than 8 of the 16 significant
+#: digits of a double: a torque computed there would be noise in its last
+#: half. The number tested is the Frobenius-norm condition, at most 3 times
+#: the 2-norm one.
+G_V_CONDITION_LIMIT = 1e8
 #: Largest condition number of the statics matrix ``[J_e^T, -J_B^T]`` (or of
 #: its diagonal blocks) for which the audit is trusted; beyond it the split of
 #: a torque into contact and platform wrenches is not fixed by the statics.
-AUDIT_CONDITION_LIMIT = 1e10
+AUDIT_CONDITION_LIMIT = 1e8
 
 
 def wrap_angle(a: FloatArray | float) -> FloatArray | float:

@@ -42,7 +42,13 @@ from .backends import get_backend
 from .backends.base import Backend
 from .closed_form import paper_torque
 from .exceptions import InputError, SolverError
-from .hierarchy import Level, PrioritisedProblem, solve_strict, solve_weighted
+from .hierarchy import (
+    HierarchySolution,
+    Level,
+    PrioritisedProblem,
+    solve_strict,
+    solve_weighted,
+)
 from .hierarchy.boxls import box_qp
 from .kinematics import Kinematics
 from .limits import Limits, Thrusters, WrenchLimits
@@ -275,9 +281,10 @@ def _box(G: FloatArray, h: FloatArray, lo: list[float], hi: list[float]) -> Floa
         x, _, flag, _ = _daqp.solve(
             H, -c, _NO_ROWS, np.array(hi), np.array(lo), _SENSE3, primal_tol=1e-12
         )
-        if flag == 1:
-            out: FloatArray = np.clip(x, lo, hi)
-            return out
+        if flag == 1:  # project DAQP's 1e-12 tolerance away: never past a bound
+            return np.array(
+                [min(max(v, a), b) for v, a, b in zip(x.tolist(), lo, hi, strict=True)]
+            )
     xs, _ = box_qp(H.tolist(), c.tolist(), lo, hi)
     return np.array(xs)
 
@@ -374,6 +381,7 @@ def allocate_qp(
     clamp_limits: WrenchLimits | None = None,
     contact_limits: WrenchLimits | None = None,
     skip_unconstrained: bool = True,
+    fallback: str | Backend | None = None,
 ) -> AllocationResult:
     """The prioritised QP allocation; called by ``allocate(..., method="qp")``.
 
@@ -389,6 +397,8 @@ def allocate_qp(
     if statics not in ("loop", "paper"):
         raise InputError("statics", f"expected 'loop' or 'paper', got {statics!r}")
     n = kin.n
+    if tau_prev is not None:
+        tau_prev = check.vector("tau_prev", tau_prev, n)
     simple = (
         task_band is None
         and clamp_limits is None
@@ -453,11 +463,30 @@ def allocate_qp(
         order=order,
         row_weights=row_weights,
     )
-    if priority == "strict":
-        sol = solve_strict(problem, be)
-    else:
+
+    def solve(b: Backend) -> HierarchySolution:
+        if priority == "strict":
+            return solve_strict(problem, b)
         pw = {**DEFAULT_PRIORITY_WEIGHTS, **(priority_weights or {})}
-        sol = solve_weighted(problem, be, [float(pw[name]) for name in order])
+        return solve_weighted(problem, b, [float(pw[name]) for name in order])
+
+    solver_name = be.name
+    try:
+        sol = solve(be)
+    except SolverError as exc:
+        if fallback is None:
+            raise
+        fb = fallback if isinstance(fallback, Backend) else get_backend(fallback)
+        try:
+            sol = solve(fb)
+        except SolverError as exc2:
+            raise SolverError(
+                f"{exc}; the fallback {fb.name!r} failed too: {exc2}",
+                problem=problem,
+                backend=fb.name,
+                raw=(exc.raw, exc2.raw),
+            ) from exc2
+        solver_name = f"{fb.name} (fallback: {be.name} failed: {exc})"
     x = sol.x
     tau = layout.tau(x)
     if limits is not None:
@@ -485,7 +514,7 @@ def allocate_qp(
         weight,
         None,
         perf_counter() - t_start,
-        be.name,
+        solver_name,
         active,
         order,
         task_band,

@@ -26,13 +26,22 @@ class DaqpBackend(Backend):
     name = "daqp"
     exact = True
 
-    def __init__(self, primal_tol: float = 1e-10, iter_limit: int = 1000, **settings: Any):
+    def __init__(
+        self,
+        primal_tol: float = 1e-10,
+        iter_limit: int = 1000,
+        eta_prox: float = 1e-14,
+        **settings: Any,
+    ):
         import daqp
 
         self._daqp = daqp
+        # eta_prox: the proximal outer iterations of a semi-definite level stop
+        # at this tolerance; DAQP's default leaves level residuals of ~1e-6.
         self.settings: dict[str, Any] = {
             "primal_tol": primal_tol,
             "iter_limit": iter_limit,
+            "eta_prox": eta_prox,
             **settings,
         }
 

@@ -34,6 +34,11 @@ RANK_TOL = 1e-9
 #: A point violating no hard constraint by more than this is feasible [units
 #: of the constraint: N·m for torques].
 FEAS_TOL = 1e-10
+#: Rows of the reduced constraints with a 1-norm below this fraction of the
+#: largest are constant and dropped.
+ROW_TOL = 1e-12
+#: Relative margin added to the reduced constraints (beyond what y = 0 needs).
+PAD_TOL = 1e-13
 #: Widening of a band level's kept interval, against rounding.
 KEEP_TOL = 1e-12
 
@@ -80,7 +85,26 @@ def _hard_rows(
         lo.append(problem.lb[finite] - x0[finite])
         hi.append(problem.ub[finite] - x0[finite])
         lb, ub = np.full(d, -np.inf), np.full(d, np.inf)
-    return lb, ub, np.vstack(rows), np.concatenate(lo), np.concatenate(hi)
+    C, cl, cu = np.vstack(rows), np.concatenate(lo), np.concatenate(hi)
+    if identity:
+        return lb, ub, C, cl, cu
+    # x0 solved the level above, so y = 0 is feasible up to that solver's
+    # tolerance (~1e-9 here). Left as they are, a bound met to rounding reads
+    # 0 <= -3e-9 and an active-set solver rightly calls the level infeasible;
+    # so every row is widened to hold y = 0, plus a margin. Rows the levels
+    # above have made constant (zero in y) restate only that, and are dropped.
+    # The allocator projects the final torque back onto its box.
+    norms = np.abs(C).sum(axis=1)
+    keep = norms > ROW_TOL * max(1.0, float(norms.max(initial=0.0)))
+    pad = PAD_TOL * (
+        1.0
+        + np.maximum(
+            np.abs(np.where(np.isfinite(cl), cl, 0.0)), np.abs(np.where(np.isfinite(cu), cu, 0.0))
+        )
+    )
+    cl = np.minimum(cl, 0.0) - pad
+    cu = np.maximum(cu, 0.0) + pad
+    return lb, ub, C[keep], cl[keep], cu[keep]
 
 
 def _solve(backend: Backend, qp: QP, problem: PrioritisedProblem, level: Level) -> FloatArray:
