@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import STATICS_TOL, random_configs
 
+from conftest import STATICS_TOL, random_configs
 from dualarm_alloc import DualArm, InputError, Limits, allocate, free_body_audit
 from dualarm_alloc.batch import allocate_batch, batch_kinematics
 
@@ -27,8 +27,9 @@ def test_batch_kinematics_matches_the_scalar_kinematics() -> None:
         for k, q in enumerate(Q):
             ref = robot.kinematics(q)
             for name in ("x_e", "x_b", "J_e", "J_B", "Gamma", "J_b"):
-                np.testing.assert_allclose(kin[name][k], getattr(ref, name), atol=1e-10,
-                                           err_msg=name)
+                np.testing.assert_allclose(
+                    kin[name][k], getattr(ref, name), atol=1e-10, err_msg=name
+                )
 
 
 @pytest.mark.parametrize("method", ["exact", "paper", "none"])
@@ -38,10 +39,13 @@ def test_closed_forms_in_batch(method) -> None:
     for k in range(len(Q)):
         ref = allocate(ROBOT, Q[k], F[k], D[k], method=method)
         np.testing.assert_allclose(res.tau[k], ref.tau, atol=1e-8 * max(1, np.abs(ref.tau).max()))
-        np.testing.assert_allclose(res.w_e[k], ref.audit.w_e, atol=1e-7 * max(1, np.abs(D[k]).max()))
+        np.testing.assert_allclose(
+            res.w_e[k], ref.audit.w_e, atol=1e-7 * max(1, np.abs(D[k]).max())
+        )
         np.testing.assert_allclose(res.s[k], ref.audit.s, atol=1e-7 * max(1, np.abs(D[k]).max()))
-        np.testing.assert_allclose(res.w_O[k], ref.audit.w_O,
-                                   atol=1e-7 * max(1, np.abs(D[k]).max()))
+        np.testing.assert_allclose(
+            res.w_O[k], ref.audit.w_O, atol=1e-7 * max(1, np.abs(D[k]).max())
+        )
 
 
 def test_qp_in_batch_matches_the_scalar_qp_and_the_free_body_audit() -> None:

@@ -30,21 +30,42 @@ def test_latest_csv_schema(quick) -> None:
         data = list(reader)
     assert len(data) == len(rows) > 100
     sets = {r["scenario"] for r in data}
-    assert {"paper_trajectory", "random_inactive", "bind_compensation", "bind_task",
-            "near_singular", "thrusters", "batch"} <= sets
+    assert {
+        "paper_trajectory",
+        "random_inactive",
+        "bind_compensation",
+        "bind_task",
+        "near_singular",
+        "thrusters",
+        "batch",
+    } <= sets
     for r in data:
         assert r["success"] in ("True", "False")
         t = float(r["runtime_us"])
         assert t > 0 or (math.isnan(t) and r["found"] == "False")  # nan only for a crash
     methods = {r["method"] for r in data}
-    assert {"paper", "exact", "qp", "cvxpy_cascade", "qpsolvers_cascade", "daqp_hierarchy",
-            "cvxpy_weighted", "daqp_raw_cascade"} <= methods
+    assert {
+        "paper",
+        "exact",
+        "qp",
+        "cvxpy_cascade",
+        "qpsolvers_cascade",
+        "daqp_hierarchy",
+        "cvxpy_weighted",
+        "daqp_raw_cascade",
+    } <= methods
 
 
 def test_default_qp_is_exact_where_the_reference_is(quick) -> None:
     _, rows = quick
-    mine = [r for r in rows if r["method"] == "qp" and r["backend"] == "default"
-            and r["statics"] == "loop" and r["scenario"] != "batch"]
+    mine = [
+        r
+        for r in rows
+        if r["method"] == "qp"
+        and r["backend"] == "default"
+        and r["statics"] == "loop"
+        and r["scenario"] != "batch"
+    ]
     assert mine and all(r["success"] for r in mine)
     assert max(r["bound_violation"] for r in mine) <= 1e-9
 

@@ -28,8 +28,9 @@ def test_notebook_executes(path: Path) -> None:
     assert all(not c.get("outputs") for c in nb.cells if c.cell_type == "code"), (
         "notebooks are stored without outputs"
     )
-    client = nbclient.NotebookClient(nb, timeout=60, kernel_name="python3",
-                                     resources={"metadata": {"path": str(ROOT)}})
+    client = nbclient.NotebookClient(
+        nb, timeout=60, kernel_name="python3", resources={"metadata": {"path": str(ROOT)}}
+    )
     client.execute()  # raises CellExecutionError on the first failing cell
 
 

@@ -28,10 +28,18 @@ from dualarm_alloc import (  # noqa: E402
     move_wrench,
 )
 
-settings.register_profile("ci", max_examples=2000, deadline=None,
-                          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
-settings.register_profile("stress", max_examples=50_000, deadline=None,
-                          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+settings.register_profile(
+    "ci",
+    max_examples=2000,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+)
+settings.register_profile(
+    "stress",
+    max_examples=50_000,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 TRIED: Counter[str] = Counter()
@@ -94,8 +102,9 @@ def reference_task_level(kin, f_e, w_d, lim, thr):
     H = S.T @ S + 1e-10 * np.eye(N)
     beq = -(kin.J_B.T @ w_d)
     sense = np.concatenate((np.zeros(N), np.full(n, 5))).astype(np.int32)
-    x, _, flag, _ = daqp.solve(H, -(S.T @ f_e), Aeq, np.concatenate((ub, beq)),
-                               np.concatenate((lb, beq)), sense)
+    x, _, flag, _ = daqp.solve(
+        H, -(S.T @ f_e), Aeq, np.concatenate((ub, beq)), np.concatenate((lb, beq)), sense
+    )
     assume(flag == 1)
     return float(np.linalg.norm(x[n : n + 3] - f_e))
 
@@ -143,8 +152,17 @@ def test_closed_forms_and_qp_agree_without_active_limits(case) -> None:
     TRIED["no active limit"] += 1
     for statics, method in (("loop", "exact"), ("paper", "paper")):
         ref = allocate(robot, kin, f_e, w_d, method=method).tau
-        res = allocate(robot, kin, f_e, w_d, method="qp", statics=statics, limits=lim,
-                       skip_unconstrained=False, backend="daqp")
+        res = allocate(
+            robot,
+            kin,
+            f_e,
+            w_d,
+            method="qp",
+            statics=statics,
+            limits=lim,
+            skip_unconstrained=False,
+            backend="daqp",
+        )
         np.testing.assert_allclose(res.tau, ref, atol=1e-6 * max(1.0, float(np.abs(ref).max())))
 
 

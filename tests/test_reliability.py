@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import DESIGN_F_E, DESIGN_Q, DESIGN_W_D
 
+from conftest import DESIGN_F_E, DESIGN_Q, DESIGN_W_D
 from dualarm_alloc import (
     BackendNotFound,
     DualArm,
@@ -47,8 +47,15 @@ class Broken(Backend):
 @pytest.mark.parametrize("mode", ["raise", "max_iter", "nan"])
 def test_solver_faults_become_our_typed_error_carrying_the_problem(mode) -> None:
     with pytest.raises(SolverError) as info:
-        allocate(R, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="qp", limits=Limits(20.0),
-                 backend=Broken(mode))
+        allocate(
+            R,
+            DESIGN_Q,
+            DESIGN_F_E,
+            DESIGN_W_D,
+            method="qp",
+            limits=Limits(20.0),
+            backend=Broken(mode),
+        )
     assert info.value.problem is not None and info.value.backend == "broken"
     if mode == "raise":
         assert isinstance(info.value.__cause__, RuntimeError)
@@ -56,26 +63,50 @@ def test_solver_faults_become_our_typed_error_carrying_the_problem(mode) -> None
 
 @pytest.mark.parametrize("mode", ["raise", "max_iter", "nan"])
 def test_a_configured_fallback_is_used_and_named(mode) -> None:
-    res = allocate(R, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="qp", limits=Limits(20.0),
-                   backend=Broken(mode), fallback="daqp")
-    ref = allocate(R, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="qp", limits=Limits(20.0),
-                   backend="daqp")
+    res = allocate(
+        R,
+        DESIGN_Q,
+        DESIGN_F_E,
+        DESIGN_W_D,
+        method="qp",
+        limits=Limits(20.0),
+        backend=Broken(mode),
+        fallback="daqp",
+    )
+    ref = allocate(
+        R, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="qp", limits=Limits(20.0), backend="daqp"
+    )
     assert res.solver.startswith("daqp (fallback: broken failed")
     np.testing.assert_allclose(res.tau, ref.tau, atol=1e-9)
 
 
 def test_both_failing_is_one_error() -> None:
     with pytest.raises(SolverError, match="fallback 'broken' failed too"):
-        allocate(R, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="qp", limits=Limits(20.0),
-                 backend=Broken("raise"), fallback=Broken("max_iter"))
+        allocate(
+            R,
+            DESIGN_Q,
+            DESIGN_F_E,
+            DESIGN_W_D,
+            method="qp",
+            limits=Limits(20.0),
+            backend=Broken("raise"),
+            fallback=Broken("max_iter"),
+        )
 
 
 def test_registered_backends_are_found_by_name() -> None:
     register_backend("broken-test", lambda **kw: Broken("raise"))
     assert "broken-test" in available_backends()
     with pytest.raises(SolverError):
-        allocate(R, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="qp", limits=Limits(20.0),
-                 backend="broken-test")
+        allocate(
+            R,
+            DESIGN_Q,
+            DESIGN_F_E,
+            DESIGN_W_D,
+            method="qp",
+            limits=Limits(20.0),
+            backend="broken-test",
+        )
 
 
 def test_a_backend_that_is_not_installed(monkeypatch) -> None:
@@ -152,8 +183,10 @@ def test_near_singular_beyond_the_documented_limit() -> None:
         ({"limits": Limits(5.0), "order": ("task", "effort")}, "order"),
         ({"limits": Limits(5.0), "row_weights": {"task": [1, 0, 1]}}, "row_weights['task']"),
         ({"limits": Limits(5.0), "colour": "blue"}, "options"),
-        ({"limits": Limits(5.0), "statics": "paper",
-          "thrusters": Thrusters.planar(10, 10)}, "thrusters"),
+        (
+            {"limits": Limits(5.0), "statics": "paper", "thrusters": Thrusters.planar(10, 10)},
+            "thrusters",
+        ),
     ],
 )
 def test_qp_bad_input_names_the_field(kwargs, field) -> None:
@@ -185,5 +218,6 @@ def test_value_objects_reject_bad_input(build, field) -> None:
 def test_rate_box_that_misses_the_torque_box() -> None:
     lim = Limits(tau_max=5.0, rate=1.0)
     with pytest.raises(InputError, match="misses the torque box"):
-        allocate(R, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="qp", limits=lim,
-                 tau_prev=np.full(6, 20.0))
+        allocate(
+            R, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="qp", limits=lim, tau_prev=np.full(6, 20.0)
+        )
