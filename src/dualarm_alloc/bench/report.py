@@ -97,6 +97,7 @@ def write_report(
     pooled: dict[tuple[str, str, str, str], list[float]],
     path: Path,
     quick: bool,
+    long: dict[str, Any] | None = None,
 ) -> None:
     """Generate ``report.md`` from the rows (and the pooled per-call timings)."""
     from .runner import PROFILE
@@ -167,6 +168,19 @@ def write_report(
             vals = [f"{r['runtime_us']:.2f} us" for r in brows if r["method"] == m]
             lines.append(f"| {m} | " + " | ".join(vals) + " |")
         lines += ["", "Targets: closed forms <= 2 us, QP <= 10 us per configuration.", ""]
+    if long:
+        lines += [
+            "## Long run",
+            "",
+            f"{long['steps']} allocations through the default QP (paper trajectory replayed, "
+            f"limits binding) in {long['elapsed_s']:.1f} s ({long['per_step_us']:.1f} us a step "
+            "under tracemalloc). Traced heap at each tenth [B]: "
+            + ", ".join(str(m) for _, m in long["checkpoints"])
+            + f". Growth over the second half: {long['memory_growth_B']} B; peak "
+            f"{long['memory_peak_B']} B. Torques of the first pass identical, bit for bit, to "
+            f"a fresh process: {long['same_as_fresh_process']}.",
+            "",
+        ]
     path.write_text("\n".join(lines) + "\n")
 
 

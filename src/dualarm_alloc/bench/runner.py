@@ -272,11 +272,21 @@ def run_benchmark(
                     }
                 )
     rows += batch_rows(quick, log)
+    from .longrun import long_run
+
+    lr = long_run(steps=2000 if quick else 100_000, traj_steps=41 if quick else 201)
+    log(
+        f"long run: {lr['steps']} steps, heap growth {lr['memory_growth_B']} B, "
+        f"same as a fresh process: {lr['same_as_fresh_process']}"
+    )
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         with (out / "latest.csv").open("w", newline="") as fh:
             w = csv.DictWriter(fh, fieldnames=list(COLUMNS))
             w.writeheader()
             w.writerows(rows)
-        write_report(rows, pooled, out / "report.md", quick)
+        import json
+
+        (out / "long_run.json").write_text(json.dumps(lr, indent=1))
+        write_report(rows, pooled, out / "report.md", quick, long=lr)
     return rows
