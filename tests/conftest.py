@@ -65,3 +65,17 @@ def robot(request: pytest.FixtureRequest) -> DualArm:
 DESIGN_Q = np.array([-1.1, -1.3, 1.0, np.pi / 2 - 0.6, -1.2, -0.9])
 DESIGN_F_E = np.array([10.0, 50.0, 0.0])
 DESIGN_W_D = np.array([150.0, -80.0, 12.0])
+
+
+def pytest_terminal_summary(terminalreporter) -> None:
+    """Report how many hypothesis cases the property tests tried."""
+    import sys
+
+    mod = sys.modules.get("test_properties")
+    tried = getattr(mod, "TRIED", None)
+    if tried:
+        profile = mod.settings._current_profile  # type: ignore[union-attr]
+        terminalreporter.write_line(
+            f"hypothesis ({profile} profile) tried: "
+            + ", ".join(f"{k} {v}" for k, v in tried.items())
+        )

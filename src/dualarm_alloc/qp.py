@@ -77,7 +77,10 @@ ACTIVE_TOL = 1e-7
 #: The box least squares of the default 3 + 3 path work on torques, where the
 #: Hessian's condition is the square of the statics blocks'; beyond this
 #: block condition the general path (variables w_e, s_r; condition 1) is used.
-BOXLS_CONDITION_LIMIT = 1e3
+#: Measured against the cvxpy + Clarabel cascade (benchmark sets): level
+#: residuals agree to 1e-12 up to a block condition of 3e5, to 3e-9 at 2.5e6,
+#: and fail at 6e6.
+BOXLS_CONDITION_LIMIT = 1e5
 #: Torques past their bound by at most this (relative) are projected back;
 #: beyond it the backend's answer is rejected.
 CLIP_TOL = 1e-6
@@ -87,14 +90,13 @@ CLIP_TOL = 1e-6
 class QPLayout:
     """How to read torques and wrenches off the problem's variables.
 
-    ``tau = T @ x + t0``; ``w_e``, ``s_r``, ``u`` are slices of ``x`` (loop
-    statics) or ``None`` (paper statics, where ``x`` is ``tau``).
+    ``tau = T @ x + t0``. In loop statics ``x = (w_e, s_r, u)``; in paper
+    statics ``x`` is ``tau`` itself.
     """
 
     statics: str
     T: FloatArray
     t0: FloatArray
-    B_u: FloatArray | None
 
     def tau(self, x: FloatArray) -> FloatArray:
         """Torque of the variables ``x`` [N·m]."""
@@ -172,7 +174,7 @@ def build_problem(
         ub = np.full(n, np.inf) if tau_hi is None else tau_hi
         C, cl, cu = np.zeros((0, n)), np.zeros(0), np.zeros(0)
         names = tuple(f"tau[{i}]" for i in range(n))
-        layout = QPLayout("paper", np.eye(n), np.zeros(n), None)
+        layout = QPLayout("paper", np.eye(n), np.zeros(n))
     else:
         m = 0 if thrusters is None else thrusters.m
         N = 6 + m
@@ -224,7 +226,7 @@ def build_problem(
         cu = np.concatenate(cu_rows) if cu_rows else np.zeros(0)
         var_names = ["w_e[0]", "w_e[1]", "w_e[2]", "s_r[0]", "s_r[1]", "s_r[2]"]
         names = tuple(name_rows + var_names + [f"u[{i}]" for i in range(m)])
-        layout = QPLayout("loop", T, t0, None if thrusters is None else thrusters.B_u)
+        layout = QPLayout("loop", T, t0)
 
     levels = []
     for name in order:
@@ -419,7 +421,6 @@ def allocate_qp(
     ):
         lo, hi = limits.bounds(n, tau_prev)
         return _default_33(kin, f_e, w_d, lo.tolist(), hi.tolist(), t_start, order)
-    be = backend if isinstance(backend, Backend) else get_backend(backend)
     if skip_unconstrained and simple:
         tau, u = _unconstrained(kin, f_e, w_d, statics, thrusters, weight)
         ok = True
@@ -463,6 +464,9 @@ def allocate_qp(
         order=order,
         row_weights=row_weights,
     )
+
+    # Resolved only now: an allocation that needs no QP needs no backend.
+    be = backend if isinstance(backend, Backend) else get_backend(backend)
 
     def solve(b: Backend) -> HierarchySolution:
         if priority == "strict":

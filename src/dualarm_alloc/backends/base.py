@@ -20,7 +20,7 @@ import numpy as np
 
 from .._validate import FloatArray
 
-__all__ = ["QP", "Backend", "QPSolution", "QPStatus"]
+__all__ = ["QP", "Backend", "QPSolution", "QPStatus", "violation"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,19 +58,30 @@ class QP:
 
     def violation(self, x: FloatArray) -> float:
         """Largest violation of the bounds and rows at ``x``."""
-        v = 0.0
-        if x.size:
-            v = max(
-                v, float(np.max(self.lb - x, initial=0.0)), float(np.max(x - self.ub, initial=0.0))
-            )
-        if self.C.shape[0]:
-            Cx = self.C @ x
-            v = max(
-                v,
-                float(np.max(self.cl - Cx, initial=0.0)),
-                float(np.max(Cx - self.cu, initial=0.0)),
-            )
-        return v
+        return violation(x, self.lb, self.ub, self.C, self.cl, self.cu)
+
+    def one_sided(self) -> tuple[FloatArray, FloatArray, FloatArray, Any, Any, Any]:
+        """Bounds and rows stacked as ``rows``, with masks of their kinds.
+
+        Returns ``(rows, lo, hi, eq, up, down)``: equality rows ``eq``, finite
+        upper sides ``up`` and finite lower sides ``down`` of the others.
+        """
+        rows = np.vstack((np.eye(self.n), self.C))
+        lo = np.concatenate((self.lb, self.cl))
+        hi = np.concatenate((self.ub, self.cu))
+        eq = lo == hi
+        return rows, lo, hi, eq, np.isfinite(hi) & ~eq, np.isfinite(lo) & ~eq
+
+
+def violation(
+    x: FloatArray, lb: FloatArray, ub: FloatArray, C: FloatArray, cl: FloatArray, cu: FloatArray
+) -> float:
+    """Largest violation of ``lb <= x <= ub`` and ``cl <= C x <= cu``."""
+    v = max(float(np.max(lb - x, initial=0.0)), float(np.max(x - ub, initial=0.0)))
+    if C.shape[0]:
+        Cx = C @ x
+        v = max(v, float(np.max(cl - Cx, initial=0.0)), float(np.max(Cx - cu, initial=0.0)))
+    return v
 
 
 class QPStatus(str, Enum):

@@ -61,12 +61,7 @@ class CvxpyBackend(Backend):
         """Solve, compiling the parametrised problem on the first call of a structure."""
         cp = self._cp
         n = qp.n
-        rows = np.vstack((np.eye(n), qp.C))
-        lo = np.concatenate((qp.lb, qp.cl))
-        hi = np.concatenate((qp.ub, qp.cu))
-        eq = lo == hi
-        up = np.isfinite(hi) & ~eq
-        dn = np.isfinite(lo) & ~eq
+        rows, lo, hi, eq, up, dn = qp.one_sided()
         key = (qp.R.shape, qp.C.shape, eq.tobytes(), up.tobytes(), dn.tobytes())
         entry = self._cache.get(key) or self._compile(key, qp, (eq, up, dn))
         prob, x, R, r, Ae, be, Au, bu, Ad, bd, _ = entry

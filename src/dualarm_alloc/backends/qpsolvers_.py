@@ -47,12 +47,7 @@ class QpsolversBackend(Backend):
     def solve(self, qp: QP) -> QPSolution:
         """Convert to ``G x <= h``, ``A x = b`` and call qpsolvers."""
         n = qp.n
-        rows = np.vstack((np.eye(n), qp.C))
-        lo = np.concatenate((qp.lb, qp.cl))
-        hi = np.concatenate((qp.ub, qp.cu))
-        eq = lo == hi
-        up = np.isfinite(hi) & ~eq
-        dn = np.isfinite(lo) & ~eq
+        rows, lo, hi, eq, up, dn = qp.one_sided()
         G = np.vstack((rows[up], -rows[dn]))
         h = np.concatenate((hi[up], -lo[dn]))
         problem = self._qps.Problem(

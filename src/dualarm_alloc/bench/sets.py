@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,6 +54,23 @@ def _random_kin(robot: DualArm, rng: np.random.Generator, q5: float | None = Non
             return kin
 
 
+def _random_case(
+    name: str,
+    index: int,
+    robot: DualArm,
+    rng: np.random.Generator,
+    tau_max: Callable[[float], float],
+    q5: Callable[[], float] | None = None,
+    thrusters: Thrusters | None = None,
+) -> Case:
+    """A random configuration and wrenches; the limit is ``tau_max(max |tau*|)``."""
+    kin = _random_kin(robot, rng, q5=None if q5 is None else q5())
+    f_e, w_d = rng.normal(0, 30, 3), rng.normal(0, 100, 3)
+    tau = allocate(robot, kin, f_e, w_d).tau
+    lim = Limits(tau_max=tau_max(float(np.max(np.abs(tau)))))
+    return Case(name, index, robot, kin, f_e, w_d, lim, thrusters)
+
+
 def _by_status(
     robot: DualArm,
     rng: np.random.Generator,
@@ -94,61 +112,34 @@ def build_sets(quick: bool = False, seed: int = 0) -> dict[str, list[Case]]:
         )
         for k in range(len(traj.t))
     ]
-    inactive = []
-    for k in range(n):
-        kin = _random_kin(robot, rng)
-        f_e, w_d = rng.normal(0, 30, 3), rng.normal(0, 100, 3)
-        tau = allocate(robot, kin, f_e, w_d).tau
-        inactive.append(
-            Case(
-                "random_inactive",
-                k,
-                robot,
-                kin,
-                f_e,
-                w_d,
-                Limits(tau_max=2.0 * float(np.max(np.abs(tau))) + 1.0),
-            )
-        )
-    sets["random_inactive"] = inactive
+    sets["random_inactive"] = [
+        _random_case("random_inactive", k, robot, rng, lambda m: 2.0 * m + 1.0) for k in range(n)
+    ]
     sets["bind_compensation"] = _by_status(
         robot, rng, n, "compensation_partial", (0.5, 0.95), "bind_compensation"
     )
     sets["bind_task"] = _by_status(robot, rng, n, "task_degraded", (0.05, 0.3), "bind_task")
-    near = []
-    for k in range(n):
-        # The clamping elbow almost straight: G_v close to singular (condition 1e4-1e7).
-        kin = _random_kin(robot, rng, q5=float(rng.choice([-1, 1]) * 10 ** rng.uniform(-6, -3)))
-        f_e, w_d = rng.normal(0, 30, 3), rng.normal(0, 100, 3)
-        tau = allocate(robot, kin, f_e, w_d).tau
-        near.append(
-            Case(
-                "near_singular",
-                k,
-                robot,
-                kin,
-                f_e,
-                w_d,
-                Limits(tau_max=0.7 * float(np.max(np.abs(tau)))),
-            )
+    # The clamping elbow almost straight: G_v close to singular (condition 1e4-1e7).
+    sets["near_singular"] = [
+        _random_case(
+            "near_singular",
+            k,
+            robot,
+            rng,
+            lambda m: 0.7 * m,
+            q5=lambda: float(rng.choice([-1, 1]) * 10 ** rng.uniform(-6, -3)),
         )
-    sets["near_singular"] = near
-    thr = []
-    for k in range(n):
-        kin = _random_kin(robot, rng)
-        f_e, w_d = rng.normal(0, 30, 3), rng.normal(0, 100, 3)
-        tau = allocate(robot, kin, f_e, w_d).tau
-        thr.append(
-            Case(
-                "thrusters",
-                k,
-                robot,
-                kin,
-                f_e,
-                w_d,
-                Limits(tau_max=0.5 * float(np.max(np.abs(tau)))),
-                Thrusters.planar(300.0, 60.0, cost=1e2),
-            )
+        for k in range(n)
+    ]
+    sets["thrusters"] = [
+        _random_case(
+            "thrusters",
+            k,
+            robot,
+            rng,
+            lambda m: 0.5 * m,
+            thrusters=Thrusters.planar(300.0, 60.0, cost=1e2),
         )
-    sets["thrusters"] = thr
+        for k in range(n)
+    ]
     return sets

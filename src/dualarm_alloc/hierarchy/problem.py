@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._validate import FloatArray
+from ..backends.base import violation
 
 __all__ = ["Level", "PrioritisedProblem"]
 
@@ -102,15 +103,7 @@ class PrioritisedProblem:
 
     def violation(self, x: FloatArray) -> float:
         """Largest violation of a hard constraint at ``x``."""
-        v = max(float(np.max(self.lb - x, initial=0.0)), float(np.max(x - self.ub, initial=0.0)))
-        if self.C.shape[0]:
-            Cx = self.C @ x
-            v = max(
-                v,
-                float(np.max(self.cl - Cx, initial=0.0)),
-                float(np.max(Cx - self.cu, initial=0.0)),
-            )
-        return v
+        return violation(x, self.lb, self.ub, self.C, self.cl, self.cu)
 
     def active(self, x: FloatArray, tol: float) -> tuple[str, ...]:
         """Hard constraints within ``tol`` (relative) of a bound at ``x``.
