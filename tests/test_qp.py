@@ -385,3 +385,33 @@ def test_none_method_leaves_the_disturbance_on_the_platform() -> None:
     res = allocate(ROBOT, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="none")
     close(res.audit.s, -DESIGN_W_D, STATICS_TOL)
     close(res.audit.w_e, DESIGN_F_E, STATICS_TOL)
+
+
+def test_box_solvers_against_bvls() -> None:
+    """The pure-Python box least squares against scipy's BVLS, on random problems."""
+    from scipy.optimize import lsq_linear
+
+    from dualarm_alloc.hierarchy.boxls import box3, box_qp
+
+    rng = np.random.default_rng(35)
+    for _ in range(500):
+        k = int(rng.integers(1, 6))
+        G, h = rng.normal(size=(k, k)), 3 * rng.normal(size=k)
+        lo, hi = -rng.uniform(0, 1, k), rng.uniform(0, 1, k)
+        ref = lsq_linear(G, h, bounds=(lo, hi), method="bvls", tol=1e-14).x
+        H, c = (G.T @ G).tolist(), (G.T @ h).tolist()
+        np.testing.assert_allclose(box_qp(H, c, lo.tolist(), hi.tolist())[0], ref, atol=1e-8)
+        if k == 3:
+            np.testing.assert_allclose(box3(H, c, lo.tolist(), hi.tolist()), ref, atol=1e-8)
+
+
+def test_default_path_without_daqp_matches(monkeypatch) -> None:
+    """Where DAQP is absent the default path solves its boxes in pure Python."""
+    import dualarm_alloc.qp as qpm
+
+    kin = ROBOT.kinematics(DESIGN_Q)
+    with_daqp = allocate(ROBOT, kin, DESIGN_F_E, DESIGN_W_D, method="qp", limits=Limits(5.0))
+    monkeypatch.setattr(qpm, "_DAQP", False)
+    without = allocate(ROBOT, kin, DESIGN_F_E, DESIGN_W_D, method="qp", limits=Limits(5.0))
+    assert without.solver == "boxls" and with_daqp.solver == "boxls"
+    close(without.tau, with_daqp.tau, 1e-9)

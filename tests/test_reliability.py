@@ -81,7 +81,7 @@ def test_a_configured_fallback_is_used_and_named(mode) -> None:
 
 
 def test_both_failing_is_one_error() -> None:
-    with pytest.raises(SolverError, match="fallback 'broken' failed too"):
+    with pytest.raises(SolverError, match="the fallback broken: "):
         allocate(
             R,
             DESIGN_Q,
@@ -220,4 +220,27 @@ def test_rate_box_that_misses_the_torque_box() -> None:
     with pytest.raises(InputError, match="misses the torque box"):
         allocate(
             R, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="qp", limits=lim, tau_prev=np.full(6, 20.0)
+        )
+
+
+def test_auto_fallback_only_replaces_the_default_backend(monkeypatch) -> None:
+    import dualarm_alloc.backends as reg
+
+    broken = Broken("max_iter")
+    monkeypatch.setitem(reg._INSTANCES, reg._DEFAULT, broken)
+    thr = Thrusters.planar(300.0, 60.0)  # the general cascade, not the 3+3 box path
+    res = allocate(
+        R, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="qp", limits=Limits(20.0), thrusters=thr
+    )
+    assert broken.calls > 0 and "fallback: broken failed" in res.solver
+    with pytest.raises(SolverError):
+        allocate(
+            R,
+            DESIGN_Q,
+            DESIGN_F_E,
+            DESIGN_W_D,
+            method="qp",
+            limits=Limits(20.0),
+            thrusters=thr,
+            fallback=None,
         )

@@ -55,3 +55,37 @@ def inv3(a: FloatArray) -> tuple[FloatArray | None, float]:
     )
     fi = math.sqrt(sum(v * v for row in inv for v in row))
     return np.array(inv), fa * fi
+
+
+Mat3 = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
+
+
+def as_mat3(a: FloatArray) -> Mat3:
+    """A 3 x 3 array as nested tuples of floats."""
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a.tolist()
+    return ((a00, a01, a02), (a10, a11, a12), (a20, a21, a22))
+
+
+def mv3(M: Mat3, x: list[float]) -> list[float]:
+    """``M @ x`` for a 3 x 3 matrix of floats."""
+    (a, b, c), (d, e, f), (g, h, i) = M
+    x0, x1, x2 = x
+    return [a * x0 + b * x1 + c * x2, d * x0 + e * x1 + f * x2, g * x0 + h * x1 + i * x2]
+
+
+def gram3(G: Mat3, h: list[float], sign: float = 1.0) -> tuple[list[list[float]], list[float]]:
+    """``(G^T G, sign * G^T h)`` for a 3 x 3 matrix of floats (unrolled: ~2 us)."""
+    (a, b, c), (d, e, f), (g, k, m) = G
+    h0, h1, h2 = h
+    H = [
+        [a * a + d * d + g * g, a * b + d * e + g * k, a * c + d * f + g * m],
+        [0.0, b * b + e * e + k * k, b * c + e * f + k * m],
+        [0.0, 0.0, c * c + f * f + m * m],
+    ]
+    H[1][0], H[2][0], H[2][1] = H[0][1], H[0][2], H[1][2]
+    v = [
+        sign * (a * h0 + d * h1 + g * h2),
+        sign * (b * h0 + e * h1 + k * h2),
+        sign * (c * h0 + f * h1 + m * h2),
+    ]
+    return H, v

@@ -9,36 +9,20 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _validate as check
-from ._validate import FloatArray
 from .closed_form import exact_torque, paper_torque
 from .exceptions import InputError
 from .kinematics import Kinematics
-from .result import AllocationResult, Audit, Residuals, Status
+from .qp import allocate_qp
+from .result import AllocationResult, Status, residuals
 from .statics import audit as _audit
 
 if TYPE_CHECKING:
     from .model import DualArm
 
-__all__ = ["METHODS", "allocate", "residuals"]
+__all__ = ["METHODS", "allocate"]
 
 #: Names accepted by ``allocate(..., method=...)``.
 METHODS = ("none", "paper", "exact", "qp")
-
-
-def residuals(
-    kin: Kinematics,
-    tau: FloatArray,
-    f_e: FloatArray,
-    w_d: FloatArray,
-    aud: Audit,
-    thrust: FloatArray | None = None,
-) -> Residuals:
-    """Task and compensation residuals of ``tau``, audited and in the paper's terms.
-
-    ``thrust`` is the thrusters' wrench ``B_u u`` at B, if any.
-    """
-    left = aud.s if thrust is None else aud.s - thrust
-    return Residuals(aud.w_e - f_e, left, kin.J_e, kin.Gamma, kin.J_b, tau, f_e, w_d)
 
 
 def allocate(
@@ -111,12 +95,17 @@ def allocate(
         skip_unconstrained : bool
             Return the unconstrained optimum without building a QP when it
             is within the limits (default True).
-        fallback : str or Backend, optional
-            Backend to retry with when the first one fails (a
-            :class:`SolverError`: its own exception, an iteration limit, a
-            bad status); ``AllocationResult.solver`` then names both.
-            Contradictory hard constraints (:class:`InfeasibleError`) are not
-            retried.
+        fallback : str, Backend or None
+            What to do when the backend fails (a :class:`SolverError`: its
+            own exception, an iteration limit, a bad status). ``"auto"``
+            (default): if the backend was the default one, retry with
+            cvxpy + Clarabel, then OSQP, where installed (an active-set
+            solver can stall on a degenerate vertex that an interior-point
+            method passes); a backend the user named is never replaced
+            silently. A name or instance: retry with that one. ``None``:
+            raise. ``AllocationResult.solver`` then names both.
+            Contradictory hard constraints (:class:`InfeasibleError`) are
+            not retried.
 
     Returns
     -------
@@ -137,8 +126,6 @@ def allocate(
     wd = check.vector("w_d", w_d, 3)
     W = None if weight is None else check.spd("weight", weight, kin.n)
     if method == "qp":
-        from .qp import allocate_qp
-
         try:
             return allocate_qp(robot, kin, fe, wd, weight=W, **options)
         except TypeError as exc:

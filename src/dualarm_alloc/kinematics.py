@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ._small import inv3
+from ._small import Mat3, as_mat3, inv3
 from ._validate import FloatArray, IntArray
 from .exceptions import SingularConfigurationError
 
@@ -117,6 +117,11 @@ class Kinematics:
         if At is None or Bt is None or cond > AUDIT_CONDITION_LIMIT:
             raise SingularConfigurationError("[J_e^T, -J_B^T]", cond, AUDIT_CONDITION_LIMIT)
         return At, Bt, self.J_e[:, :3].T, self.J_e[:, 3:].T, self.J_B[:, 3:].T
+
+    @cached_property
+    def blocks_py(self) -> tuple[Mat3, Mat3, Mat3, Mat3, Mat3]:
+        """:attr:`blocks` as nested tuples of floats, for the allocator's hot path."""
+        return tuple(as_mat3(b) for b in self.blocks)  # type: ignore[return-value]
 
     @cached_property
     def block_condition(self) -> float:

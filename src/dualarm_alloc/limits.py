@@ -54,6 +54,15 @@ class Limits:
     tau_min: Any = None
     rate: Any = None
 
+    def _lists(self, n: int) -> tuple[list[float], list[float]]:
+        """:meth:`bounds` without ``tau_prev``, as lists of floats (cached)."""
+        cached = self.__dict__.get("_list_cache")
+        if cached is not None and cached[0] == n:
+            return cached[1], cached[2]
+        lo, hi = self.bounds(n)
+        object.__setattr__(self, "_list_cache", (n, lo.tolist(), hi.tolist()))
+        return self._lists(n)
+
     def bounds(self, n: int, tau_prev: ArrayLike | None = None) -> tuple[FloatArray, FloatArray]:
         """The effective ``(lower, upper)`` torque bounds for ``n`` joints [N·m].
 

@@ -31,14 +31,15 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from time import perf_counter
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _validate as check
+from ._small import Mat3, gram3, mv3
 from ._validate import FloatArray
-from .backends import get_backend
+from .backends import available_backends, get_backend
 from .backends.base import Backend
 from .closed_form import paper_torque
 from .exceptions import InputError, SolverError
@@ -49,20 +50,30 @@ from .hierarchy import (
     solve_strict,
     solve_weighted,
 )
-from .hierarchy.boxls import box_qp
+from .hierarchy.boxls import box3
 from .kinematics import Kinematics
 from .limits import Limits, Thrusters, WrenchLimits
-from .result import AllocationResult, Audit, LevelResidual, Residuals, Status
+from .result import AllocationResult, Audit, LevelResidual, Residuals, Status, residuals
 from .statics import audit as _audit
-from .statics import clamp_wrench
 
 if TYPE_CHECKING:
     from .model import DualArm
 
-try:  # the box least squares use DAQP when it is there, pure Python otherwise
-    import daqp as _daqp
-except ImportError:  # pragma: no cover - exercised where daqp is absent
-    _daqp = None
+_DAQP: Any = None  # the daqp module, False where it is absent, None until looked up
+
+
+def _daqp() -> Any:
+    """DAQP for the box least squares, imported on first use (not with the package)."""
+    global _DAQP
+    if _DAQP is None:
+        try:
+            import daqp
+
+            _DAQP = daqp
+        except ImportError:  # pragma: no cover - exercised where daqp is absent
+            _DAQP = False
+    return _DAQP or None
+
 
 __all__ = ["DEFAULT_ORDER", "STATUS_TOL", "QPLayout", "allocate_qp", "build_problem"]
 
@@ -267,28 +278,50 @@ def _unconstrained(
     return tau, u
 
 
+#: Backends tried, in order, when the default backend fails and ``fallback="auto"``:
+#: an interior-point method does not mind the degenerate vertices that trip an
+#: active-set solver.
+AUTO_FALLBACKS = ("cvxpy", "osqp")
+
+
+def _fallbacks(fallback: str | Backend, primary: Backend, default: bool) -> list[Backend]:
+    if isinstance(fallback, Backend):
+        return [fallback]
+    if fallback != "auto":
+        return [get_backend(fallback)]
+    if not default:  # a backend the user chose is not silently replaced
+        return []
+    have = available_backends()
+    return [get_backend(n) for n in AUTO_FALLBACKS if n in have and n != primary.name]
+
+
 def _within(x: list[float], lo: list[float], hi: list[float]) -> bool:
-    return all(a <= v <= b for v, a, b in zip(x, lo, hi, strict=True))
+    return lo[0] <= x[0] <= hi[0] and lo[1] <= x[1] <= hi[1] and lo[2] <= x[2] <= hi[2]
 
 
 _NO_ROWS = np.zeros((0, 3))
 _SENSE3 = np.zeros(3, dtype=np.int32)
 
 
-def _box(G: FloatArray, h: FloatArray, lo: list[float], hi: list[float]) -> FloatArray:
-    """``min |G x - h|`` over the box of three torques: DAQP when installed, else boxls."""
-    H = G.T @ G
-    c = G.T @ h
-    if _daqp is not None:
-        x, _, flag, _ = _daqp.solve(
-            H, -c, _NO_ROWS, np.array(hi), np.array(lo), _SENSE3, primal_tol=1e-12
+def _box(
+    G: Mat3, h: list[float], lo: list[float], hi: list[float], sign: float = 1.0
+) -> list[float]:
+    """``min |sign G x - h|`` over the box of three torques: DAQP when installed, else boxls."""
+    H, c = gram3(G, h, sign)
+    daqp = _daqp()
+    if daqp is not None:
+        x, _, flag, _ = daqp.solve(
+            np.array(H),
+            np.array([-c[0], -c[1], -c[2]]),
+            _NO_ROWS,
+            np.array(hi),
+            np.array(lo),
+            _SENSE3,
+            primal_tol=1e-12,
         )
         if flag == 1:  # project DAQP's 1e-12 tolerance away: never past a bound
-            return np.array(
-                [min(max(v, a), b) for v, a, b in zip(x.tolist(), lo, hi, strict=True)]
-            )
-    xs, _ = box_qp(H.tolist(), c.tolist(), lo, hi)
-    return np.array(xs)
+            return [min(max(v, a), b) for v, a, b in zip(x.tolist(), lo, hi, strict=True)]
+    return box3(H, c, lo, hi)
 
 
 def _active_names(tau: list[float], lo: list[float], hi: list[float]) -> tuple[str, ...]:
@@ -314,50 +347,64 @@ def _default_33(
     torques only. Each level is a strictly convex least squares in a box of
     three torques, with a unique minimiser, so the effort level has nothing
     left to choose. A level whose unconstrained optimum is inside its box
-    costs two matrix-vector products.
+    costs two matrix-vector products. Plain floats throughout: at this size
+    numpy's call overhead is four times the arithmetic.
     """
-    At, Bt, JeT_t, JeT_c, JBT_c = kin.blocks
-    tau_t = JeT_t @ f_e
+    At, Bt, JeT_t, JeT_c, JBT_c = kin.blocks_py
+    f = f_e.tolist()
+    d = w_d.tolist()
+    lo_t, hi_t, lo_c, hi_c = lo[:3], hi[:3], lo[3:], hi[3:]
+    tau_t = mv3(JeT_t, f)
     solved = False
-    if not _within(tau_t.tolist(), lo[:3], hi[:3]):
-        tau_t = _box(At, f_e, lo[:3], hi[:3])
-        w_e = At @ tau_t
-        solved = True
+    if _within(tau_t, lo_t, hi_t):
+        w_e = f
     else:
-        w_e = f_e
-    JeTw = JeT_c @ w_e
-    tau_c = JeTw - JBT_c @ w_d
-    if not _within(tau_c.tolist(), lo[3:], hi[3:]):
-        tau_c = _box(-Bt, w_d - Bt @ JeTw, lo[3:], hi[3:])
-        s = Bt @ (JeTw - tau_c) - w_d
+        tau_t = _box(At, f, lo_t, hi_t)
+        w_e = mv3(At, tau_t)
         solved = True
+    JeTw = mv3(JeT_c, w_e)
+    b = mv3(JBT_c, d)
+    tau_c = [JeTw[0] - b[0], JeTw[1] - b[1], JeTw[2] - b[2]]
+    if _within(tau_c, lo_c, hi_c):
+        s = [0.0, 0.0, 0.0]
     else:
-        s = np.zeros(3)
-    tau = np.concatenate((tau_t, tau_c))
+        r = mv3(Bt, JeTw)
+        tau_c = _box(Bt, [d[0] - r[0], d[1] - r[1], d[2] - r[2]], lo_c, hi_c, sign=-1.0)
+        z = mv3(Bt, [JeTw[0] - tau_c[0], JeTw[1] - tau_c[1], JeTw[2] - tau_c[2]])
+        s = [z[0] - d[0], z[1] - d[1], z[2] - d[2]]
+        solved = True
+    tl = tau_t + tau_c
     elapsed = perf_counter() - t_start
-    task = w_e - f_e
-    tl = tau.tolist()
-    tol_t = STATUS_TOL * max(1.0, *map(abs, f_e.tolist()))
-    tol_c = STATUS_TOL * max(1.0, *map(abs, w_d.tolist()))
-    if _norm(task) > tol_t:
+    task = [w_e[0] - f[0], w_e[1] - f[1], w_e[2] - f[2]]
+    tol_t = STATUS_TOL * max(1.0, abs(f[0]), abs(f[1]), abs(f[2]))
+    tol_c = STATUS_TOL * max(1.0, abs(d[0]), abs(d[1]), abs(d[2]))
+    if math.sqrt(task[0] ** 2 + task[1] ** 2 + task[2] ** 2) > tol_t:
         status = Status.TASK_DEGRADED
-    elif _norm(s) > tol_c:
+    elif math.sqrt(s[0] ** 2 + s[1] ** 2 + s[2] ** 2) > tol_c:
         status = Status.COMPENSATION_PARTIAL
     else:
         status = Status.OPTIMAL
-    vecs = {"task": task, "compensation": s, "effort": tau}
+    # Balance of the whole robot, moved to O: w_O = (w_d + s)|_O - w_e|_O.
+    bx, by, _ = kin.x_b.tolist()
+    ex, ey, _ = kin.x_e.tolist()
+    fx, fy, fm = d[0] + s[0], d[1] + s[1], d[2] + s[2]
+    w_O = [
+        fx - w_e[0],
+        fy - w_e[1],
+        (fm + bx * fy - by * fx) - (w_e[2] + ex * w_e[1] - ey * w_e[0]),
+    ]
+    tau, task_a, s_a, w_e_a = np.array(tl), np.array(task), np.array(s), np.array(w_e)
+    vecs = {"task": task_a, "compensation": s_a, "effort": tau}
     return AllocationResult(
         tau=tau,
-        audit=Audit(
-            w_e=w_e.copy() if w_e is f_e else w_e, s=s, w_O=clamp_wrench(kin, w_e, s, w_d)
-        ),
-        residuals=Residuals(task, s, kin.J_e, kin.Gamma, kin.J_b, tau, f_e, w_d),
+        audit=Audit(w_e=w_e_a, s=s_a, w_O=np.array(w_O)),
+        residuals=Residuals(task_a, s_a, kin.J_e, kin.Gamma, kin.J_b, tau, f_e, w_d),
         method="qp",
         status=status,
         solve_time=elapsed,
         solver="boxls" if solved else None,
         u=None,
-        s_r=s,
+        s_r=s_a,
         levels=tuple(LevelResidual(name, vecs[name]) for name in order),
         active=_active_names(tl, lo, hi) if solved else (),
     )
@@ -383,13 +430,36 @@ def allocate_qp(
     clamp_limits: WrenchLimits | None = None,
     contact_limits: WrenchLimits | None = None,
     skip_unconstrained: bool = True,
-    fallback: str | Backend | None = None,
+    fallback: str | Backend | None = "auto",
 ) -> AllocationResult:
     """The prioritised QP allocation; called by ``allocate(..., method="qp")``.
 
     See :func:`dualarm_alloc.allocate` for the parameters.
     """
     t_start = perf_counter()
+    n = kin.n
+    # The default case first: every option at its default is valid by itself.
+    if (
+        backend is None
+        and type(limits) is Limits
+        and thrusters is None
+        and statics == "loop"
+        and priority == "strict"
+        and task_band is None
+        and clamp_limits is None
+        and contact_limits is None
+        and not row_weights
+        and (order is DEFAULT_ORDER or tuple(order) == DEFAULT_ORDER)
+        and robot.n_task == 3
+        and robot.n_clamp == 3
+        and kin.block_condition <= BOXLS_CONDITION_LIMIT
+    ):
+        if tau_prev is None:
+            lo_l, hi_l = limits._lists(n)
+        else:
+            lo_a, hi_a = limits.bounds(n, check.vector("tau_prev", tau_prev, n))
+            lo_l, hi_l = lo_a.tolist(), hi_a.tolist()
+        return _default_33(kin, f_e, w_d, lo_l, hi_l, t_start, DEFAULT_ORDER)
     if priority not in ("strict", "weighted"):
         raise InputError("priority", f"expected 'strict' or 'weighted', got {priority!r}")
     if limits is not None and not isinstance(limits, Limits):
@@ -398,7 +468,6 @@ def allocate_qp(
         raise InputError("thrusters", f"expected a Thrusters, got {type(thrusters).__name__}")
     if statics not in ("loop", "paper"):
         raise InputError("statics", f"expected 'loop' or 'paper', got {statics!r}")
-    n = kin.n
     if tau_prev is not None:
         tau_prev = check.vector("tau_prev", tau_prev, n)
     simple = (
@@ -409,18 +478,6 @@ def allocate_qp(
         and not row_weights
         and priority == "strict"
     )
-    if (
-        backend is None
-        and simple
-        and statics == "loop"
-        and thrusters is None
-        and limits is not None
-        and robot.n_task == 3
-        and robot.n_clamp == 3
-        and kin.block_condition <= BOXLS_CONDITION_LIMIT
-    ):
-        lo, hi = limits.bounds(n, tau_prev)
-        return _default_33(kin, f_e, w_d, lo.tolist(), hi.tolist(), t_start, order)
     if skip_unconstrained and simple:
         tau, u = _unconstrained(kin, f_e, w_d, statics, thrusters, weight)
         ok = True
@@ -480,17 +537,25 @@ def allocate_qp(
     except SolverError as exc:
         if fallback is None:
             raise
-        fb = fallback if isinstance(fallback, Backend) else get_backend(fallback)
-        try:
-            sol = solve(fb)
-        except SolverError as exc2:
+        chain = _fallbacks(fallback, be, backend is None)
+        if not chain:
+            raise
+        errors = [str(exc)]
+        for fb in chain:
+            try:
+                sol = solve(fb)
+            except SolverError as exc2:
+                errors.append(f"{fb.name}: {exc2}")
+                continue
+            solver_name = f"{fb.name} (fallback: {be.name} failed: {exc})"
+            break
+        else:
             raise SolverError(
-                f"{exc}; the fallback {fb.name!r} failed too: {exc2}",
+                "; ".join(errors[:1] + [f"the fallback {e}" for e in errors[1:]]),
                 problem=problem,
-                backend=fb.name,
-                raw=(exc.raw, exc2.raw),
-            ) from exc2
-        solver_name = f"{fb.name} (fallback: {be.name} failed: {exc})"
+                backend=chain[-1].name,
+                raw=exc.raw,
+            ) from exc
     x = sol.x
     tau = layout.tau(x)
     if limits is not None:
@@ -548,8 +613,6 @@ def _result(
     task_band: ArrayLike | None = None,
     aud: Audit | None = None,
 ) -> AllocationResult:
-    from .allocate import residuals
-
     if aud is None:
         aud = _audit(robot, kin, tau, w_d)
     thrust = None if thrusters is None or u is None else thrusters.B_u @ u

@@ -5,12 +5,16 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from enum import Enum
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ._validate import FloatArray
 
-__all__ = ["AllocationResult", "Audit", "LevelResidual", "Residuals", "Status"]
+if TYPE_CHECKING:
+    from .kinematics import Kinematics
+
+__all__ = ["AllocationResult", "Audit", "LevelResidual", "Residuals", "Status", "residuals"]
 
 
 def _freeze(*arrays: object) -> None:
@@ -187,3 +191,19 @@ class AllocationResult:
 
     def __post_init__(self) -> None:
         _freeze(self.tau, self.u, self.s_r)
+
+
+def residuals(
+    kin: Kinematics,
+    tau: FloatArray,
+    f_e: FloatArray,
+    w_d: FloatArray,
+    aud: Audit,
+    thrust: FloatArray | None = None,
+) -> Residuals:
+    """Task and compensation residuals of ``tau``, audited and in the paper's terms.
+
+    ``thrust`` is the thrusters' wrench ``B_u u`` at B, if any.
+    """
+    left = aud.s if thrust is None else aud.s - thrust
+    return Residuals(aud.w_e - f_e, left, kin.J_e, kin.Gamma, kin.J_b, tau, f_e, w_d)

@@ -122,5 +122,13 @@ class Backend:
         """Solve ``qp``; never raises for an infeasible problem, reports it."""
         raise NotImplementedError
 
+    def solve_robust(self, qp: QP) -> QPSolution:
+        """Solve ``qp`` with the backend's most forgiving settings (for retries).
+
+        The default is :meth:`solve`; a backend whose tight settings can fail on
+        degenerate problems overrides it.
+        """
+        return self.solve(qp)
+
     def __repr__(self) -> str:
         return f"{type(self).__name__}()"

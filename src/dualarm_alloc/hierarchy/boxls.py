@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-__all__ = ["box_qp", "solve_small"]
+__all__ = ["box3", "box_qp", "solve_small"]
 
 #: A step shorter than this (relative to the iterate) counts as zero.
 STEP_TOL = 1e-13
@@ -109,28 +109,33 @@ def box_qp(
     """
     k = len(c)
     x = solve_small(H, c)
-    if all(lo[i] <= x[i] <= hi[i] for i in range(k)):
+    rk = range(k)
+    if all(lo[i] <= x[i] <= hi[i] for i in rk):
         return x, [0] * k
     W = [0] * k
-    for i in range(k):
+    for i in rk:
         if x[i] <= lo[i]:
             x[i], W[i] = float(lo[i]), -1
         elif x[i] >= hi[i]:
             x[i], W[i] = float(hi[i]), 1
     for _ in range(max_iter):
-        g = [sum(H[i][j] * x[j] for j in range(k)) - c[i] for i in range(k)]
-        free = [i for i in range(k) if W[i] == 0]
-        step = (
-            solve_small([[H[i][j] for j in free] for i in free], [-g[i] for i in free])
-            if free
-            else []
-        )
-        scale = 1.0 + max(abs(v) for v in x)
-        if all(abs(s) <= STEP_TOL * scale for s in step):
+        g = []
+        for i in rk:
+            row = H[i]
+            acc = -c[i]
+            for j in rk:
+                acc += row[j] * x[j]
+            g.append(acc)
+        free = [i for i in rk if not W[i]]
+        if free:
+            step = solve_small([[H[i][j] for j in free] for i in free], [-g[i] for i in free])
+        else:
+            step = []
+        scale = 1.0 + max(map(abs, x))
+        if max(map(abs, step), default=0.0) <= STEP_TOL * scale:
             # Stationary on the working set: bound multipliers must push inward.
-            gscale = 1.0 + max(abs(v) for v in g)
-            worst, value = -1, -DUAL_TOL * gscale
-            for i in range(k):
+            worst, value = -1, -DUAL_TOL * (1.0 + max(map(abs, g)))
+            for i in rk:
                 if W[i]:
                     lam = g[i] if W[i] < 0 else -g[i]
                     if lam < value:
@@ -155,3 +160,83 @@ def box_qp(
             x[block] = float(lo[block] if side < 0 else hi[block])
             W[block] = side
     raise RuntimeError("box_qp: active set did not settle")
+
+
+def box3(
+    H: Sequence[Sequence[float]],
+    c: Sequence[float],
+    lo: Sequence[float],
+    hi: Sequence[float],
+    max_iter: int = 50,
+) -> list[float]:
+    """:func:`box_qp` for exactly three variables, unrolled (a few microseconds).
+
+    Same primal active-set method: start from the clipped unconstrained
+    optimum, minimise over the free variables, add the first blocking bound,
+    release the bound with the most negative multiplier.
+    """
+    (h00, h01, h02), (h10, h11, h12), (h20, h21, h22) = H
+    c0, c1, c2 = c
+    x = solve_small(H, c)
+    l0, l1, l2 = lo
+    u0, u1, u2 = hi
+    if l0 <= x[0] <= u0 and l1 <= x[1] <= u1 and l2 <= x[2] <= u2:
+        return x
+    x0 = l0 if x[0] < l0 else u0 if x[0] > u0 else x[0]
+    x1 = l1 if x[1] < l1 else u1 if x[1] > u1 else x[1]
+    x2 = l2 if x[2] < l2 else u2 if x[2] > u2 else x[2]
+    w0 = -1 if x0 == l0 and x[0] < l0 else 1 if x0 == u0 and x[0] > u0 else 0
+    w1 = -1 if x1 == l1 and x[1] < l1 else 1 if x1 == u1 and x[1] > u1 else 0
+    w2 = -1 if x2 == l2 and x[2] < l2 else 1 if x2 == u2 and x[2] > u2 else 0
+    W = [w0, w1, w2]
+    X = [x0, x1, x2]
+    L, U = (l0, l1, l2), (u0, u1, u2)
+    for _ in range(max_iter):
+        x0, x1, x2 = X
+        g = [
+            h00 * x0 + h01 * x1 + h02 * x2 - c0,
+            h10 * x0 + h11 * x1 + h12 * x2 - c1,
+            h20 * x0 + h21 * x1 + h22 * x2 - c2,
+        ]
+        free = [i for i in (0, 1, 2) if not W[i]]
+        nf = len(free)
+        if nf == 0:
+            step: list[float] = []
+        elif nf == 1:
+            i = free[0]
+            step = [-g[i] / H[i][i]]
+        elif nf == 2:
+            i, j = free
+            a, b, d = H[i][i], H[i][j], H[j][j]
+            det = a * d - b * b
+            step = [(-d * g[i] + b * g[j]) / det, (b * g[i] - a * g[j]) / det]
+        else:
+            step = solve_small(H, [-g[0], -g[1], -g[2]])
+        scale = 1.0 + max(abs(x0), abs(x1), abs(x2))
+        if all(abs(s) <= STEP_TOL * scale for s in step):
+            worst, value = -1, -DUAL_TOL * (1.0 + max(abs(g[0]), abs(g[1]), abs(g[2])))
+            for i in (0, 1, 2):
+                if W[i]:
+                    lam = g[i] if W[i] < 0 else -g[i]
+                    if lam < value:
+                        worst, value = i, lam
+            if worst < 0:
+                return X
+            W[worst] = 0
+            continue
+        alpha, block, side = 1.0, -1, 0
+        for s, i in zip(step, free, strict=True):
+            if s < 0.0 and X[i] + s < L[i]:
+                a = (L[i] - X[i]) / s
+                if a < alpha:
+                    alpha, block, side = a, i, -1
+            elif s > 0.0 and X[i] + s > U[i]:
+                a = (U[i] - X[i]) / s
+                if a < alpha:
+                    alpha, block, side = a, i, 1
+        for s, i in zip(step, free, strict=True):
+            X[i] += alpha * s
+        if block >= 0:
+            X[block] = float(L[block] if side < 0 else U[block])
+            W[block] = side
+    raise RuntimeError("box3: active set did not settle")

@@ -37,6 +37,10 @@ FEAS_TOL = 1e-10
 #: Rows of the reduced constraints with a 1-norm below this fraction of the
 #: largest are constant and dropped.
 ROW_TOL = 1e-12
+#: Relative widenings of a level's rows for the retries after a failed solve
+#: (a degenerate case found by the property tests needed 1e-7); the allocator
+#: projects the torque back onto its box afterwards.
+RETRY_TOLS = (1e-9, 1e-7)
 #: Relative margin added to the reduced constraints (beyond what y = 0 needs).
 PAD_TOL = 1e-13
 #: Widening of a band level's kept interval, against rounding.
@@ -124,6 +128,16 @@ def _solve(backend: Backend, qp: QP, problem: PrioritisedProblem, level: Level) 
             raise InfeasibleError(
                 "the hard constraints contradict each other", problem=problem, diagnostic=text
             )
+        # Feasible after all. A level whose kept rows have become bands of width
+        # ~1e-13 is degenerate for an active-set solver (DAQP can call it
+        # infeasible, depending on its primal tolerance): widen them and retry.
+        for tol in RETRY_TOLS:
+            try:
+                sol2 = backend.solve(_widened(qp, tol))
+            except Exception:  # the first failure is the one to report
+                continue
+            if sol2.status is QPStatus.OPTIMAL and np.all(np.isfinite(sol2.x)):
+                return sol2.x
         raise SolverError(
             f"backend {backend.name!r} returned status {sol.status.value} on level {level.name!r}",
             problem=problem,
@@ -131,6 +145,13 @@ def _solve(backend: Backend, qp: QP, problem: PrioritisedProblem, level: Level) 
             raw=sol.raw,
         )
     return sol.x
+
+
+def _widened(qp: QP, tol: float) -> QP:
+    """``qp`` with every finite row bound moved out by ``tol * (1 + |bound|)``."""
+    cl = np.where(np.isfinite(qp.cl), qp.cl - tol * (1.0 + np.abs(qp.cl)), qp.cl)
+    cu = np.where(np.isfinite(qp.cu), qp.cu + tol * (1.0 + np.abs(qp.cu)), qp.cu)
+    return QP(qp.R, qp.r, qp.lb, qp.ub, qp.C, cl, cu, tag=qp.tag)
 
 
 def solve_strict(problem: PrioritisedProblem, backend: Backend) -> HierarchySolution:
