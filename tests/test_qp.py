@@ -407,7 +407,7 @@ def test_box_solvers_against_bvls() -> None:
 
 def test_default_path_without_daqp_matches(monkeypatch) -> None:
     """Where DAQP is absent the default path solves its boxes in pure Python."""
-    import dualarm_alloc.qp as qpm
+    import dualarm_alloc.qp_default as qpm
 
     kin = ROBOT.kinematics(DESIGN_Q)
     with_daqp = allocate(ROBOT, kin, DESIGN_F_E, DESIGN_W_D, method="qp", limits=Limits(5.0))

@@ -11,7 +11,7 @@ Gaussian elimination of at most 3 x 3, and costs a few microseconds where a
 call into any compiled QP solver costs ten.
 
 It serves the decoupled strict problem of the paper's 3 + 3 robot (see
-:mod:`dualarm_alloc.qp`): there the task level touches only the task-arm
+:mod:`dualarm_alloc.qp_default`): there the task level touches only the task-arm
 torques and, once the task wrench is fixed, the compensation level only the
 clamping-arm torques, each a strictly convex least squares in a box.
 """

@@ -1,0 +1,187 @@
+"""Building the backend-free prioritised problem of one QP allocation.
+
+See :mod:`dualarm_alloc.qp` for the formulation (loop and paper statics).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from . import _validate as check
+from ._validate import FloatArray
+from .exceptions import InputError
+from .hierarchy import Level, PrioritisedProblem
+from .kinematics import Kinematics
+from .limits import Limits, Thrusters, WrenchLimits
+
+if TYPE_CHECKING:
+    from .model import DualArm
+
+__all__ = ["DEFAULT_ORDER", "QPLayout", "build_problem"]
+
+#: The default priority order.
+DEFAULT_ORDER = ("task", "compensation", "effort")
+
+
+@dataclass(frozen=True, eq=False)
+class QPLayout:
+    """How to read torques and wrenches off the problem's variables.
+
+    ``tau = T @ x + t0``. In loop statics ``x = (w_e, s_r, u)``; in paper
+    statics ``x`` is ``tau`` itself.
+    """
+
+    statics: str
+    T: FloatArray
+    t0: FloatArray
+
+    def tau(self, x: FloatArray) -> FloatArray:
+        """Torque of the variables ``x`` [N·m]."""
+        out: FloatArray = self.T @ x + self.t0
+        return out
+
+
+def _row_weights(row_weights: Mapping[str, ArrayLike] | None, name: str, k: int) -> FloatArray:
+    if not row_weights or name not in row_weights:
+        return np.ones(k)
+    w = np.asarray(row_weights[name], dtype=float)
+    w = np.full(k, float(w)) if w.ndim == 0 else check.vector(f"row_weights[{name!r}]", w, k)
+    if np.any(w <= 0) or not np.all(np.isfinite(w)):
+        raise InputError(f"row_weights[{name!r}]", f"must be positive and finite, got {w}")
+    return w
+
+
+def build_problem(
+    robot: DualArm,
+    kin: Kinematics,
+    f_e: FloatArray,
+    w_d: FloatArray,
+    *,
+    statics: str = "loop",
+    limits: Limits | None = None,
+    thrusters: Thrusters | None = None,
+    tau_prev: ArrayLike | None = None,
+    task_band: ArrayLike | None = None,
+    clamp_limits: WrenchLimits | None = None,
+    contact_limits: WrenchLimits | None = None,
+    weight: FloatArray | None = None,
+    order: Sequence[str] = DEFAULT_ORDER,
+    row_weights: Mapping[str, ArrayLike] | None = None,
+) -> tuple[PrioritisedProblem, QPLayout]:
+    """Build the backend-free prioritised problem of one allocation.
+
+    Parameters are those of :func:`allocate_qp`.
+
+    Returns
+    -------
+    problem : PrioritisedProblem
+        Hard constraints and levels in the requested order.
+    layout : QPLayout
+        How to read ``tau`` off the solution.
+    """
+    n = kin.n
+    if statics not in ("loop", "paper"):
+        raise InputError("statics", f"expected 'loop' or 'paper', got {statics!r}")
+    if sorted(order) != sorted(DEFAULT_ORDER):
+        raise InputError("order", f"expected a permutation of {DEFAULT_ORDER}, got {tuple(order)}")
+    band = None if task_band is None else check.vector("task_band", task_band, 3)
+    if band is not None and np.any(band < 0):
+        raise InputError("task_band", f"must be non-negative, got {band}")
+    L = np.eye(n) if weight is None else np.linalg.cholesky(weight)
+    tau_lo, tau_hi = (None, None) if limits is None else limits.bounds(n, tau_prev)
+    if limits is None and tau_prev is not None:
+        check.vector("tau_prev", tau_prev, n)
+
+    if statics == "paper":
+        for name, value in (
+            ("thrusters", thrusters),
+            ("clamp_limits", clamp_limits),
+            ("contact_limits", contact_limits),
+        ):
+            if value is not None:
+                raise InputError(name, "is only modelled with statics='loop'")
+        J = kin.J_e
+        P = np.linalg.solve(J @ J.T, J)  # (J_e^T)^+
+        rows = {
+            "task": (P, f_e),
+            "compensation": (kin.Gamma.T, -(kin.J_b.T @ w_d)),
+            "effort": (L.T, np.zeros(n)),
+        }
+        lb = np.full(n, -np.inf) if tau_lo is None else tau_lo
+        ub = np.full(n, np.inf) if tau_hi is None else tau_hi
+        C, cl, cu = np.zeros((0, n)), np.zeros(0), np.zeros(0)
+        names = tuple(f"tau[{i}]" for i in range(n))
+        layout = QPLayout("paper", np.eye(n), np.zeros(n))
+    else:
+        m = 0 if thrusters is None else thrusters.m
+        N = 6 + m
+        JeT, JBT = kin.J_e.T, kin.J_B.T
+        T = np.hstack((JeT, -JBT) if thrusters is None else (JeT, -JBT, -JBT @ thrusters.B_u))
+        t0 = -(JBT @ w_d)
+        sel = np.eye(N)
+        effort_A = L.T @ T
+        effort_b = -(L.T @ t0)
+        if thrusters is not None:
+            Lc = np.linalg.cholesky(thrusters.cost)
+            effort_A = np.vstack((effort_A, Lc.T @ sel[6:]))
+            effort_b = np.concatenate((effort_b, np.zeros(m)))
+        rows = {
+            "task": (sel[:3], f_e),
+            "compensation": (sel[3:6], np.zeros(3)),
+            "effort": (effort_A, effort_b),
+        }
+        lb, ub = np.full(N, -np.inf), np.full(N, np.inf)
+        if thrusters is not None:
+            lb[6:], ub[6:] = thrusters.u_min, thrusters.u_max
+        C_rows: list[FloatArray] = []
+        cl_rows: list[FloatArray] = []
+        cu_rows: list[FloatArray] = []
+        name_rows: list[str] = []
+        if tau_lo is not None and tau_hi is not None:
+            C_rows.append(T)
+            cl_rows.append(tau_lo - t0)
+            cu_rows.append(tau_hi - t0)
+            name_rows += [f"tau[{i}]" for i in range(n)]
+        if clamp_limits is not None:
+            o = np.zeros(2)
+            TB = _transport(kin.x_b[:2], o)
+            TE = _transport(kin.x_e[:2], o)
+            parts = [-TE, TB] + ([] if thrusters is None else [TB @ thrusters.B_u])
+            C_rows.append(clamp_limits.G @ np.hstack(parts))
+            k = clamp_limits.G.shape[0]
+            cl_rows.append(np.full(k, -np.inf))
+            cu_rows.append(clamp_limits.h - clamp_limits.G @ (TB @ w_d))
+            name_rows += [f"w_O[{i}]" for i in range(k)]
+        if contact_limits is not None:
+            k = contact_limits.G.shape[0]
+            C_rows.append(contact_limits.G @ sel[:3])
+            cl_rows.append(np.full(k, -np.inf))
+            cu_rows.append(contact_limits.h)
+            name_rows += [f"w_e[{i}]" for i in range(k)]
+        C = np.vstack(C_rows) if C_rows else np.zeros((0, N))
+        cl = np.concatenate(cl_rows) if cl_rows else np.zeros(0)
+        cu = np.concatenate(cu_rows) if cu_rows else np.zeros(0)
+        var_names = ["w_e[0]", "w_e[1]", "w_e[2]", "s_r[0]", "s_r[1]", "s_r[2]"]
+        names = tuple(name_rows + var_names + [f"u[{i}]" for i in range(m)])
+        layout = QPLayout("loop", T, t0)
+
+    levels = []
+    for name in order:
+        A, b = rows[name]
+        w = _row_weights(row_weights, name, A.shape[0])
+        if name == "task" and band is not None:
+            levels.append(Level(name, A, b - band, b + band, w))
+        else:
+            levels.append(Level.equality(name, A, b, w))
+    return PrioritisedProblem(lb, ub, C, cl, cu, tuple(levels), names), layout
+
+
+def _transport(at: FloatArray, to: FloatArray) -> FloatArray:
+    """Matrix that moves a wrench's moment from point ``at`` to ``to``."""
+    r = at - to
+    return np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-r[1], r[0], 1.0]])
