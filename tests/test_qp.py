@@ -387,22 +387,19 @@ def test_none_method_leaves_the_disturbance_on_the_platform() -> None:
     close(res.audit.w_e, DESIGN_F_E, STATICS_TOL)
 
 
-def test_box_solvers_against_bvls() -> None:
+def test_box_solver_against_bvls() -> None:
     """The pure-Python box least squares against scipy's BVLS, on random problems."""
     from scipy.optimize import lsq_linear
 
-    from dualarm_alloc.hierarchy.boxls import box3, box_qp
+    from dualarm_alloc.hierarchy.boxls import box3
 
     rng = np.random.default_rng(35)
     for _ in range(500):
-        k = int(rng.integers(1, 6))
-        G, h = rng.normal(size=(k, k)), 3 * rng.normal(size=k)
-        lo, hi = -rng.uniform(0, 1, k), rng.uniform(0, 1, k)
+        G, h = rng.normal(size=(3, 3)), 3 * rng.normal(size=3)
+        lo, hi = -rng.uniform(0, 1, 3), rng.uniform(0, 1, 3)
         ref = lsq_linear(G, h, bounds=(lo, hi), method="bvls", tol=1e-14).x
         H, c = (G.T @ G).tolist(), (G.T @ h).tolist()
-        np.testing.assert_allclose(box_qp(H, c, lo.tolist(), hi.tolist())[0], ref, atol=1e-8)
-        if k == 3:
-            np.testing.assert_allclose(box3(H, c, lo.tolist(), hi.tolist()), ref, atol=1e-8)
+        np.testing.assert_allclose(box3(H, c, lo.tolist(), hi.tolist()), ref, atol=1e-8)
 
 
 def test_default_path_without_daqp_matches(monkeypatch) -> None:

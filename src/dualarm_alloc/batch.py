@@ -181,11 +181,10 @@ def box_lsq_batch(
         best[ok] = cand[ok]
         done |= ok
     if not done.all():  # pragma: no cover - numerical corner: solve those rows one by one
-        from .hierarchy.boxls import box_qp
+        from .hierarchy.boxls import box3
 
         for j in np.flatnonzero(~done):
-            sol, _ = box_qp(H[j].tolist(), c[j].tolist(), lw[j].tolist(), up[j].tolist())
-            best[j] = sol
+            best[j] = box3(H[j].tolist(), c[j].tolist(), lw[j].tolist(), up[j].tolist())
     x[idx] = np.clip(best, lw, up)
     return x, bind
 

@@ -1,4 +1,4 @@
-r"""Exact box-constrained least squares for a handful of variables, in plain floats.
+r"""Exact box-constrained least squares in three variables, in plain floats.
 
 .. math::
 
@@ -6,9 +6,10 @@ r"""Exact box-constrained least squares for a handful of variables, in plain flo
     \qquad H \succ 0
 
 by the primal active-set method (Nocedal and Wright, Algorithm 16.3) on
-Python floats: for three variables it ends in a few iterations, each a
-Gaussian elimination of at most 3 x 3, and costs a few microseconds where a
-call into any compiled QP solver costs ten.
+Python floats: it ends in a few iterations, each a closed-form solve of at
+most 3 x 3. It needs no solver package; measured here it takes ~18 us a
+problem, where a ``daqp.solve`` call with its array conversions takes ~14 us,
+so the default path uses DAQP when it is installed and this otherwise.
 
 It serves the decoupled strict problem of the paper's 3 + 3 robot (see
 :mod:`dualarm_alloc.qp_default`): there the task level touches only the task-arm
@@ -20,7 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-__all__ = ["box3", "box_qp", "solve_small"]
+__all__ = ["box3", "solve_small"]
 
 #: A step shorter than this (relative to the iterate) counts as zero.
 STEP_TOL = 1e-13
@@ -76,92 +77,6 @@ def solve_small(A: Sequence[Sequence[float]], b: Sequence[float]) -> list[float]
     return x
 
 
-def box_qp(
-    H: Sequence[Sequence[float]],
-    c: Sequence[float],
-    lo: Sequence[float],
-    hi: Sequence[float],
-    max_iter: int = 100,
-) -> tuple[list[float], list[int]]:
-    """Minimise ``0.5 x^T H x - c^T x`` over the box ``lo <= x <= hi``.
-
-    Parameters
-    ----------
-    H : (k, k) sequence
-        Symmetric positive-definite Hessian.
-    c : (k,) sequence
-        Linear term (with a minus sign, as in ``H x = c`` unconstrained).
-    lo, hi : (k,) sequence
-        Bounds, ``lo <= hi``.
-
-    Returns
-    -------
-    x : list of float
-        The unique minimiser.
-    active : list of int
-        Per variable: ``-1`` at its lower bound, ``+1`` at its upper bound,
-        ``0`` free.
-
-    Raises
-    ------
-    RuntimeError
-        If the active set cycles past ``max_iter`` (not seen for ``k <= 6``).
-    """
-    k = len(c)
-    x = solve_small(H, c)
-    rk = range(k)
-    if all(lo[i] <= x[i] <= hi[i] for i in rk):
-        return x, [0] * k
-    W = [0] * k
-    for i in rk:
-        if x[i] <= lo[i]:
-            x[i], W[i] = float(lo[i]), -1
-        elif x[i] >= hi[i]:
-            x[i], W[i] = float(hi[i]), 1
-    for _ in range(max_iter):
-        g = []
-        for i in rk:
-            row = H[i]
-            acc = -c[i]
-            for j in rk:
-                acc += row[j] * x[j]
-            g.append(acc)
-        free = [i for i in rk if not W[i]]
-        if free:
-            step = solve_small([[H[i][j] for j in free] for i in free], [-g[i] for i in free])
-        else:
-            step = []
-        scale = 1.0 + max(map(abs, x))
-        if max(map(abs, step), default=0.0) <= STEP_TOL * scale:
-            # Stationary on the working set: bound multipliers must push inward.
-            worst, value = -1, -DUAL_TOL * (1.0 + max(map(abs, g)))
-            for i in rk:
-                if W[i]:
-                    lam = g[i] if W[i] < 0 else -g[i]
-                    if lam < value:
-                        worst, value = i, lam
-            if worst < 0:
-                return x, W
-            W[worst] = 0
-            continue
-        alpha, block, side = 1.0, -1, 0
-        for s, i in zip(step, free, strict=True):
-            if s < 0.0 and x[i] + s < lo[i]:
-                a = (lo[i] - x[i]) / s
-                if a < alpha:
-                    alpha, block, side = a, i, -1
-            elif s > 0.0 and x[i] + s > hi[i]:
-                a = (hi[i] - x[i]) / s
-                if a < alpha:
-                    alpha, block, side = a, i, 1
-        for s, i in zip(step, free, strict=True):
-            x[i] += alpha * s
-        if block >= 0:
-            x[block] = float(lo[block] if side < 0 else hi[block])
-            W[block] = side
-    raise RuntimeError("box_qp: active set did not settle")
-
-
 def box3(
     H: Sequence[Sequence[float]],
     c: Sequence[float],
@@ -169,11 +84,30 @@ def box3(
     hi: Sequence[float],
     max_iter: int = 50,
 ) -> list[float]:
-    """:func:`box_qp` for exactly three variables, unrolled (a few microseconds).
+    """Minimise ``0.5 x^T H x - c^T x`` over the box ``lo <= x <= hi``, three variables.
 
-    Same primal active-set method: start from the clipped unconstrained
-    optimum, minimise over the free variables, add the first blocking bound,
-    release the bound with the most negative multiplier.
+    The primal active-set method, unrolled: start from the clipped
+    unconstrained optimum, minimise over the free variables, add the first
+    blocking bound, release the bound with the most negative multiplier.
+
+    Parameters
+    ----------
+    H : (3, 3) sequence
+        Symmetric positive-definite Hessian.
+    c : (3,) sequence
+        Linear term (with a minus sign, as in ``H x = c`` unconstrained).
+    lo, hi : (3,) sequence
+        Bounds, ``lo <= hi``.
+
+    Returns
+    -------
+    list of float
+        The unique minimiser.
+
+    Raises
+    ------
+    RuntimeError
+        If the active set cycles past ``max_iter`` (not seen).
     """
     (h00, h01, h02), (h10, h11, h12), (h20, h21, h22) = H
     c0, c1, c2 = c
