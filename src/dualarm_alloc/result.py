@@ -31,13 +31,14 @@ class Status(str, Enum):
     they see no limits). ``TASK_DEGRADED``: the task wrench cannot be met
     within the hard limits. ``COMPENSATION_PARTIAL``: the task is met but part
     of the platform wrench is left for the vehicle (``AllocationResult.s_r``).
-    ``SINGULAR``: a damped fallback was used at a singular configuration.
+    There is no "singular" status: a singular configuration raises
+    :class:`~dualarm_alloc.SingularConfigurationError` instead of returning a
+    damped torque that would deliver another wrench than the audit reports.
     """
 
     OPTIMAL = "optimal"
     TASK_DEGRADED = "task_degraded"
     COMPENSATION_PARTIAL = "compensation_partial"
-    SINGULAR = "singular"
 
 
 @dataclass(frozen=True, eq=False)
