@@ -14,6 +14,12 @@ from ._validate import FloatArray
 
 
 def inv3(a: FloatArray) -> tuple[FloatArray | None, float]:
+    """:func:`inv3_floats` on an array, returning an array."""
+    inv, cond = inv3_floats(a.tolist())
+    return (None if inv is None else np.array(inv)), cond
+
+
+def inv3_floats(a: list[list[float]]) -> tuple[list[list[float]] | None, float]:
     r"""Inverse of a 3 x 3 matrix by its adjugate, and a condition estimate.
 
     Returns
@@ -24,7 +30,7 @@ def inv3(a: FloatArray) -> tuple[FloatArray | None, float]:
         :math:`\|A\|_F \|A^{-1}\|_F`, which bounds the 2-norm condition
         number from above within a factor of 3; ``inf`` when singular.
     """
-    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a.tolist()
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a
     c00 = a11 * a22 - a12 * a21
     c01 = a12 * a20 - a10 * a22
     c02 = a10 * a21 - a11 * a20
@@ -54,7 +60,7 @@ def inv3(a: FloatArray) -> tuple[FloatArray | None, float]:
         + a22 * a22
     )
     fi = math.sqrt(sum(v * v for row in inv for v in row))
-    return np.array(inv), fa * fi
+    return inv, fa * fi
 
 
 Mat3 = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]

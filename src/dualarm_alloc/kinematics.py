@@ -18,13 +18,14 @@ sign :math:`\sigma_k` the column for a point :math:`x` outboard of it is
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ._small import Mat3, as_mat3, inv3
+from ._small import Mat3, as_mat3, inv3, inv3_floats
 from ._validate import FloatArray, IntArray
 from .exceptions import SingularConfigurationError
 
@@ -180,54 +181,79 @@ def compute_kinematics(
 ) -> Kinematics:
     """Compute :class:`Kinematics` at ``q`` (already validated).
 
+    Plain floats throughout, arrays built once at the end: for a chain of six
+    to a dozen joints numpy's per-call overhead would dominate the arithmetic.
+
     Raises
     ------
     SingularConfigurationError
         If ``G_v`` is singular (condition number above ``condition_limit``).
     """
-    order, sign, _ = robot._layout
-    n, nc = q.shape[0], robot.n_clamp
-    points, phi = chain_points(robot, q)
-    e = points[n]
-    b_base = points[nc - 1]
-    b = b_base + robot.b_fraction * robot.platform * np.array(
-        [np.cos(phi[nc - 1]), np.sin(phi[nc - 1])]
-    )
-    J_e = np.empty((3, n))
-    J_e[:, order] = _columns(e, points[:n], sign)
-    J_B = np.zeros((3, n))
-    J_B[:, order[:nc]] = _columns(b, points[:nc], sign[:nc])
-
+    order, sign, lengths = robot._layout_lists
+    n, nc = len(order), robot.n_clamp
+    ql = q.tolist()
+    # Walk the chain from O: joint positions, then the outboard link angles.
+    px, py, phi = 0.0, robot.clamp_hand, 0.0
+    xs, ys, phis = [], [], []
+    for k in range(n):
+        xs.append(px)
+        ys.append(py)
+        phi += sign[k] * ql[order[k]]
+        phis.append(phi)
+        px += lengths[k] * math.cos(phi)
+        py += lengths[k] * math.sin(phi)
+    ex, ey = px, py
+    pb = phis[nc - 1]
+    bx = xs[nc - 1] + robot.b_fraction * robot.platform * math.cos(pb)
+    by = ys[nc - 1] + robot.b_fraction * robot.platform * math.sin(pb)
+    # Columns sigma_k [-(x_y - p_y), x_x - p_x, 1], placed in the paper's order.
+    Je = [[0.0] * n, [0.0] * n, [0.0] * n]
+    JB = [[0.0] * n, [0.0] * n, [0.0] * n]
+    for k in range(n):
+        j, sg = order[k], sign[k]
+        Je[0][j] = -(ey - ys[k]) * sg
+        Je[1][j] = (ex - xs[k]) * sg
+        Je[2][j] = sg
+        if k < nc:
+            JB[0][j] = -(by - ys[k]) * sg
+            JB[1][j] = (bx - xs[k]) * sg
+            JB[2][j] = sg
     dep, ind = robot._indices
-    G_u = J_e[:, ind]
-    G_v = J_e[:, dep]
-    G_v_inv, cond = inv3(G_v)
-    if G_v_inv is None or cond > condition_limit:
+    Gv = [[row[d] for d in dep] for row in Je]
+    Gu = [[row[i] for i in ind] for row in Je]
+    Gv_inv, cond = inv3_floats(Gv)
+    if Gv_inv is None or cond > condition_limit:
         raise SingularConfigurationError("G_v", cond, condition_limit)
-    Gamma = np.zeros((n, n - 3))
-    Gamma[ind, np.arange(n - 3)] = 1.0
-    Gamma[dep, :] = -(G_v_inv @ G_u)
-
-    joints = np.empty((n, 2))
-    joints[order] = points[:n]
-    for arr in (q, joints, J_e, J_B, G_u, G_v, Gamma):
+    m = n - 3
+    # Gamma: identity on the independent joints, -G_v^-1 G_u on the dependent ones.
+    Gam = [[0.0] * m for _ in range(n)]
+    for c, i in enumerate(ind):
+        Gam[i][c] = 1.0
+    for r, d in enumerate(dep):
+        gr = Gv_inv[r]
+        row = Gam[d]
+        for c in range(m):
+            row[c] = -(gr[0] * Gu[0][c] + gr[1] * Gu[1][c] + gr[2] * Gu[2][c])
+    joints = [[0.0, 0.0] for _ in range(n)]
+    for k in range(n):
+        joints[order[k]] = [xs[k], ys[k]]
+    arrays = {
+        "joints": joints,
+        "x_e": [ex, ey, phis[-1] + math.pi],
+        "x_b": [bx, by, pb],
+        "J_e": Je,
+        "J_B": JB,
+        "G_u": Gu,
+        "G_v": Gv,
+        "Gamma": Gam,
+    }
+    out = {}
+    for name, value in arrays.items():
+        arr = np.array(value)
         arr.setflags(write=False)
-    x_e = np.array([e[0], e[1], phi[-1] + np.pi])
-    x_b = np.array([b[0], b[1], phi[nc - 1]])
-    J_b = J_B @ Gamma
-    for arr in (x_e, x_b, J_b):
-        arr.setflags(write=False)
-    return Kinematics(
-        q=q,
-        joints=joints,
-        x_e=x_e,
-        x_b=x_b,
-        J_e=J_e,
-        J_B=J_B,
-        independent=ind,
-        dependent=dep,
-        G_u=G_u,
-        G_v=G_v,
-        Gamma=Gamma,
-        J_b=J_b,
-    )
+        out[name] = arr
+    J_b = out["J_B"] @ out["Gamma"]
+    J_b.setflags(write=False)
+    out["J_b"] = J_b
+    q.setflags(write=False)
+    return Kinematics(q=q, independent=ind, dependent=dep, **out)

@@ -207,6 +207,11 @@ class DualArm:
     def _layout(self) -> tuple[IntArray, FloatArray, FloatArray]:
         return chain_layout(self)
 
+    @cached_property
+    def _layout_lists(self) -> tuple[list[int], list[float], list[float]]:
+        order, sign, lengths = self._layout
+        return order.tolist(), sign.tolist(), lengths.tolist()
+
     # -- kinematics ----------------------------------------------------------
 
     def kinematics(
