@@ -71,9 +71,14 @@ def _hard_rows(
     x0: FloatArray,
     Z: FloatArray,
     extra: list[tuple[FloatArray, FloatArray, FloatArray]],
-    identity: bool,
+    first: bool,
+    sel: list[int] | None,
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Hard constraints in the reduced variable ``y`` of ``x = x0 + Z y``."""
+    """Hard constraints in the reduced variable ``y`` of ``x = x0 + Z y``.
+
+    ``sel`` is not None while ``Z`` is a selection of the identity's columns:
+    the variable bounds then stay simple bounds on the selected variables.
+    """
     d = Z.shape[1]
     rows, lo, hi = [problem.C @ Z], [problem.cl - problem.C @ x0], [problem.cu - problem.C @ x0]
     for A, low, up in extra:
@@ -81,8 +86,8 @@ def _hard_rows(
         ax = A @ x0
         lo.append(low - ax)
         hi.append(up - ax)
-    if identity:
-        lb, ub = problem.lb - x0, problem.ub - x0
+    if sel is not None:
+        lb, ub = problem.lb[sel] - x0[sel], problem.ub[sel] - x0[sel]
     else:
         finite = np.isfinite(problem.lb) | np.isfinite(problem.ub)
         rows.append(Z[finite])
@@ -90,7 +95,7 @@ def _hard_rows(
         hi.append(problem.ub[finite] - x0[finite])
         lb, ub = np.full(d, -np.inf), np.full(d, np.inf)
     C, cl, cu = np.vstack(rows), np.concatenate(lo), np.concatenate(hi)
-    if identity:
+    if first:
         return lb, ub, C, cl, cu
     # x0 solved the level above, so y = 0 is feasible up to that solver's
     # tolerance (~1e-9 here). Left as they are, a bound met to rounding reads
@@ -100,15 +105,29 @@ def _hard_rows(
     # The allocator projects the final torque back onto its box.
     norms = np.abs(C).sum(axis=1)
     keep = norms > ROW_TOL * max(1.0, float(norms.max(initial=0.0)))
+    cl, cu = _hold_zero(cl, cu)
+    lb, ub = _hold_zero(lb, ub)
+    return lb, ub, C[keep], cl[keep], cu[keep]
+
+
+def _hold_zero(lo: FloatArray, hi: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Widen ``[lo, hi]`` to contain 0, plus a relative margin (infinite sides kept)."""
     pad = PAD_TOL * (
         1.0
         + np.maximum(
-            np.abs(np.where(np.isfinite(cl), cl, 0.0)), np.abs(np.where(np.isfinite(cu), cu, 0.0))
+            np.abs(np.where(np.isfinite(lo), lo, 0.0)), np.abs(np.where(np.isfinite(hi), hi, 0.0))
         )
     )
-    cl = np.minimum(cl, 0.0) - pad
-    cu = np.maximum(cu, 0.0) + pad
-    return lb, ub, C[keep], cl[keep], cu[keep]
+    return np.minimum(lo, 0.0) - pad, np.maximum(hi, 0.0) + pad
+
+
+def _selected(A: FloatArray, sel: list[int]) -> set[int] | None:
+    """The variables a level's rows select, if every row is one entry on a variable of ``sel``."""
+    nz = A != 0.0
+    if not np.all(nz.sum(axis=1) == 1):
+        return None
+    cols = set(np.flatnonzero(nz.any(axis=0)).tolist())
+    return cols if cols <= set(sel) else None
 
 
 def _solve(backend: Backend, qp: QP, problem: PrioritisedProblem, level: Level) -> FloatArray:
@@ -168,7 +187,12 @@ def solve_strict(problem: PrioritisedProblem, backend: Backend) -> HierarchySolu
     n = problem.n
     x0 = np.zeros(n)
     Z = np.eye(n)
-    identity = True
+    first = True
+    # While the levels kept so far only fixed single variables (the task and
+    # compensation rows of the loop statics do), Z is a selection of the
+    # identity's columns: no SVD, and the bounds stay simple bounds.
+    sel: list[int] | None = list(range(n))
+    last = len(problem.levels) - 1
     extra: list[tuple[FloatArray, FloatArray, FloatArray]] = []
     solves = 0
     for index, level in enumerate(problem.levels):
@@ -185,13 +209,13 @@ def solve_strict(problem: PrioritisedProblem, backend: Backend) -> HierarchySolu
                 np.max(np.abs(Ae @ x - np.clip(Ae @ x, le, ue)), initial=0.0) > FEAS_TOL
                 for Ae, le, ue in extra
             ):
-                lb, ub, C, cl, cu = _hard_rows(problem, x0, Z, extra, identity)
+                lb, ub, C, cl, cu = _hard_rows(problem, x0, Z, extra, first, sel)
                 qp = QP(R, r, lb, ub, C, cl, cu, tag=f"{index}:{level.name}")
                 x = x0 + Z @ _solve(backend, qp, problem, level)
                 solves += 1
         else:
             k, dz = A.shape[0], Z.shape[1]
-            lb, ub, C, cl, cu = _hard_rows(problem, x0, Z, extra, identity)
+            lb, ub, C, cl, cu = _hard_rows(problem, x0, Z, extra, first, sel)
             ax = A @ x0
             R = np.hstack((np.zeros((k, dz)), np.diag(d)))
             C = np.vstack((np.hstack((C, np.zeros((C.shape[0], k)))), np.hstack((AZ, -np.eye(k)))))
@@ -216,12 +240,19 @@ def solve_strict(problem: PrioritisedProblem, backend: Backend) -> HierarchySolu
                 (A[band], level.lower[band] + w[band] - widen, level.upper[band] + w[band] + widen)
             )
             AZ = AZ[eq]
-        if AZ.shape[0]:
+        x0 = x
+        first = False
+        if index == last or not AZ.shape[0]:
+            continue
+        picked = None if sel is None else _selected(A[eq], sel)
+        if sel is not None and picked is not None:
+            sel = [i for i in sel if i not in picked]
+            Z = np.eye(n)[:, sel]
+        else:
             _, S, Vt = np.linalg.svd(AZ)
             rank = int(np.sum(S > RANK_TOL * max(1.0, float(S[0])))) if S.size else 0
             Z = Z @ Vt[rank:].T
-            identity = False
-        x0 = x
+            sel = None
     residuals = tuple(level.residual(x0) for level in problem.levels)
     return HierarchySolution(x=x0, residuals=residuals, qp_solves=solves)
 
