@@ -171,11 +171,6 @@ def chain_points(robot: DualArm, q: FloatArray) -> tuple[FloatArray, FloatArray]
     return points, phi
 
 
-def _columns(point: FloatArray, pivots: FloatArray, sign: FloatArray) -> FloatArray:
-    d = point[None, :] - pivots
-    return np.vstack((-d[:, 1] * sign, d[:, 0] * sign, sign))
-
-
 def compute_kinematics(
     robot: DualArm, q: FloatArray, *, condition_limit: float = G_V_CONDITION_LIMIT
 ) -> Kinematics:

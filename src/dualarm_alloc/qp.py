@@ -46,7 +46,7 @@ from .kinematics import Kinematics
 from .limits import Limits, Thrusters, WrenchLimits
 from .qp_default import BOXLS_CONDITION_LIMIT, STATUS_TOL, allocate_default_33
 from .qp_problem import DEFAULT_ORDER, build_problem
-from .result import AllocationResult, Audit, LevelResidual, Status, residuals
+from .result import AllocationResult, LevelResidual, Status, residuals
 from .statics import audit as _audit
 
 if TYPE_CHECKING:
@@ -162,6 +162,7 @@ def allocate_qp(
         raise InputError("statics", f"expected 'loop' or 'paper', got {statics!r}")
     if tau_prev is not None:
         tau_prev = check.vector("tau_prev", tau_prev, n)
+    bounds = None if limits is None else limits.bounds(n, tau_prev)
     simple = (
         task_band is None
         and clamp_limits is None
@@ -173,9 +174,8 @@ def allocate_qp(
     if skip_unconstrained and simple:
         tau, u = _unconstrained(kin, f_e, w_d, statics, thrusters, weight)
         ok = True
-        if limits is not None:
-            lo, hi = limits.bounds(n, tau_prev)
-            ok = bool(np.all(tau >= lo) and np.all(tau <= hi))
+        if bounds is not None:
+            ok = bool(np.all(tau >= bounds[0]) and np.all(tau <= bounds[1]))
         if ok and u is not None and thrusters is not None:
             ok = bool(np.all(u >= thrusters.u_min) and np.all(u <= thrusters.u_max))
         if ok:
@@ -198,7 +198,6 @@ def allocate_qp(
             )
 
     problem, layout = build_problem(
-        robot,
         kin,
         f_e,
         w_d,
@@ -250,8 +249,8 @@ def allocate_qp(
             ) from exc
     x = sol.x
     tau = layout.tau(x)
-    if limits is not None:
-        lo, hi = limits.bounds(n, tau_prev)
+    if bounds is not None:
+        lo, hi = bounds
         over = float(max(np.max(lo - tau), np.max(tau - hi), 0.0))
         if over > CLIP_TOL * max(1.0, float(np.max(np.abs(hi))), float(np.max(np.abs(lo)))):
             raise SolverError(
@@ -263,7 +262,7 @@ def allocate_qp(
         tau = np.clip(tau, lo, hi)
     u = None if thrusters is None else np.clip(x[6:], thrusters.u_min, thrusters.u_max)
     active = problem.active(x, ACTIVE_TOL)
-    res = _result(
+    return _result(
         robot,
         kin,
         tau,
@@ -280,7 +279,6 @@ def allocate_qp(
         order,
         task_band,
     )
-    return res
 
 
 def _norm(v: FloatArray) -> float:
@@ -303,10 +301,8 @@ def _result(
     active: tuple[str, ...],
     order: Sequence[str],
     task_band: ArrayLike | None = None,
-    aud: Audit | None = None,
 ) -> AllocationResult:
-    if aud is None:
-        aud = _audit(robot, kin, tau, w_d)
+    aud = _audit(robot, kin, tau, w_d)
     thrust = None if thrusters is None or u is None else thrusters.B_u @ u
     resid = residuals(kin, tau, f_e, w_d, aud, thrust)
     s_r = resid.compensation

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -18,9 +17,6 @@ from .exceptions import InputError
 from .hierarchy import Level, PrioritisedProblem
 from .kinematics import Kinematics
 from .limits import Limits, Thrusters, WrenchLimits
-
-if TYPE_CHECKING:
-    from .model import DualArm
 
 __all__ = ["DEFAULT_ORDER", "QPLayout", "build_problem"]
 
@@ -57,7 +53,6 @@ def _row_weights(row_weights: Mapping[str, ArrayLike] | None, name: str, k: int)
 
 
 def build_problem(
-    robot: DualArm,
     kin: Kinematics,
     f_e: FloatArray,
     w_d: FloatArray,
