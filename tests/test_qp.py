@@ -402,13 +402,32 @@ def test_box_solver_against_bvls() -> None:
         np.testing.assert_allclose(box3(H, c, lo.tolist(), hi.tolist()), ref, atol=1e-8)
 
 
-def test_default_path_without_daqp_matches(monkeypatch) -> None:
-    """Where DAQP is absent the default path solves its boxes in pure Python."""
-    import dualarm_alloc.qp_default as qpm
+def test_box_solver_on_hard_boxes() -> None:
+    """The active-set box solver against a KKT check and an exhaustive search.
 
-    kin = ROBOT.kinematics(DESIGN_Q)
-    with_daqp = allocate(ROBOT, kin, DESIGN_F_E, DESIGN_W_D, method="qp", limits=Limits(5.0))
-    monkeypatch.setattr(qpm, "_DAQP", False)
-    without = allocate(ROBOT, kin, DESIGN_F_E, DESIGN_W_D, method="qp", limits=Limits(5.0))
-    assert without.solver == "boxls" and with_daqp.solver == "boxls"
-    close(without.tau, with_daqp.tau, 1e-9)
+    Badly scaled Hessians (condition up to 1e8), pinned variables (lo == hi)
+    and unconstrained minimisers far outside the box: the answer stays inside
+    the box, satisfies the KKT conditions, and its objective is no worse than
+    the best of all 27 active sets (``_enumerate``, a second algorithm).
+    """
+    from dualarm_alloc.hierarchy.boxls import _enumerate, box3_ls
+
+    rng = np.random.default_rng(36)
+    for k in range(2000):
+        G = rng.normal(size=(3, 3)) * 10 ** rng.uniform(-2, 2, 3)
+        H = G.T @ G
+        xs = 10 ** rng.uniform(-1, 3) * rng.normal(size=3)
+        lo, hi = -rng.uniform(0, 2, 3), rng.uniform(0, 2, 3)
+        if k % 5 == 0:
+            lo[k % 3] = hi[k % 3] = rng.uniform(-1, 1)
+        x = np.array(box3_ls(H.tolist(), xs.tolist(), lo.tolist(), hi.tolist()))
+        assert np.all(x >= lo) and np.all(x <= hi)
+        g = H @ (x - xs)
+        scale = 1e-9 * (1.0 + np.abs(g).max())
+        at_lo, at_hi = x <= lo, x >= hi
+        free = ~(at_lo | at_hi)
+        assert np.all(np.abs(g[free]) <= scale)
+        assert np.all(g[at_lo & ~at_hi] >= -scale) and np.all(g[at_hi & ~at_lo] <= scale)
+        ref = np.array(_enumerate(H.tolist(), xs.tolist(), lo.tolist(), hi.tolist()))
+        f, f_ref = (x - xs) @ H @ (x - xs), (ref - xs) @ H @ (ref - xs)
+        assert f <= f_ref * (1 + 1e-9) + 1e-12

@@ -7,10 +7,13 @@ the arithmetic; these closed forms take ~2 us.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
 from ._validate import FloatArray
+
+Mat3 = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
 
 
 def inv3(a: FloatArray) -> tuple[FloatArray | None, float]:
@@ -19,12 +22,12 @@ def inv3(a: FloatArray) -> tuple[FloatArray | None, float]:
     return (None if inv is None else np.array(inv)), cond
 
 
-def inv3_floats(a: list[list[float]]) -> tuple[list[list[float]] | None, float]:
+def inv3_floats(a: Sequence[Sequence[float]]) -> tuple[Mat3 | None, float]:
     r"""Inverse of a 3 x 3 matrix by its adjugate, and a condition estimate.
 
     Returns
     -------
-    inverse : (3, 3) ndarray or None
+    inverse : tuple of 3 tuples of 3 floats, or None
         ``None`` when the determinant is exactly zero.
     condition : float
         :math:`\|A\|_F \|A^{-1}\|_F`, which bounds the 2-norm condition
@@ -43,12 +46,12 @@ def inv3_floats(a: list[list[float]]) -> tuple[list[list[float]] | None, float]:
     c20 = a01 * a12 - a02 * a11
     c21 = a02 * a10 - a00 * a12
     c22 = a00 * a11 - a01 * a10
-    inv = [
-        [c00 / det, c10 / det, c20 / det],
-        [c01 / det, c11 / det, c21 / det],
-        [c02 / det, c12 / det, c22 / det],
-    ]
-    fa = math.sqrt(
+    r = 1.0 / det
+    i00, i01, i02 = c00 * r, c10 * r, c20 * r
+    i10, i11, i12 = c01 * r, c11 * r, c21 * r
+    i20, i21, i22 = c02 * r, c12 * r, c22 * r
+    inv = ((i00, i01, i02), (i10, i11, i12), (i20, i21, i22))
+    fa = (
         a00 * a00
         + a01 * a01
         + a02 * a02
@@ -59,11 +62,18 @@ def inv3_floats(a: list[list[float]]) -> tuple[list[list[float]] | None, float]:
         + a21 * a21
         + a22 * a22
     )
-    fi = math.sqrt(sum(v * v for row in inv for v in row))
-    return inv, fa * fi
-
-
-Mat3 = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
+    fi = (
+        i00 * i00
+        + i01 * i01
+        + i02 * i02
+        + i10 * i10
+        + i11 * i11
+        + i12 * i12
+        + i20 * i20
+        + i21 * i21
+        + i22 * i22
+    )
+    return inv, math.sqrt(fa) * math.sqrt(fi)
 
 
 def as_mat3(a: FloatArray) -> Mat3:

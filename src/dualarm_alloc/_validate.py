@@ -37,6 +37,23 @@ def vector(field: str, value: Any, size: int | None = None) -> FloatArray:
     return arr
 
 
+def floats(field: str, value: Any, size: int) -> list[float]:
+    """:func:`vector` as a list of floats, without a copy for a float64 array.
+
+    The allocator's hot path takes this: for a float64 array of the right
+    shape it costs one ``tolist``; anything else goes through :func:`vector`,
+    with its errors.
+    """
+    if type(value) is np.ndarray and value.dtype is _F64 and value.shape == (size,):
+        out: list[float] = value.tolist()
+        if math.isfinite(sum(out)):
+            return out
+    return vector(field, value, size).tolist()  # type: ignore[no-any-return]
+
+
+_F64 = np.dtype(np.float64)
+
+
 def matrix(field: str, value: Any, shape: tuple[int | None, int | None]) -> FloatArray:
     """Return ``value`` as a finite 2-D float array of the given shape."""
     try:

@@ -117,21 +117,21 @@ def allocate(
     InputError
         For an unknown method or option, or a malformed argument.
     """
-    if method not in METHODS:
-        raise InputError("method", f"expected one of {METHODS}, got {method!r}")
     kin = q if isinstance(q, Kinematics) else robot.kinematics(q)
     if kin.n != robot.n_joints:
         raise InputError("q", f"kinematics of {kin.n} joints for a robot of {robot.n_joints}")
-    fe = check.vector("f_e", f_e, 3)
-    wd = check.vector("w_d", w_d, 3)
-    W = None if weight is None else check.spd("weight", weight, kin.n)
-    if method == "qp":
+    if method == "qp":  # validates its own inputs: its default path works on floats
         try:
-            return allocate_qp(robot, kin, fe, wd, weight=W, **options)
+            return allocate_qp(robot, kin, f_e, w_d, weight=weight, **options)
         except TypeError as exc:
             if "unexpected keyword" in str(exc):
                 raise InputError("options", str(exc).split("() ")[-1]) from exc
             raise
+    if method not in METHODS:
+        raise InputError("method", f"expected one of {METHODS}, got {method!r}")
+    fe = check.vector("f_e", f_e, 3)
+    wd = check.vector("w_d", w_d, 3)
+    W = None if weight is None else check.spd("weight", weight, kin.n)
     if options:
         raise InputError("options", f"method {method!r} takes no options, got {sorted(options)}")
     t0 = perf_counter()

@@ -19,15 +19,14 @@ sign :math:`\sigma_k` the column for a point :math:`x` outboard of it is
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ._small import Mat3, as_mat3, inv3, inv3_floats
+from ._small import Mat3, inv3_floats
 from ._validate import FloatArray, IntArray
-from .exceptions import SingularConfigurationError
+from .exceptions import GeometryError, SingularConfigurationError
 
 if TYPE_CHECKING:
     from .model import DualArm
@@ -52,14 +51,25 @@ def wrap_angle(a: FloatArray | float) -> FloatArray | float:
     return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi
 
 
-@dataclass(frozen=True, eq=False)
+def _array(value: object) -> FloatArray:
+    arr = np.array(value, dtype=float)
+    arr.setflags(write=False)
+    return arr
+
+
 class Kinematics:
     r"""Everything the allocators need about one configuration.
+
+    Built by :meth:`DualArm.kinematics`. The chain is walked on plain floats;
+    each array below is made when first read (and then kept), so a caller
+    that only allocates never pays for the ones it does not use.
 
     Attributes
     ----------
     q : (n,) ndarray
         Joint angles in the paper's order [rad].
+    n : int
+        Number of joints.
     joints : (n, 2) ndarray
         Position of every joint, in the paper's order [m].
     x_e : (3,) ndarray
@@ -82,25 +92,111 @@ class Kinematics:
         :math:`\mathrm{null}(J_e)`, so :math:`\dot q = \Gamma \dot q_u`.
     J_b : (3, n-3) ndarray
         :math:`J_b = J_B \Gamma`, B's pose rate per independent joint rate.
+
+    Every array is read-only, and so is the object.
     """
 
     q: FloatArray
-    joints: FloatArray
-    x_e: FloatArray
-    x_b: FloatArray
-    J_e: FloatArray
-    J_B: FloatArray
+    n: int
     independent: tuple[int, ...]
     dependent: tuple[int, ...]
-    G_u: FloatArray
-    G_v: FloatArray
-    Gamma: FloatArray
-    J_b: FloatArray
+    # Plain floats, read by the hot path; the public arrays are made from them.
+    _chain: tuple[list[int], list[float], list[float]]
+    _xe: list[float]
+    _xb: list[float]
+    _Je: list[list[float]]
+    _JB: list[list[float]]
+    _Gv_inv: Mat3
+    _n_task: int
 
-    @property
-    def n(self) -> int:
-        """Number of joints."""
-        return int(self.q.shape[0])
+    def __init__(
+        self,
+        q: FloatArray,
+        independent: tuple[int, ...],
+        dependent: tuple[int, ...],
+        *,
+        chain: tuple[list[int], list[float], list[float]],
+        x_e: list[float],
+        x_b: list[float],
+        J_e: list[list[float]],
+        J_B: list[list[float]],
+        G_v_inv: Mat3,
+        n_task: int,
+    ) -> None:
+        if q.flags.writeable:
+            q.setflags(write=False)
+        self.__dict__.update(
+            q=q,
+            n=len(J_e[0]),
+            independent=independent,
+            dependent=dependent,
+            _chain=chain,
+            _xe=x_e,
+            _xb=x_b,
+            _Je=J_e,
+            _JB=J_B,
+            _Gv_inv=G_v_inv,
+            _n_task=n_task,
+        )
+
+    def __setattr__(self, name: str, value: object) -> None:
+        raise AttributeError(f"Kinematics is immutable: cannot set {name!r}")
+
+    def __repr__(self) -> str:
+        return f"Kinematics(q={np.array2string(self.q, precision=4)})"
+
+    @cached_property
+    def joints(self) -> FloatArray:  # noqa: D102 - documented on the class
+        order, xs, ys = self._chain
+        out = [[0.0, 0.0]] * len(order)
+        for k, j in enumerate(order):
+            out[j] = [xs[k], ys[k]]
+        return _array(out)
+
+    @cached_property
+    def x_e(self) -> FloatArray:  # noqa: D102
+        return _array(self._xe)
+
+    @cached_property
+    def x_b(self) -> FloatArray:  # noqa: D102
+        return _array(self._xb)
+
+    @cached_property
+    def J_e(self) -> FloatArray:  # noqa: D102
+        return _array(self._Je)
+
+    @cached_property
+    def J_B(self) -> FloatArray:  # noqa: D102
+        return _array(self._JB)
+
+    @cached_property
+    def G_u(self) -> FloatArray:  # noqa: D102
+        return _array([[row[i] for i in self.independent] for row in self._Je])
+
+    @cached_property
+    def G_v(self) -> FloatArray:  # noqa: D102
+        return _array([[row[d] for d in self.dependent] for row in self._Je])
+
+    @cached_property
+    def Gamma(self) -> FloatArray:  # noqa: D102
+        Je, ind, Gv_inv = self._Je, self.independent, self._Gv_inv
+        n, m = len(Je[0]), len(ind)
+        # Identity on the independent joints, -G_v^-1 G_u on the dependent ones.
+        gam = [[0.0] * m for _ in range(n)]
+        for c, i in enumerate(ind):
+            gam[i][c] = 1.0
+        for r, d in enumerate(self.dependent):
+            g0, g1, g2 = Gv_inv[r]
+            row = gam[d]
+            for c, i in enumerate(ind):
+                row[c] = -(g0 * Je[0][i] + g1 * Je[1][i] + g2 * Je[2][i])
+        return _array(gam)
+
+    @cached_property
+    def J_b(self) -> FloatArray:  # noqa: D102
+        out: FloatArray = self.J_B @ self.Gamma
+        out.setflags(write=False)
+        return out
 
     @cached_property
     def blocks(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
@@ -114,26 +210,48 @@ class Kinematics:
         SingularConfigurationError
             If either inverted block is singular.
         """
-        At, Bt, cond = self._block_inverses
-        if At is None or Bt is None or cond > AUDIT_CONDITION_LIMIT:
-            raise SingularConfigurationError("[J_e^T, -J_B^T]", cond, AUDIT_CONDITION_LIMIT)
-        return At, Bt, self.J_e[:, :3].T, self.J_e[:, 3:].T, self.J_B[:, 3:].T
+        return tuple(_array(b) for b in self.blocks_py)  # type: ignore[return-value]
 
-    @cached_property
+    @property
     def blocks_py(self) -> tuple[Mat3, Mat3, Mat3, Mat3, Mat3]:
         """:attr:`blocks` as nested tuples of floats, for the allocator's hot path."""
-        return tuple(as_mat3(b) for b in self.blocks)  # type: ignore[return-value]
+        # Cached by hand: functools.cached_property takes a lock on Python 3.11
+        # (~2 us), more than the allocation it serves.
+        out = self.__dict__.get("_blocks_py")
+        if out is None:
+            At, Bt, cond, transposes = self._statics_blocks
+            if At is None or Bt is None or cond > AUDIT_CONDITION_LIMIT:
+                raise SingularConfigurationError("[J_e^T, -J_B^T]", cond, AUDIT_CONDITION_LIMIT)
+            out = self.__dict__["_blocks_py"] = (At, Bt, *transposes)
+        return out
 
-    @cached_property
+    @property
     def block_condition(self) -> float:
         """Frobenius condition number of the worse of the two diagonal blocks of (S)."""
-        return self._block_inverses[2]
+        return self._statics_blocks[2]
 
-    @cached_property
-    def _block_inverses(self) -> tuple[FloatArray | None, FloatArray | None, float]:
-        At, c_a = inv3(self.J_e[:, :3].T)
-        Bt, c_b = inv3(self.J_B[:, 3:].T)
-        return At, Bt, max(c_a, c_b)
+    @property
+    def _statics_blocks(self) -> tuple[Mat3 | None, Mat3 | None, float, tuple[Mat3, Mat3, Mat3]]:
+        """``(J_{e,t}^{-T}, J_{B,c}^{-T}, condition, (J_{e,t}^T, J_{e,c}^T, J_{B,c}^T))``."""
+        out = self.__dict__.get("_statics")
+        if out is None:
+            out = self.__dict__["_statics"] = self._compute_statics_blocks()
+        return out
+
+    def _compute_statics_blocks(
+        self,
+    ) -> tuple[Mat3 | None, Mat3 | None, float, tuple[Mat3, Mat3, Mat3]]:
+        if self._n_task != 3 or len(self._Je[0]) != 6:
+            raise GeometryError(
+                "joints", "the statics blocks exist for three task and three clamp joints only"
+            )
+        (e0, e1, e2), (f0, f1, f2) = self._Je, self._JB
+        JeT_t = ((e0[0], e1[0], e2[0]), (e0[1], e1[1], e2[1]), (e0[2], e1[2], e2[2]))
+        JeT_c = ((e0[3], e1[3], e2[3]), (e0[4], e1[4], e2[4]), (e0[5], e1[5], e2[5]))
+        JBT_c = ((f0[3], f1[3], f2[3]), (f0[4], f1[4], f2[4]), (f0[5], f1[5], f2[5]))
+        At, c_a = inv3_floats(JeT_t)
+        Bt, c_b = inv3_floats(JBT_c)
+        return At, Bt, max(c_a, c_b), (JeT_t, JeT_c, JBT_c)
 
 
 def chain_layout(robot: DualArm) -> tuple[IntArray, FloatArray, FloatArray]:
@@ -187,68 +305,51 @@ def compute_kinematics(
     order, sign, lengths = robot._layout_lists
     n, nc = len(order), robot.n_clamp
     ql = q.tolist()
+    cos, sin = math.cos, math.sin
     # Walk the chain from O: joint positions, then the outboard link angles.
     px, py, phi = 0.0, robot.clamp_hand, 0.0
-    xs, ys, phis = [], [], []
+    xs, ys = [0.0] * n, [0.0] * n
+    pb = 0.0
     for k in range(n):
-        xs.append(px)
-        ys.append(py)
+        xs[k] = px
+        ys[k] = py
         phi += sign[k] * ql[order[k]]
-        phis.append(phi)
-        px += lengths[k] * math.cos(phi)
-        py += lengths[k] * math.sin(phi)
+        if k == nc - 1:
+            pb = phi
+        px += lengths[k] * cos(phi)
+        py += lengths[k] * sin(phi)
     ex, ey = px, py
-    pb = phis[nc - 1]
-    bx = xs[nc - 1] + robot.b_fraction * robot.platform * math.cos(pb)
-    by = ys[nc - 1] + robot.b_fraction * robot.platform * math.sin(pb)
+    fb = robot.b_fraction * robot.platform
+    bx = xs[nc - 1] + fb * cos(pb)
+    by = ys[nc - 1] + fb * sin(pb)
     # Columns sigma_k [-(x_y - p_y), x_x - p_x, 1], placed in the paper's order.
-    Je = [[0.0] * n, [0.0] * n, [0.0] * n]
-    JB = [[0.0] * n, [0.0] * n, [0.0] * n]
+    J0, J1, J2 = [0.0] * n, [0.0] * n, [0.0] * n
+    B0, B1, B2 = [0.0] * n, [0.0] * n, [0.0] * n
     for k in range(n):
         j, sg = order[k], sign[k]
-        Je[0][j] = -(ey - ys[k]) * sg
-        Je[1][j] = (ex - xs[k]) * sg
-        Je[2][j] = sg
+        yk, xk = ys[k], xs[k]
+        J0[j] = (yk - ey) * sg
+        J1[j] = (ex - xk) * sg
+        J2[j] = sg
         if k < nc:
-            JB[0][j] = -(by - ys[k]) * sg
-            JB[1][j] = (bx - xs[k]) * sg
-            JB[2][j] = sg
+            B0[j] = (yk - by) * sg
+            B1[j] = (bx - xk) * sg
+            B2[j] = sg
+    Je, JB = [J0, J1, J2], [B0, B1, B2]
     dep, ind = robot._indices
     Gv = [[row[d] for d in dep] for row in Je]
-    Gu = [[row[i] for i in ind] for row in Je]
     Gv_inv, cond = inv3_floats(Gv)
     if Gv_inv is None or cond > condition_limit:
         raise SingularConfigurationError("G_v", cond, condition_limit)
-    m = n - 3
-    # Gamma: identity on the independent joints, -G_v^-1 G_u on the dependent ones.
-    Gam = [[0.0] * m for _ in range(n)]
-    for c, i in enumerate(ind):
-        Gam[i][c] = 1.0
-    for r, d in enumerate(dep):
-        gr = Gv_inv[r]
-        row = Gam[d]
-        for c in range(m):
-            row[c] = -(gr[0] * Gu[0][c] + gr[1] * Gu[1][c] + gr[2] * Gu[2][c])
-    joints = [[0.0, 0.0] for _ in range(n)]
-    for k in range(n):
-        joints[order[k]] = [xs[k], ys[k]]
-    arrays = {
-        "joints": joints,
-        "x_e": [ex, ey, phis[-1] + math.pi],
-        "x_b": [bx, by, pb],
-        "J_e": Je,
-        "J_B": JB,
-        "G_u": Gu,
-        "G_v": Gv,
-        "Gamma": Gam,
-    }
-    out = {}
-    for name, value in arrays.items():
-        arr = np.array(value)
-        arr.setflags(write=False)
-        out[name] = arr
-    J_b = out["J_B"] @ out["Gamma"]
-    J_b.setflags(write=False)
-    out["J_b"] = J_b
-    q.setflags(write=False)
-    return Kinematics(q=q, independent=ind, dependent=dep, **out)
+    return Kinematics(
+        q,
+        ind,
+        dep,
+        chain=(order, xs, ys),
+        x_e=[ex, ey, phi + math.pi],
+        x_b=[bx, by, pb],
+        J_e=Je,
+        J_B=JB,
+        G_v_inv=Gv_inv,
+        n_task=robot.n_task,
+    )

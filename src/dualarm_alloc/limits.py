@@ -63,6 +63,15 @@ class Limits:
         object.__setattr__(self, "_list_cache", (n, lo.tolist(), hi.tolist()))
         return self._lists(n)
 
+    def _halves(self) -> tuple[list[float], list[float], list[float], list[float]]:
+        """``(lo[:3], hi[:3], lo[3:], hi[3:])`` of six joints without ``tau_prev`` (cached)."""
+        cached = self.__dict__.get("_halves_cache")
+        if cached is None:
+            lo, hi = self._lists(6)
+            cached = (lo[:3], hi[:3], lo[3:], hi[3:])
+            object.__setattr__(self, "_halves_cache", cached)
+        return cached
+
     def bounds(self, n: int, tau_prev: ArrayLike | None = None) -> tuple[FloatArray, FloatArray]:
         """The effective ``(lower, upper)`` torque bounds for ``n`` joints [N·m].
 

@@ -26,6 +26,7 @@ from .kinematics import (
     compute_kinematics,
     wrap_angle,
 )
+from .result import _ro
 
 __all__ = ["DualArm", "VehicleBox"]
 
@@ -110,6 +111,8 @@ class DualArm:
     b_fraction: float = 0.5
     vehicle: VehicleBox = field(default_factory=VehicleBox)
     dependent: Sequence[int] | None = None
+    _n: int = field(init=False, repr=False, compare=False)
+    _is_33: bool = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -125,7 +128,7 @@ class DualArm:
         set_(self, "b_fraction", frac)
         if not isinstance(self.vehicle, VehicleBox):
             raise InputError("vehicle", f"expected a VehicleBox, got {type(self.vehicle)}")
-        n = self.n_joints
+        n = self.n_task + self.n_clamp
         if n < 4:
             raise GeometryError("joints", f"a closed chain needs at least 4 joints, got {n}")
         dep = self._default_dependent() if self.dependent is None else tuple(self.dependent)
@@ -138,6 +141,9 @@ class DualArm:
                 "dependent", f"expected 3 distinct joint indices in [0, {n}), got {dep}"
             )
         set_(self, "dependent", tuple(sorted(int(i) for i in dep)))
+        # Read by every allocation: kept as plain attributes, not recomputed.
+        set_(self, "_n", n)
+        set_(self, "_is_33", self.n_task == 3 and self.n_clamp == 3)
 
     def _default_dependent(self) -> tuple[int, ...]:
         nt, nc = self.n_task, self.n_clamp
@@ -190,7 +196,7 @@ class DualArm:
     @property
     def n_joints(self) -> int:
         """All joints."""
-        return self.n_task + self.n_clamp
+        return self._n
 
     @cached_property
     def independent(self) -> tuple[int, ...]:
@@ -233,8 +239,8 @@ class DualArm:
         SingularConfigurationError
             If ``G_v`` is singular at ``q``.
         """
-        qv = check.vector("q", q, self.n_joints).copy()
-        return compute_kinematics(self, qv, condition_limit=condition_limit)
+        ql = check.floats("q", q, self.n_joints)
+        return compute_kinematics(self, _ro(ql), condition_limit=condition_limit)
 
     def task_pose(self, q: ArrayLike) -> FloatArray:
         """Task-hand pose ``(x_E, y_E, theta_e)`` at ``q`` [m, m, rad]."""

@@ -105,10 +105,10 @@ def _fallbacks(fallback: str | Backend, primary: Backend, default: bool) -> list
 def allocate_qp(
     robot: DualArm,
     kin: Kinematics,
-    f_e: FloatArray,
-    w_d: FloatArray,
+    f_e: ArrayLike,
+    w_d: ArrayLike,
     *,
-    weight: FloatArray | None = None,
+    weight: ArrayLike | None = None,
     limits: Limits | None = None,
     thrusters: Thrusters | None = None,
     statics: str = "loop",
@@ -132,8 +132,10 @@ def allocate_qp(
     n = kin.n
     # The default case first: every option at its default is valid by itself.
     if (
-        backend is None
+        robot._is_33
         and type(limits) is Limits
+        and backend is None
+        and weight is None
         and thrusters is None
         and statics == "loop"
         and priority == "strict"
@@ -142,16 +144,21 @@ def allocate_qp(
         and contact_limits is None
         and not row_weights
         and (order is DEFAULT_ORDER or tuple(order) == DEFAULT_ORDER)
-        and robot.n_task == 3
-        and robot.n_clamp == 3
-        and kin.block_condition <= BOXLS_CONDITION_LIMIT
     ):
-        if tau_prev is None:
-            lo_l, hi_l = limits._lists(n)
-        else:
-            lo_a, hi_a = limits.bounds(n, check.vector("tau_prev", tau_prev, n))
-            lo_l, hi_l = lo_a.tolist(), hi_a.tolist()
-        return allocate_default_33(kin, f_e, w_d, lo_l, hi_l, t_start, DEFAULT_ORDER)
+        blocks = kin._statics_blocks
+        if blocks[2] <= BOXLS_CONDITION_LIMIT:
+            f = check.floats("f_e", f_e, 3)
+            d = check.floats("w_d", w_d, 3)
+            if tau_prev is None:
+                halves = limits._halves()
+            else:
+                lo_a, hi_a = limits.bounds(n, check.vector("tau_prev", tau_prev, n))
+                lo_l, hi_l = lo_a.tolist(), hi_a.tolist()
+                halves = (lo_l[:3], hi_l[:3], lo_l[3:], hi_l[3:])
+            return allocate_default_33(kin, blocks, f, d, halves, t_start)
+    fe = check.vector("f_e", f_e, 3)
+    wd = check.vector("w_d", w_d, 3)
+    W = None if weight is None else check.spd("weight", weight, n)
     if priority not in ("strict", "weighted"):
         raise InputError("priority", f"expected 'strict' or 'weighted', got {priority!r}")
     if limits is not None and not isinstance(limits, Limits):
@@ -172,7 +179,7 @@ def allocate_qp(
         and priority == "strict"
     )
     if skip_unconstrained and simple:
-        tau, u = _unconstrained(kin, f_e, w_d, statics, thrusters, weight)
+        tau, u = _unconstrained(kin, fe, wd, statics, thrusters, W)
         ok = True
         if bounds is not None:
             ok = bool(np.all(tau >= bounds[0]) and np.all(tau <= bounds[1]))
@@ -185,11 +192,11 @@ def allocate_qp(
                 kin,
                 tau,
                 u,
-                f_e,
-                w_d,
+                fe,
+                wd,
                 thrusters,
                 statics,
-                weight,
+                W,
                 Status.OPTIMAL,
                 elapsed,
                 None,
@@ -199,8 +206,8 @@ def allocate_qp(
 
     problem, layout = build_problem(
         kin,
-        f_e,
-        w_d,
+        fe,
+        wd,
         statics=statics,
         limits=limits,
         thrusters=thrusters,
@@ -208,7 +215,7 @@ def allocate_qp(
         task_band=task_band,
         clamp_limits=clamp_limits,
         contact_limits=contact_limits,
-        weight=weight,
+        weight=W,
         order=order,
         row_weights=row_weights,
     )
@@ -267,11 +274,11 @@ def allocate_qp(
         kin,
         tau,
         u,
-        f_e,
-        w_d,
+        fe,
+        wd,
         thrusters,
         statics,
-        weight,
+        W,
         None,
         perf_counter() - t_start,
         solver_name,

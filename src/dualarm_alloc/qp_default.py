@@ -10,17 +10,14 @@ throughout: at this size numpy's call overhead is four times the arithmetic.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from functools import partial
 from time import perf_counter
 from typing import Any
 
-import numpy as np
-
-from ._small import Mat3, gram3, mv3
-from ._validate import FloatArray
-from .hierarchy.boxls import box3
+from ._small import Mat3, mv3
+from .hierarchy.boxls import box3_ls
 from .kinematics import Kinematics
-from .result import AllocationResult, Audit, LevelResidual, Residuals, Status
+from .result import AllocationResult, Audit, LevelResidual, Residuals, Status, _ro
 
 __all__ = ["BOXLS_CONDITION_LIMIT", "STATUS_TOL", "allocate_default_33"]
 
@@ -35,49 +32,22 @@ STATUS_TOL = 1e-6
 #: and fail at 6e6.
 BOXLS_CONDITION_LIMIT = 1e5
 
-_DAQP: Any = None  # the daqp module, False where it is absent, None until looked up
-
-
-def _daqp() -> Any:
-    """DAQP for the box least squares, imported on first use (not with the package)."""
-    global _DAQP
-    if _DAQP is None:
-        try:
-            import daqp
-
-            _DAQP = daqp
-        except ImportError:  # pragma: no cover - exercised where daqp is absent
-            _DAQP = False
-    return _DAQP or None
-
 
 def _within(x: list[float], lo: list[float], hi: list[float]) -> bool:
     return lo[0] <= x[0] <= hi[0] and lo[1] <= x[1] <= hi[1] and lo[2] <= x[2] <= hi[2]
 
 
-_NO_ROWS = np.zeros((0, 3))
-_SENSE3 = np.zeros(3, dtype=np.int32)
-
-
-def _box(
-    G: Mat3, h: list[float], lo: list[float], hi: list[float], sign: float = 1.0
-) -> list[float]:
-    """``min |sign G x - h|`` over the box of three torques: DAQP when installed, else boxls."""
-    H, c = gram3(G, h, sign)
-    daqp = _daqp()
-    if daqp is not None:
-        x, _, flag, _ = daqp.solve(
-            np.array(H),
-            np.array([-c[0], -c[1], -c[2]]),
-            _NO_ROWS,
-            np.array(hi),
-            np.array(lo),
-            _SENSE3,
-            primal_tol=1e-12,
-        )
-        if flag == 1:  # project DAQP's 1e-12 tolerance away: never past a bound
-            return [min(max(v, a), b) for v, a, b in zip(x.tolist(), lo, hi, strict=True)]
-    return box3(H, c, lo, hi)
+def _ata(G: Mat3) -> Mat3:
+    """``G^T G`` for a 3 x 3 matrix of floats."""
+    (a, b, c), (d, e, f), (g, k, m) = G
+    h01 = a * b + d * e + g * k
+    h02 = a * c + d * f + g * m
+    h12 = b * c + e * f + k * m
+    return (
+        (a * a + d * d + g * g, h01, h02),
+        (h01, b * b + e * e + k * k, h12),
+        (h02, h12, c * c + f * f + m * m),
+    )
 
 
 def _active_names(tau: list[float], lo: list[float], hi: list[float]) -> tuple[str, ...]:
@@ -88,12 +58,11 @@ def _active_names(tau: list[float], lo: list[float], hi: list[float]) -> tuple[s
 
 def allocate_default_33(
     kin: Kinematics,
-    f_e: FloatArray,
-    w_d: FloatArray,
-    lo: list[float],
-    hi: list[float],
+    blocks: tuple[Mat3 | None, Mat3 | None, float, tuple[Mat3, Mat3, Mat3]],
+    f: list[float],
+    d: list[float],
+    halves: tuple[list[float], list[float], list[float], list[float]],
     t_start: float,
-    order: Sequence[str],
 ) -> AllocationResult:
     r"""The strict default problem of a 3 + 3 robot without thrusters, exactly.
 
@@ -101,21 +70,40 @@ def allocate_default_33(
     the task-arm torques only, and with :math:`w_e` fixed
     :math:`s = J_{B,c}^{-T}(J_{e,c}^T w_e - \tau_c) - w_d` on the clamping-arm
     torques only. Each level is a strictly convex least squares in a box of
-    three torques, with a unique minimiser, so the effort level has nothing
-    left to choose. A level whose unconstrained optimum is inside its box
-    costs two matrix-vector products. Plain floats throughout: at this size
-    numpy's call overhead is four times the arithmetic.
+    three torques, with a unique minimiser (:func:`~.hierarchy.boxls.box3_ls`),
+    so the effort level has nothing left to choose. A level whose
+    unconstrained optimum is inside its box costs two matrix-vector products.
+
+    Parameters
+    ----------
+    kin : Kinematics
+        The configuration.
+    blocks : tuple
+        Its statics blocks, ``kin._statics_blocks`` (the block condition
+        already checked against :data:`BOXLS_CONDITION_LIMIT`).
+    f, d : list of float
+        Task wrench at E and disturbance at B, validated [N, N, N·m].
+    halves : tuple of 4 lists of float
+        Effective torque bounds ``(lo[:3], hi[:3], lo[3:], hi[3:])``: task
+        arm, then clamping arm [N·m].
+    t_start : float
+        ``perf_counter()`` at the start of the allocation, for ``solve_time``.
     """
-    At, Bt, JeT_t, JeT_c, JBT_c = kin.blocks_py
-    f = f_e.tolist()
-    d = w_d.tolist()
-    lo_t, hi_t, lo_c, hi_c = lo[:3], hi[:3], lo[3:], hi[3:]
-    tau_t = mv3(JeT_t, f)
+    At, Bt, _, (JeT_t, JeT_c, JBT_c) = blocks
+    assert At is not None and Bt is not None  # for mypy: condition <= the limit
+    lo_t, hi_t, lo_c, hi_c = halves
+    (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = JeT_t
+    f0, f1, f2 = f
+    t0, t1, t2 = (
+        a0 * f0 + a1 * f1 + a2 * f2,
+        b0 * f0 + b1 * f1 + b2 * f2,
+        c0 * f0 + c1 * f1 + c2 * f2,
+    )
     solved = False
-    if _within(tau_t, lo_t, hi_t):
-        w_e = f
+    if lo_t[0] <= t0 <= hi_t[0] and lo_t[1] <= t1 <= hi_t[1] and lo_t[2] <= t2 <= hi_t[2]:
+        tau_t, w_e = [t0, t1, t2], f
     else:
-        tau_t = _box(At, f, lo_t, hi_t)
+        tau_t = box3_ls(_ata(At), (t0, t1, t2), lo_t, hi_t)
         w_e = mv3(At, tau_t)
         solved = True
     JeTw = mv3(JeT_c, w_e)
@@ -124,43 +112,51 @@ def allocate_default_33(
     if _within(tau_c, lo_c, hi_c):
         s = [0.0, 0.0, 0.0]
     else:
-        r = mv3(Bt, JeTw)
-        tau_c = _box(Bt, [d[0] - r[0], d[1] - r[1], d[2] - r[2]], lo_c, hi_c, sign=-1.0)
+        tau_c = box3_ls(_ata(Bt), tau_c, lo_c, hi_c)
         z = mv3(Bt, [JeTw[0] - tau_c[0], JeTw[1] - tau_c[1], JeTw[2] - tau_c[2]])
         s = [z[0] - d[0], z[1] - d[1], z[2] - d[2]]
         solved = True
-    tl = tau_t + tau_c
+    tau = tau_t + tau_c
     elapsed = perf_counter() - t_start
     task = [w_e[0] - f[0], w_e[1] - f[1], w_e[2] - f[2]]
-    tol_t = STATUS_TOL * max(1.0, abs(f[0]), abs(f[1]), abs(f[2]))
-    tol_c = STATUS_TOL * max(1.0, abs(d[0]), abs(d[1]), abs(d[2]))
-    if math.sqrt(task[0] ** 2 + task[1] ** 2 + task[2] ** 2) > tol_t:
-        status = Status.TASK_DEGRADED
-    elif math.sqrt(s[0] ** 2 + s[1] ** 2 + s[2] ** 2) > tol_c:
-        status = Status.COMPENSATION_PARTIAL
-    else:
-        status = Status.OPTIMAL
-    # Balance of the whole robot, moved to O: w_O = (w_d + s)|_O - w_e|_O.
-    bx, by, _ = kin.x_b.tolist()
-    ex, ey, _ = kin.x_e.tolist()
-    fx, fy, fm = d[0] + s[0], d[1] + s[1], d[2] + s[2]
-    w_O = [
-        fx - w_e[0],
-        fy - w_e[1],
-        (fm + bx * fy - by * fx) - (w_e[2] + ex * w_e[1] - ey * w_e[0]),
-    ]
-    tau, task_a, s_a, w_e_a = np.array(tl), np.array(task), np.array(s), np.array(w_e)
-    vecs = {"task": task_a, "compensation": s_a, "effort": tau}
-    return AllocationResult(
-        tau=tau,
-        audit=Audit(w_e=w_e_a, s=s_a, w_O=np.array(w_O)),
-        residuals=Residuals(task_a, s_a, kin.J_e, kin.Gamma, kin.J_b, tau, f_e, w_d),
-        method="qp",
-        status=status,
-        solve_time=elapsed,
-        solver="boxls" if solved else None,
-        u=None,
-        s_r=s_a,
-        levels=tuple(LevelResidual(name, vecs[name]) for name in order),
-        active=_active_names(tl, lo, hi) if solved else (),
+    status = Status.OPTIMAL
+    if solved:
+        tol_t = STATUS_TOL * max(1.0, abs(f[0]), abs(f[1]), abs(f[2]))
+        tol_c = STATUS_TOL * max(1.0, abs(d[0]), abs(d[1]), abs(d[2]))
+        if math.sqrt(task[0] ** 2 + task[1] ** 2 + task[2] ** 2) > tol_t:
+            status = Status.TASK_DEGRADED
+        elif math.sqrt(s[0] ** 2 + s[1] ** 2 + s[2] ** 2) > tol_c:
+            status = Status.COMPENSATION_PARTIAL
+    raw = (kin, f, d, tau, w_e, s, task, halves, solved)
+    return AllocationResult._deferred(
+        _ro(tau), partial(_part, raw), "qp", status, elapsed, "boxls" if solved else None
     )
+
+
+def _part(raw: tuple[Any, ...], name: str) -> Any:
+    """One part of a default-path result, built when the caller first reads it."""
+    kin, f, d, tau, w_e, s, task, (lo_t, hi_t, lo_c, hi_c), solved = raw
+    if name == "s_r":
+        return _ro(s)
+    if name == "audit":
+        # Balance of the whole robot, moved to O: w_O = (w_d + s)|_O - w_e|_O.
+        bx, by, _ = kin._xb
+        ex, ey, _ = kin._xe
+        fx, fy, fm = d[0] + s[0], d[1] + s[1], d[2] + s[2]
+        w_O = [
+            fx - w_e[0],
+            fy - w_e[1],
+            (fm + bx * fy - by * fx) - (w_e[2] + ex * w_e[1] - ey * w_e[0]),
+        ]
+        return Audit(w_e, s, w_O)
+    if name == "residuals":
+        return Residuals(task, s, kin, tau, f, d)
+    if name == "levels":
+        return (
+            LevelResidual("task", task),
+            LevelResidual("compensation", s),
+            LevelResidual("effort", tau),
+        )
+    if name == "active":
+        return _active_names(tau, lo_t + lo_c, hi_t + hi_c) if solved else ()
+    raise KeyError(name)  # pragma: no cover - the names are fixed by AllocationResult

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
+import struct
+from collections.abc import Callable
 from enum import Enum
-from functools import cached_property
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -41,7 +42,30 @@ class Status(str, Enum):
     COMPENSATION_PARTIAL = "compensation_partial"
 
 
-@dataclass(frozen=True, eq=False)
+#: Marks a part of a deferred result not built yet.
+_UNSET: Any = object()
+
+
+#: Packers of short float vectors: ``np.frombuffer`` over packed bytes gives a
+#: read-only float64 array in half the time of ``np.array`` + ``setflags``.
+_PACKERS = {n: struct.Struct(f"{n}d") for n in range(1, 13)}
+
+
+def _ro(value: object) -> FloatArray:
+    """A read-only float array of ``value`` (a list from the hot path, or an array)."""
+    if type(value) is list:
+        packer = _PACKERS.get(len(value))
+        if packer is not None:
+            return np.frombuffer(packer.pack(*value))
+    arr = np.array(value, dtype=float)
+    arr.setflags(write=False)
+    return arr
+
+
+def _vec(value: FloatArray | list[float]) -> FloatArray:
+    return value if type(value) is np.ndarray else _ro(value)
+
+
 class Audit:
     r"""Wrenches a torque really produces in the closed chain (DESIGN Sect. 3).
 
@@ -60,15 +84,47 @@ class Audit:
     residual : float
         Joint-space equilibrium residual of Eq. (S) [N·m]; zero (to rounding)
         for six joints, and the part of ``tau`` no wrench can balance for more.
+
+    The arrays are read-only; the hot path hands in lists of floats, made
+    into arrays when first read.
     """
 
-    w_e: FloatArray
-    s: FloatArray
-    w_O: FloatArray
-    residual: float = 0.0
+    __slots__ = ("_residual", "_s", "_w_O", "_w_e")
 
-    def __post_init__(self) -> None:
-        _freeze(self.w_e, self.s, self.w_O)
+    def __init__(
+        self,
+        w_e: FloatArray | list[float],
+        s: FloatArray | list[float],
+        w_O: FloatArray | list[float],
+        residual: float = 0.0,
+    ) -> None:
+        _freeze(w_e, s, w_O)
+        self._w_e, self._s, self._w_O, self._residual = w_e, s, w_O, residual
+
+    @property
+    def w_e(self) -> FloatArray:  # noqa: D102 - documented on the class
+        v = self._w_e
+        if type(v) is not np.ndarray:
+            v = self._w_e = _ro(v)
+        return v
+
+    @property
+    def s(self) -> FloatArray:  # noqa: D102
+        v = self._s
+        if type(v) is not np.ndarray:
+            v = self._s = _ro(v)
+        return v
+
+    @property
+    def w_O(self) -> FloatArray:  # noqa: D102
+        v = self._w_O
+        if type(v) is not np.ndarray:
+            v = self._w_O = _ro(v)
+        return v
+
+    @property
+    def residual(self) -> float:  # noqa: D102
+        return self._residual
 
     def __repr__(self) -> str:
         def f(a: FloatArray) -> str:
@@ -77,7 +133,6 @@ class Audit:
         return f"Audit(w_e={f(self.w_e)}, s={f(self.s)}, w_O={f(self.w_O)})"
 
 
-@dataclass(frozen=True, eq=False)
 class LevelResidual:
     """Residual of one priority level.
 
@@ -86,19 +141,39 @@ class LevelResidual:
     name : str
         ``"task"``, ``"compensation"`` or ``"effort"``.
     value : ndarray
-        The residual vector (for ``effort``, the scalar cost as a 1-vector).
+        The residual vector (for ``effort``, the weighted effort vector whose
+        squared norm is the level's cost).
     """
 
-    name: str
-    value: FloatArray
+    __slots__ = ("_name", "_value")
+
+    def __init__(self, name: str, value: FloatArray | list[float]) -> None:
+        _freeze(value)
+        self._name, self._value = name, value
+
+    @property
+    def name(self) -> str:  # noqa: D102
+        return self._name
+
+    @property
+    def value(self) -> FloatArray:  # noqa: D102
+        v = self._value
+        if type(v) is not np.ndarray:
+            v = self._value = _ro(v)
+        return v
 
     @property
     def norm(self) -> float:
         """Euclidean norm of the residual."""
-        return float(np.linalg.norm(self.value))
+        v = self._value
+        if type(v) is list:
+            return math.sqrt(sum(x * x for x in v))
+        return float(np.linalg.norm(v))
+
+    def __repr__(self) -> str:
+        return f"LevelResidual({self._name!r}, norm={self.norm:.4g})"
 
 
-@dataclass(frozen=True, eq=False)
 class Residuals:
     r"""Residuals of the task and compensation levels, in both bookkeepings.
 
@@ -118,35 +193,60 @@ class Residuals:
         [N·m] (computed when first read).
     """
 
-    task: FloatArray
-    compensation: FloatArray
-    _J_e: FloatArray = field(repr=False)
-    _Gamma: FloatArray = field(repr=False)
-    _J_b: FloatArray = field(repr=False)
-    _tau: FloatArray = field(repr=False)
-    _f_e: FloatArray = field(repr=False)
-    _w_d: FloatArray = field(repr=False)
+    __slots__ = ("_comp", "_f_e", "_kin", "_paper", "_task", "_tau", "_w_d")
 
-    def __post_init__(self) -> None:
-        _freeze(self.task, self.compensation)
+    def __init__(
+        self,
+        task: FloatArray | list[float],
+        compensation: FloatArray | list[float],
+        kin: Kinematics,
+        tau: FloatArray | list[float],
+        f_e: FloatArray | list[float],
+        w_d: FloatArray | list[float],
+    ) -> None:
+        _freeze(task, compensation)
+        self._task, self._comp, self._kin = task, compensation, kin
+        self._tau, self._f_e, self._w_d = tau, f_e, w_d
+        self._paper: tuple[FloatArray, FloatArray] | None = None
 
-    @cached_property
+    @property
+    def task(self) -> FloatArray:  # noqa: D102
+        v = self._task
+        if type(v) is not np.ndarray:
+            v = self._task = _ro(v)
+        return v
+
+    @property
+    def compensation(self) -> FloatArray:  # noqa: D102
+        v = self._comp
+        if type(v) is not np.ndarray:
+            v = self._comp = _ro(v)
+        return v
+
+    def _paper_terms(self) -> tuple[FloatArray, FloatArray]:
+        if self._paper is None:
+            kin, tau = self._kin, _vec(self._tau)
+            J = kin.J_e
+            task: FloatArray = np.linalg.solve(J @ J.T, J @ tau) - _vec(self._f_e)
+            comp: FloatArray = kin.Gamma.T @ tau + kin.J_b.T @ _vec(self._w_d)
+            _freeze(task, comp)
+            self._paper = (task, comp)
+        return self._paper
+
+    @property
     def task_paper(self) -> FloatArray:
         r""":math:`(J_e^T)^+ \tau - f_e` [N, N, N·m]."""
-        J = self._J_e
-        out: FloatArray = np.linalg.solve(J @ J.T, J @ self._tau) - self._f_e
-        out.setflags(write=False)
-        return out
+        return self._paper_terms()[0]
 
-    @cached_property
+    @property
     def compensation_paper(self) -> FloatArray:
         r""":math:`\Gamma^T \tau + J_b^T w_d` [N·m]."""
-        out: FloatArray = self._Gamma.T @ self._tau + self._J_b.T @ self._w_d
-        out.setflags(write=False)
-        return out
+        return self._paper_terms()[1]
+
+    def __repr__(self) -> str:
+        return f"Residuals(task={self.task}, compensation={self.compensation})"
 
 
-@dataclass(frozen=True, eq=False)
 class AllocationResult:
     """What an allocator decided, and what it really does.
 
@@ -159,7 +259,7 @@ class AllocationResult:
     residuals : Residuals
         Task and compensation residuals, audited and in the paper's terms.
     method : str
-        ``"paper"``, ``"exact"`` or ``"qp"``.
+        ``"paper"``, ``"exact"``, ``"none"`` or ``"qp"``.
     status : Status
         Outcome.
     solve_time : float
@@ -175,23 +275,153 @@ class AllocationResult:
     levels : tuple of LevelResidual
         Residual of every priority level, in priority order (QP only).
     active : tuple of str
-        Hard constraints active at the solution (QP only).
+        Hard constraints active at the solution (QP only), as
+        ``"tau[i]:upper"``, ``"tau[i]:lower"`` and the like.
+
+    Immutable, its arrays read-only. The default QP path builds its parts
+    when they are first read (:meth:`_deferred`), so a caller pays only for
+    what it uses.
     """
 
-    tau: FloatArray
-    audit: Audit
-    residuals: Residuals
-    method: str
-    status: Status = Status.OPTIMAL
-    solve_time: float = 0.0
-    solver: str | None = None
-    u: FloatArray | None = None
-    s_r: FloatArray | None = None
-    levels: tuple[LevelResidual, ...] = field(default_factory=tuple)
-    active: tuple[str, ...] = field(default_factory=tuple)
+    __slots__ = (
+        "_active",
+        "_audit",
+        "_levels",
+        "_make",
+        "_method",
+        "_residuals",
+        "_s_r",
+        "_solve_time",
+        "_solver",
+        "_status",
+        "_tau",
+        "_u",
+    )
 
-    def __post_init__(self) -> None:
-        _freeze(self.tau, self.u, self.s_r)
+    def __init__(
+        self,
+        tau: FloatArray | list[float],
+        audit: Audit,
+        residuals: Residuals,
+        method: str,
+        status: Status = Status.OPTIMAL,
+        solve_time: float = 0.0,
+        solver: str | None = None,
+        u: FloatArray | None = None,
+        s_r: FloatArray | list[float] | None = None,
+        levels: tuple[LevelResidual, ...] = (),
+        active: tuple[str, ...] = (),
+    ) -> None:
+        _freeze(tau, u, s_r)
+        self._tau, self._audit, self._residuals = tau, audit, residuals
+        self._method, self._status, self._solve_time, self._solver = (
+            method,
+            status,
+            solve_time,
+            solver,
+        )
+        self._u, self._s_r, self._levels, self._active = u, s_r, levels, active
+        self._make: Callable[[str], Any] | None = None
+
+    @classmethod
+    def _deferred(
+        cls,
+        tau: FloatArray,
+        make: Callable[[str], Any],
+        method: str,
+        status: Status,
+        solve_time: float,
+        solver: str | None,
+    ) -> AllocationResult:
+        """A result whose parts but ``tau`` are built when first read, by ``make(name)``.
+
+        ``make`` is called at most once for each of ``"audit"``,
+        ``"residuals"``, ``"s_r"``, ``"levels"`` and ``"active"``; ``u`` is
+        ``None``. This keeps the default QP path's cost to what the caller
+        reads.
+        """
+        self = object.__new__(cls)
+        self._tau = tau
+        self._audit = self._residuals = self._s_r = self._levels = self._active = _UNSET
+        self._method, self._status, self._solve_time, self._solver = (
+            method,
+            status,
+            solve_time,
+            solver,
+        )
+        self._u, self._make = None, make
+        return self
+
+    @property
+    def tau(self) -> FloatArray:  # noqa: D102 - documented on the class
+        v = self._tau
+        if type(v) is not np.ndarray:
+            v = self._tau = _ro(v)
+        return v
+
+    @property
+    def audit(self) -> Audit:  # noqa: D102
+        v = self._audit
+        if v is _UNSET:
+            v = self._audit = self._make("audit")  # type: ignore[misc]
+        return v
+
+    @property
+    def residuals(self) -> Residuals:  # noqa: D102
+        v = self._residuals
+        if v is _UNSET:
+            v = self._residuals = self._make("residuals")  # type: ignore[misc]
+        return v
+
+    @property
+    def method(self) -> str:  # noqa: D102
+        return self._method
+
+    @property
+    def status(self) -> Status:  # noqa: D102
+        return self._status
+
+    @property
+    def solve_time(self) -> float:  # noqa: D102
+        return self._solve_time
+
+    @property
+    def solver(self) -> str | None:  # noqa: D102
+        return self._solver
+
+    @property
+    def u(self) -> FloatArray | None:  # noqa: D102
+        return self._u
+
+    @property
+    def s_r(self) -> FloatArray | None:  # noqa: D102
+        v = self._s_r
+        if v is _UNSET:
+            v = self._s_r = self._make("s_r")  # type: ignore[misc]
+        elif v is not None and type(v) is not np.ndarray:
+            v = self._s_r = _ro(v)
+        return v
+
+    @property
+    def levels(self) -> tuple[LevelResidual, ...]:  # noqa: D102
+        v = self._levels
+        if v is _UNSET:
+            v = self._levels = self._make("levels")  # type: ignore[misc]
+        return v
+
+    @property
+    def active(self) -> tuple[str, ...]:  # noqa: D102
+        v = self._active
+        if v is _UNSET:
+            v = self._active = self._make("active")  # type: ignore[misc]
+        return v
+
+    def __repr__(self) -> str:
+        solver = "" if self._solver is None else f", solver={self._solver!r}"
+        return (
+            f"AllocationResult(method={self._method!r}, status={self._status.value!r}"
+            f"{solver}, tau={np.array2string(self.tau, precision=4)})"
+        )
 
 
 def residuals(
@@ -207,4 +437,4 @@ def residuals(
     ``thrust`` is the thrusters' wrench ``B_u u`` at B, if any.
     """
     left = aud.s if thrust is None else aud.s - thrust
-    return Residuals(aud.w_e - f_e, left, kin.J_e, kin.Gamma, kin.J_b, tau, f_e, w_d)
+    return Residuals(aud.w_e - f_e, left, kin, tau, f_e, w_d)

@@ -6,10 +6,12 @@ r"""Exact box-constrained least squares in three variables, in plain floats.
     \qquad H \succ 0
 
 by the primal active-set method (Nocedal and Wright, Algorithm 16.3) on
-Python floats: it ends in a few iterations, each a closed-form solve of at
-most 3 x 3. It needs no solver package; measured here it takes ~18 us a
-problem, where a ``daqp.solve`` call with its array conversions takes ~14 us,
-so the default path uses DAQP when it is installed and this otherwise.
+Python floats: it ends in a few iterations, each a closed-form solve over the
+free variables (one of eight unrolled cases). It needs no solver package, and
+it is the exact solver of the default QP path: on random problems here it
+takes ~4 us, where one ``daqp.solve`` call with its array conversions takes
+~20 us. Should the active set ever cycle, every one of the 27 active sets is
+tried and the KKT point kept.
 
 It serves the decoupled strict problem of the paper's 3 + 3 robot (see
 :mod:`dualarm_alloc.qp_default`): there the task level touches only the task-arm
@@ -19,12 +21,11 @@ clamping-arm torques, each a strictly convex least squares in a box.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
-__all__ = ["box3", "solve_small"]
+__all__ = ["box3", "box3_ls", "solve_small"]
 
-#: A step shorter than this (relative to the iterate) counts as zero.
-STEP_TOL = 1e-13
 #: Multipliers above -DUAL_TOL (relative to the gradient scale) count as
 #: having the right sign.
 DUAL_TOL = 1e-12
@@ -77,18 +78,242 @@ def solve_small(A: Sequence[Sequence[float]], b: Sequence[float]) -> list[float]
     return x
 
 
+Vec3 = tuple[float, float, float]
+Mat = Sequence[Sequence[float]]
+
+
+def _free_minimiser(H: Mat, xs: Sequence[float], x: Sequence[float], w: Sequence[int]) -> Vec3:
+    """Minimiser of ``(x - xs)^T H (x - xs)`` over the free variables (``w[i] == 0``).
+
+    The fixed variables keep their value in ``x``.
+    """
+    w0, w1, w2 = w
+    s0, s1, s2 = xs
+    if not (w0 or w1 or w2):
+        return s0, s1, s2
+    x0, x1, x2 = x
+    if w0 and w1 and w2:
+        return x0, x1, x2
+    (a, b, c), (_, d, e), (_, _, f) = H
+    y0, y1, y2 = x0 - s0, x1 - s1, x2 - s2
+    if w0 and w1:  # one free variable: H_ii y_i = -sum_k H_ik y_k
+        return x0, x1, s2 - (c * y0 + e * y1) / f
+    if w0 and w2:
+        return x0, s1 - (b * y0 + e * y2) / d, x2
+    if w1 and w2:
+        return s0 - (b * y1 + c * y2) / a, x1, x2
+    if w0:  # two free variables: H_FF y_F = -H_Fk y_k
+        r1, r2 = -b * y0, -c * y0
+        det = d * f - e * e
+        return x0, s1 + (f * r1 - e * r2) / det, s2 + (d * r2 - e * r1) / det
+    if w1:
+        r0, r2 = -b * y1, -e * y1
+        det = a * f - c * c
+        return s0 + (f * r0 - c * r2) / det, x1, s2 + (a * r2 - c * r0) / det
+    r0, r1 = -c * y2, -e * y2
+    det = a * d - b * b
+    return s0 + (d * r0 - b * r1) / det, s1 + (a * r1 - b * r0) / det, x2
+
+
+def _gradient(H: Mat, xs: Sequence[float], x: Sequence[float]) -> Vec3:
+    (a, b, c), (_, d, e), (_, _, f) = H
+    y0, y1, y2 = x[0] - xs[0], x[1] - xs[1], x[2] - xs[2]
+    return a * y0 + b * y1 + c * y2, b * y0 + d * y1 + e * y2, c * y0 + e * y1 + f * y2
+
+
+def _dual_tol(g: Sequence[float]) -> float:
+    return DUAL_TOL * (1.0 + abs(g[0]) + abs(g[1]) + abs(g[2]))
+
+
+def box3_ls(
+    H: Mat,
+    xs: Sequence[float],
+    lo: Sequence[float],
+    hi: Sequence[float],
+    max_iter: int = 30,
+) -> list[float]:
+    r"""Minimise :math:`(x - x_s)^T H (x - x_s)` over the box ``lo <= x <= hi``.
+
+    The form a least squares :math:`\min |G x - h|` takes with
+    :math:`H = G^T G` and its unconstrained minimiser :math:`x_s = G^{-1} h`.
+
+    Parameters
+    ----------
+    H : (3, 3) sequence
+        Symmetric positive-definite Hessian (only its upper triangle is read).
+    xs : (3,) sequence
+        Unconstrained minimiser.
+    lo, hi : (3,) sequence
+        Bounds, ``lo <= hi``.
+
+    Returns
+    -------
+    list of float
+        The unique minimiser, inside the box exactly.
+
+    Notes
+    -----
+    Unrolled over the three variables (locals, no lists): each iteration is
+    one closed-form solve over the free set, a ratio test and, at a
+    free-set minimiser, the multiplier signs of the fixed bounds. About
+    4 us a problem here, against 6 us for the same loop over lists.
+    """
+    l0, l1, l2 = lo
+    u0, u1, u2 = hi
+    s0, s1, s2 = xs
+    if l0 <= s0 <= u0 and l1 <= s1 <= u1 and l2 <= s2 <= u2:
+        return [s0, s1, s2]
+    (a, b, c), (_, d, e), (_, _, f) = H
+    # Start from the clipped minimiser, the clipped variables fixed (w = -1 lower, +1 upper).
+    if s0 < l0:
+        x0, w0 = l0, -1
+    elif s0 > u0:
+        x0, w0 = u0, 1
+    else:
+        x0, w0 = s0, 0
+    if s1 < l1:
+        x1, w1 = l1, -1
+    elif s1 > u1:
+        x1, w1 = u1, 1
+    else:
+        x1, w1 = s1, 0
+    if s2 < l2:
+        x2, w2 = l2, -1
+    elif s2 > u2:
+        x2, w2 = u2, 1
+    else:
+        x2, w2 = s2, 0
+    for _ in range(max_iter):
+        # Minimiser z over the free variables, the fixed ones held.
+        y0, y1, y2 = x0 - s0, x1 - s1, x2 - s2
+        if w0:
+            z0 = x0
+            if w1:
+                z1 = x1
+                z2 = x2 if w2 else s2 - (c * y0 + e * y1) / f
+            elif w2:
+                z1, z2 = s1 - (b * y0 + e * y2) / d, x2
+            else:
+                r1, r2 = -b * y0, -c * y0
+                det = d * f - e * e
+                z1, z2 = s1 + (f * r1 - e * r2) / det, s2 + (d * r2 - e * r1) / det
+        elif w1:
+            z1 = x1
+            if w2:
+                z0, z2 = s0 - (b * y1 + c * y2) / a, x2
+            else:
+                r0, r2 = -b * y1, -e * y1
+                det = a * f - c * c
+                z0, z2 = s0 + (f * r0 - c * r2) / det, s2 + (a * r2 - c * r0) / det
+        elif w2:
+            z2 = x2
+            r0, r1 = -c * y2, -e * y2
+            det = a * d - b * b
+            z0, z1 = s0 + (d * r0 - b * r1) / det, s1 + (a * r1 - b * r0) / det
+        else:
+            z0, z1, z2 = s0, s1, s2
+        # Ratio test along x -> z: the first free variable to reach a bound.
+        t, k = 1.0, -1
+        if not w0:
+            if z0 < l0:
+                t, k = (l0 - x0) / (z0 - x0), 0
+            elif z0 > u0:
+                t, k = (u0 - x0) / (z0 - x0), 0
+        if not w1:
+            if z1 < l1:
+                r = (l1 - x1) / (z1 - x1)
+                if r < t:
+                    t, k = r, 1
+            elif z1 > u1:
+                r = (u1 - x1) / (z1 - x1)
+                if r < t:
+                    t, k = r, 1
+        if not w2:
+            if z2 < l2:
+                r = (l2 - x2) / (z2 - x2)
+                if r < t:
+                    t, k = r, 2
+            elif z2 > u2:
+                r = (u2 - x2) / (z2 - x2)
+                if r < t:
+                    t, k = r, 2
+        if k >= 0:
+            if not w0:
+                x0 += t * (z0 - x0)
+            if not w1:
+                x1 += t * (z1 - x1)
+            if not w2:
+                x2 += t * (z2 - x2)
+            if k == 0:
+                x0, w0 = (l0, -1) if z0 < l0 else (u0, 1)
+            elif k == 1:
+                x1, w1 = (l1, -1) if z1 < l1 else (u1, 1)
+            else:
+                x2, w2 = (l2, -1) if z2 < l2 else (u2, 1)
+            continue
+        x0, x1, x2 = z0, z1, z2
+        if not (w0 or w1 or w2):
+            return [x0, x1, x2]
+        # Multipliers of the fixed bounds (the gradient H (x - xs)): release
+        # the one of the wrong sign the most, or stop.
+        y0, y1, y2 = x0 - s0, x1 - s1, x2 - s2
+        g0 = a * y0 + b * y1 + c * y2
+        g1 = b * y0 + d * y1 + e * y2
+        g2 = c * y0 + e * y1 + f * y2
+        worst = -DUAL_TOL * (1.0 + abs(g0) + abs(g1) + abs(g2))
+        k = -1
+        if w0 and (g0 if w0 < 0 else -g0) < worst:
+            worst, k = (g0 if w0 < 0 else -g0), 0
+        if w1 and (g1 if w1 < 0 else -g1) < worst:
+            worst, k = (g1 if w1 < 0 else -g1), 1
+        if w2 and (g2 if w2 < 0 else -g2) < worst:
+            k = 2
+        if k < 0:
+            return [x0, x1, x2]
+        if k == 0:
+            w0 = 0
+        elif k == 1:
+            w1 = 0
+        else:
+            w2 = 0
+    return _enumerate(H, xs, lo, hi)  # pragma: no cover - not seen to cycle
+
+
+def _enumerate(
+    H: Mat, xs: Sequence[float], lo: Sequence[float], hi: Sequence[float]
+) -> list[float]:
+    """Every active set in turn; the KKT point (the lowest objective among near-KKT points)."""
+    best: list[float] | None = None
+    best_f = math.inf
+    for code in range(27):
+        w = (code % 3 - 1, (code // 3) % 3 - 1, code // 9 - 1)
+        x0 = [lo[i] if w[i] < 0 else hi[i] if w[i] > 0 else 0.0 for i in (0, 1, 2)]
+        z = _free_minimiser(H, xs, x0, w)
+        tol = 1e-10 * (1.0 + max(map(abs, z)))
+        if any(not (lo[i] - tol <= z[i] <= hi[i] + tol) for i in (0, 1, 2)):
+            continue
+        z_in = [min(max(z[i], lo[i]), hi[i]) for i in (0, 1, 2)]
+        g = _gradient(H, xs, z_in)
+        gt = 1e3 * _dual_tol(g)
+        if any((g[i] if w[i] < 0 else -g[i]) < -gt for i in (0, 1, 2) if w[i]):
+            continue
+        f = sum(g[i] * (z_in[i] - xs[i]) for i in (0, 1, 2))
+        if f < best_f:
+            best, best_f = z_in, f
+    if best is None:
+        raise RuntimeError("box3: no active set satisfies the KKT conditions")
+    return best
+
+
 def box3(
-    H: Sequence[Sequence[float]],
+    H: Mat,
     c: Sequence[float],
     lo: Sequence[float],
     hi: Sequence[float],
-    max_iter: int = 50,
 ) -> list[float]:
     """Minimise ``0.5 x^T H x - c^T x`` over the box ``lo <= x <= hi``, three variables.
 
-    The primal active-set method, unrolled: start from the clipped
-    unconstrained optimum, minimise over the free variables, add the first
-    blocking bound, release the bound with the most negative multiplier.
+    :func:`box3_ls` after the unconstrained solve :math:`H x_s = c`.
 
     Parameters
     ----------
@@ -103,74 +328,5 @@ def box3(
     -------
     list of float
         The unique minimiser.
-
-    Raises
-    ------
-    RuntimeError
-        If the active set cycles past ``max_iter`` (not seen).
     """
-    (h00, h01, h02), (h10, h11, h12), (h20, h21, h22) = H
-    c0, c1, c2 = c
-    x = solve_small(H, c)
-    l0, l1, l2 = lo
-    u0, u1, u2 = hi
-    if l0 <= x[0] <= u0 and l1 <= x[1] <= u1 and l2 <= x[2] <= u2:
-        return x
-    x0 = l0 if x[0] < l0 else u0 if x[0] > u0 else x[0]
-    x1 = l1 if x[1] < l1 else u1 if x[1] > u1 else x[1]
-    x2 = l2 if x[2] < l2 else u2 if x[2] > u2 else x[2]
-    w0 = -1 if x0 == l0 and x[0] < l0 else 1 if x0 == u0 and x[0] > u0 else 0
-    w1 = -1 if x1 == l1 and x[1] < l1 else 1 if x1 == u1 and x[1] > u1 else 0
-    w2 = -1 if x2 == l2 and x[2] < l2 else 1 if x2 == u2 and x[2] > u2 else 0
-    W = [w0, w1, w2]
-    X = [x0, x1, x2]
-    L, U = (l0, l1, l2), (u0, u1, u2)
-    for _ in range(max_iter):
-        x0, x1, x2 = X
-        g = [
-            h00 * x0 + h01 * x1 + h02 * x2 - c0,
-            h10 * x0 + h11 * x1 + h12 * x2 - c1,
-            h20 * x0 + h21 * x1 + h22 * x2 - c2,
-        ]
-        free = [i for i in (0, 1, 2) if not W[i]]
-        nf = len(free)
-        if nf == 0:
-            step: list[float] = []
-        elif nf == 1:
-            i = free[0]
-            step = [-g[i] / H[i][i]]
-        elif nf == 2:
-            i, j = free
-            a, b, d = H[i][i], H[i][j], H[j][j]
-            det = a * d - b * b
-            step = [(-d * g[i] + b * g[j]) / det, (b * g[i] - a * g[j]) / det]
-        else:
-            step = solve_small(H, [-g[0], -g[1], -g[2]])
-        scale = 1.0 + max(abs(x0), abs(x1), abs(x2))
-        if all(abs(s) <= STEP_TOL * scale for s in step):
-            worst, value = -1, -DUAL_TOL * (1.0 + max(abs(g[0]), abs(g[1]), abs(g[2])))
-            for i in (0, 1, 2):
-                if W[i]:
-                    lam = g[i] if W[i] < 0 else -g[i]
-                    if lam < value:
-                        worst, value = i, lam
-            if worst < 0:
-                return X
-            W[worst] = 0
-            continue
-        alpha, block, side = 1.0, -1, 0
-        for s, i in zip(step, free, strict=True):
-            if s < 0.0 and X[i] + s < L[i]:
-                a = (L[i] - X[i]) / s
-                if a < alpha:
-                    alpha, block, side = a, i, -1
-            elif s > 0.0 and X[i] + s > U[i]:
-                a = (U[i] - X[i]) / s
-                if a < alpha:
-                    alpha, block, side = a, i, 1
-        for s, i in zip(step, free, strict=True):
-            X[i] += alpha * s
-        if block >= 0:
-            X[block] = float(L[block] if side < 0 else U[block])
-            W[block] = side
-    raise RuntimeError("box3: active set did not settle")
+    return box3_ls(H, solve_small(H, c), lo, hi)
