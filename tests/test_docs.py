@@ -52,3 +52,14 @@ def test_readme_opens_with_the_two_commands() -> None:
     assert "dualarm-alloc reproduce" in lines[0] and "pytest" in lines[1]
     ci = (ROOT / ".ci" / "run").read_text()
     assert "-m pytest" in ci and 'install --quiet -e ".[all]"' in ci
+
+
+@pytest.mark.parametrize("module", ["model", "limits", "allocator", "backends"])
+def test_docstring_examples(module: str) -> None:
+    """The ``>>>`` examples in the public docstrings run and print what they say."""
+    import doctest
+    import importlib
+
+    mod = importlib.import_module(f"dualarm_alloc.{module}")
+    result = doctest.testmod(mod, optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted > 0 and result.failed == 0

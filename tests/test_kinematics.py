@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from conftest import EXACT_TOL, FD_STEP, FD_TOL, random_configs
-from dualarm_alloc import DualArm
+from dualarm_alloc import DualArm, SingularConfigurationError
 
 
 def fd_jacobian(f, q: np.ndarray, h: float = FD_STEP) -> np.ndarray:
@@ -135,3 +135,42 @@ def test_scaled_multiplies_arm_lengths_only() -> None:
     assert r.clamp_links == (0.6, 0.4) and r.task_links == (0.6, 0.4)
     assert r.clamp_hand == 0.2 and r.task_hand == 0.2
     assert r.platform == 0.25 and r.vehicle == DualArm.paper().vehicle
+
+
+@pytest.mark.parametrize("dependent", [None, (0, 3, 5), (1, 2, 4)])
+def test_unrolled_33_walk_equals_the_general_loop(dependent) -> None:
+    """The 3 + 3 fast path and the general loop give the same kinematics.
+
+    Positions and Jacobians bit for bit (the same operations in the same
+    order); Gamma and J_b to rounding times the condition of G_v; the statics
+    blocks against numpy's inverse of the slices of J_e and J_B.
+    """
+    from dualarm_alloc.kinematics import _kinematics_33, _kinematics_general
+
+    r = DualArm.paper(dependent=dependent)
+    rng = np.random.default_rng(40)
+    done = 0
+    for _ in range(300):
+        q = rng.uniform(-np.pi, np.pi, 6)
+        try:
+            a = _kinematics_general(r, q.copy(), 1e8)
+        except SingularConfigurationError:  # the fast path must say so too
+            with pytest.raises(SingularConfigurationError):
+                _kinematics_33(r, q.copy(), 1e8)
+            continue
+        b = _kinematics_33(r, q.copy(), 1e8)
+        for name in ("joints", "x_e", "x_b", "J_e", "J_B", "G_u", "G_v"):
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+        c = np.linalg.cond(a.G_v)
+        for name in ("Gamma", "J_b"):
+            np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=0, atol=1e-14 * c)
+        At, Bt, cond, _ = b._statics_blocks
+        if cond < 1e6:
+            np.testing.assert_allclose(
+                At, np.linalg.inv(a.J_e[:, :3].T), rtol=0, atol=1e-13 * cond * np.abs(At).max()
+            )
+            np.testing.assert_allclose(
+                Bt, np.linalg.inv(a.J_B[:, 3:].T), rtol=0, atol=1e-13 * cond * np.abs(Bt).max()
+            )
+        done += 1
+    assert done > 200

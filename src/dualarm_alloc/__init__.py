@@ -6,6 +6,7 @@ the joint torques; :func:`audit` says what any torque really delivers.
 """
 
 from .allocate import allocate
+from .allocator import Allocator
 from .backends import available_backends, get_backend, register_backend
 from .exceptions import (
     AllocationError,
@@ -30,6 +31,7 @@ __version__ = "0.1.0"
 __all__ = [
     "AllocationError",
     "AllocationResult",
+    "Allocator",
     "Audit",
     "BackendNotFound",
     "ConvergenceError",

@@ -7,6 +7,7 @@ the arithmetic; these closed forms take ~2 us.
 from __future__ import annotations
 
 import math
+import struct
 from collections.abc import Sequence
 
 import numpy as np
@@ -105,3 +106,62 @@ def gram3(G: Mat3, h: list[float], sign: float = 1.0) -> tuple[list[list[float]]
         sign * (c * h0 + f * h1 + m * h2),
     ]
     return H, v
+
+
+def cond3(a: Sequence[Sequence[float]]) -> float:
+    r"""The condition estimate of :func:`inv3_floats` without the inverse.
+
+    :math:`\|A\|_F \|\mathrm{adj} A\|_F / |\det A|`; ``inf`` when singular.
+    """
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a
+    c00 = a11 * a22 - a12 * a21
+    c01 = a12 * a20 - a10 * a22
+    c02 = a10 * a21 - a11 * a20
+    det = a00 * c00 + a01 * c01 + a02 * c02
+    if det == 0.0 or not math.isfinite(det):
+        return math.inf
+    c10 = a02 * a21 - a01 * a22
+    c11 = a00 * a22 - a02 * a20
+    c12 = a01 * a20 - a00 * a21
+    c20 = a01 * a12 - a02 * a11
+    c21 = a02 * a10 - a00 * a12
+    c22 = a00 * a11 - a01 * a10
+    fa = (
+        a00 * a00
+        + a01 * a01
+        + a02 * a02
+        + a10 * a10
+        + a11 * a11
+        + a12 * a12
+        + a20 * a20
+        + a21 * a21
+        + a22 * a22
+    )
+    fc = (
+        c00 * c00
+        + c01 * c01
+        + c02 * c02
+        + c10 * c10
+        + c11 * c11
+        + c12 * c12
+        + c20 * c20
+        + c21 * c21
+        + c22 * c22
+    )
+    return math.sqrt(fa) * math.sqrt(fc) / abs(det)
+
+
+#: Packers of short float vectors: ``np.frombuffer`` over packed bytes gives a
+#: read-only float64 array in half the time of ``np.array`` + ``setflags``.
+_PACKERS = {n: struct.Struct(f"{n}d") for n in range(1, 13)}
+
+
+def readonly(value: object) -> FloatArray:
+    """A read-only float array of ``value`` (a list from the hot path, or an array)."""
+    if type(value) is list:
+        packer = _PACKERS.get(len(value))
+        if packer is not None:
+            return np.frombuffer(packer.pack(*value))
+    arr = np.array(value, dtype=float)
+    arr.setflags(write=False)
+    return arr

@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ._small import Mat3, inv3_floats
+from ._small import Mat3, cond3, inv3_floats, readonly
 from ._validate import FloatArray, IntArray
 from .exceptions import GeometryError, SingularConfigurationError
 
@@ -96,7 +96,6 @@ class Kinematics:
     Every array is read-only, and so is the object.
     """
 
-    q: FloatArray
     n: int
     independent: tuple[int, ...]
     dependent: tuple[int, ...]
@@ -106,12 +105,12 @@ class Kinematics:
     _xb: list[float]
     _Je: list[list[float]]
     _JB: list[list[float]]
-    _Gv_inv: Mat3
+    _Gv_inv: Mat3 | None
     _n_task: int
 
     def __init__(
         self,
-        q: FloatArray,
+        q: FloatArray | list[float],
         independent: tuple[int, ...],
         dependent: tuple[int, ...],
         *,
@@ -120,24 +119,35 @@ class Kinematics:
         x_b: list[float],
         J_e: list[list[float]],
         J_B: list[list[float]],
-        G_v_inv: Mat3,
+        G_v_inv: Mat3 | None,
         n_task: int,
     ) -> None:
-        if q.flags.writeable:
-            q.setflags(write=False)
-        self.__dict__.update(
-            q=q,
-            n=len(J_e[0]),
-            independent=independent,
-            dependent=dependent,
-            _chain=chain,
-            _xe=x_e,
-            _xb=x_b,
-            _Je=J_e,
-            _JB=J_B,
-            _Gv_inv=G_v_inv,
-            _n_task=n_task,
+        # Set through __dict__ (the class refuses attribute assignment), in one
+        # dict: this runs once per control step.
+        object.__setattr__(
+            self,
+            "__dict__",
+            {
+                "_q": q,
+                "n": len(J_e[0]),
+                "independent": independent,
+                "dependent": dependent,
+                "_chain": chain,
+                "_xe": x_e,
+                "_xb": x_b,
+                "_Je": J_e,
+                "_JB": J_B,
+                "_Gv_inv": G_v_inv,
+                "_n_task": n_task,
+            },
         )
+
+    @property
+    def q(self) -> FloatArray:  # noqa: D102 - documented on the class
+        v = self.__dict__["_q"]
+        if type(v) is not np.ndarray or v.flags.writeable:
+            v = self.__dict__["_q"] = readonly(v)
+        return v  # type: ignore[no-any-return]
 
     def __setattr__(self, name: str, value: object) -> None:
         raise AttributeError(f"Kinematics is immutable: cannot set {name!r}")
@@ -180,6 +190,9 @@ class Kinematics:
     @cached_property
     def Gamma(self) -> FloatArray:  # noqa: D102
         Je, ind, Gv_inv = self._Je, self.independent, self._Gv_inv
+        if Gv_inv is None:  # the 3 + 3 walk checked only its condition
+            Gv_inv, _ = inv3_floats([[row[d] for d in self.dependent] for row in Je])
+            assert Gv_inv is not None  # for mypy: its condition was checked
         n, m = len(Je[0]), len(ind)
         # Identity on the independent joints, -G_v^-1 G_u on the dependent ones.
         gam = [[0.0] * m for _ in range(n)]
@@ -302,6 +315,13 @@ def compute_kinematics(
     SingularConfigurationError
         If ``G_v`` is singular (condition number above ``condition_limit``).
     """
+    if robot._is_33:
+        return _kinematics_33(robot, q.tolist(), condition_limit)
+    return _kinematics_general(robot, q, condition_limit)
+
+
+def _kinematics_general(robot: DualArm, q: FloatArray, condition_limit: float) -> Kinematics:
+    """:func:`compute_kinematics` for any chain: the walk from O as a loop."""
     order, sign, lengths = robot._layout_lists
     n, nc = len(order), robot.n_clamp
     ql = q.tolist()
@@ -353,3 +373,70 @@ def compute_kinematics(
         G_v_inv=Gv_inv,
         n_task=robot.n_task,
     )
+
+
+def _kinematics_33(robot: DualArm, ql: list[float], condition_limit: float) -> Kinematics:
+    """:func:`compute_kinematics` for three task and three clamp joints, unrolled.
+
+    The same walk as :func:`_kinematics_general` (tested equal to it) on
+    locals, with the statics blocks of (S) made on the way: this is the
+    paper's robot, and a control step starts here.
+    """
+    q0, q1, q2, q3, q4, q5 = ql
+    c1, c2, plat, t2, t1, hand = robot._layout_lists[2]
+    cos, sin = math.cos, math.sin
+    # From O: clamp joints 3, 4, 5 (counter-clockwise), then task joints 2, 1, 0.
+    x0, y0 = 0.0, robot.clamp_hand
+    a = q3
+    x1, y1 = x0 + c1 * cos(a), y0 + c1 * sin(a)
+    a += q4
+    x2, y2 = x1 + c2 * cos(a), y1 + c2 * sin(a)
+    a += q5
+    pb = a
+    ca, sa = cos(a), sin(a)
+    x3, y3 = x2 + plat * ca, y2 + plat * sa
+    fb = robot.b_fraction * plat
+    bx, by = x2 + fb * ca, y2 + fb * sa
+    a -= q2
+    x4, y4 = x3 + t2 * cos(a), y3 + t2 * sin(a)
+    a -= q1
+    x5, y5 = x4 + t1 * cos(a), y4 + t1 * sin(a)
+    a -= q0
+    ex, ey = x5 + hand * cos(a), y5 + hand * sin(a)
+    # Rows of J_e^T and J_B^T, sigma_k [-(y - y_k), x - x_k, 1] (task joints sigma = -1).
+    JeT_t = ((ey - y5, x5 - ex, -1.0), (ey - y4, x4 - ex, -1.0), (ey - y3, x3 - ex, -1.0))
+    JeT_c = ((y0 - ey, ex - x0, 1.0), (y1 - ey, ex - x1, 1.0), (y2 - ey, ex - x2, 1.0))
+    JBT_c = ((y0 - by, bx - x0, 1.0), (y1 - by, bx - x1, 1.0), (y2 - by, bx - x2, 1.0))
+    (r0, r1, r2), (r3, r4, r5) = JeT_t, JeT_c
+    (m0, m1, m2) = JBT_c
+    Je = [
+        [r0[0], r1[0], r2[0], r3[0], r4[0], r5[0]],
+        [r0[1], r1[1], r2[1], r3[1], r4[1], r5[1]],
+        [-1.0, -1.0, -1.0, 1.0, 1.0, 1.0],
+    ]
+    JB = [
+        [0.0, 0.0, 0.0, m0[0], m1[0], m2[0]],
+        [0.0, 0.0, 0.0, m0[1], m1[1], m2[1]],
+        [0.0, 0.0, 0.0, 1.0, 1.0, 1.0],
+    ]
+    dep, ind = robot._indices
+    # G_v's inverse is made when Gamma is first read; its condition is checked now.
+    cond = cond3(JeT_c if dep == (3, 4, 5) else [[row[d] for d in dep] for row in Je])
+    if cond > condition_limit:
+        raise SingularConfigurationError("G_v", cond, condition_limit)
+    kin = Kinematics(
+        ql,
+        ind,
+        dep,
+        chain=([3, 4, 5, 2, 1, 0], [x0, x1, x2, x3, x4, x5], [y0, y1, y2, y3, y4, y5]),
+        x_e=[ex, ey, a + math.pi],
+        x_b=[bx, by, pb],
+        J_e=Je,
+        J_B=JB,
+        G_v_inv=None,
+        n_task=3,
+    )
+    At, c_a = inv3_floats(JeT_t)
+    Bt, c_b = inv3_floats(JBT_c)
+    kin.__dict__["_statics"] = (At, Bt, max(c_a, c_b), (JeT_t, JeT_c, JBT_c))
+    return kin

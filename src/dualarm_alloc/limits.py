@@ -63,8 +63,14 @@ class Limits:
         object.__setattr__(self, "_list_cache", (n, lo.tolist(), hi.tolist()))
         return self._lists(n)
 
-    def _halves(self) -> tuple[list[float], list[float], list[float], list[float]]:
-        """``(lo[:3], hi[:3], lo[3:], hi[3:])`` of six joints without ``tau_prev`` (cached)."""
+    def _halves(
+        self, tau_prev: ArrayLike | None = None
+    ) -> tuple[list[float], list[float], list[float], list[float]]:
+        """``(lo[:3], hi[:3], lo[3:], hi[3:])`` of six joints as lists; cached without tau_prev."""
+        if tau_prev is not None:
+            lo_a, hi_a = self.bounds(6, check.vector("tau_prev", tau_prev, 6))
+            lo, hi = lo_a.tolist(), hi_a.tolist()
+            return lo[:3], hi[:3], lo[3:], hi[3:]
         cached = self.__dict__.get("_halves_cache")
         if cached is None:
             lo, hi = self._lists(6)

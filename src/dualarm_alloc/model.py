@@ -21,12 +21,12 @@ from .exceptions import ConvergenceError, GeometryError, InputError, Unreachable
 from .kinematics import (
     G_V_CONDITION_LIMIT,
     Kinematics,
+    _kinematics_33,
     chain_layout,
     chain_points,
     compute_kinematics,
     wrap_angle,
 )
-from .result import _ro
 
 __all__ = ["DualArm", "VehicleBox"]
 
@@ -240,7 +240,9 @@ class DualArm:
             If ``G_v`` is singular at ``q``.
         """
         ql = check.floats("q", q, self.n_joints)
-        return compute_kinematics(self, _ro(ql), condition_limit=condition_limit)
+        if self._is_33:
+            return _kinematics_33(self, ql, condition_limit)
+        return compute_kinematics(self, np.array(ql), condition_limit=condition_limit)
 
     def task_pose(self, q: ArrayLike) -> FloatArray:
         """Task-hand pose ``(x_E, y_E, theta_e)`` at ``q`` [m, m, rad]."""

@@ -30,7 +30,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from time import perf_counter
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -102,6 +102,41 @@ def _fallbacks(fallback: str | Backend, primary: Backend, default: bool) -> list
     return [get_backend(n) for n in AUTO_FALLBACKS if n in have and n != primary.name]
 
 
+def _default_options(
+    robot: DualArm,
+    weight: object,
+    limits: object,
+    thrusters: object,
+    statics: str,
+    backend: object,
+    priority: str,
+    order: Sequence[str],
+    row_weights: object,
+    task_band: object,
+    clamp_limits: object,
+    contact_limits: object,
+) -> bool:
+    """Whether these options pose the default problem of :mod:`.qp_default`.
+
+    A 3 + 3 robot, a torque box (with or without a rate bound), the default
+    backend, statics, priority and order, and nothing else.
+    """
+    return (
+        robot._is_33
+        and type(limits) is Limits
+        and backend is None
+        and weight is None
+        and thrusters is None
+        and statics == "loop"
+        and priority == "strict"
+        and task_band is None
+        and clamp_limits is None
+        and contact_limits is None
+        and not row_weights
+        and (order is DEFAULT_ORDER or tuple(order) == DEFAULT_ORDER)
+    )
+
+
 def allocate_qp(
     robot: DualArm,
     kin: Kinematics,
@@ -131,30 +166,25 @@ def allocate_qp(
     t_start = perf_counter()
     n = kin.n
     # The default case first: every option at its default is valid by itself.
-    if (
-        robot._is_33
-        and type(limits) is Limits
-        and backend is None
-        and weight is None
-        and thrusters is None
-        and statics == "loop"
-        and priority == "strict"
-        and task_band is None
-        and clamp_limits is None
-        and contact_limits is None
-        and not row_weights
-        and (order is DEFAULT_ORDER or tuple(order) == DEFAULT_ORDER)
+    if _default_options(
+        robot,
+        weight,
+        limits,
+        thrusters,
+        statics,
+        backend,
+        priority,
+        order,
+        row_weights,
+        task_band,
+        clamp_limits,
+        contact_limits,
     ):
         blocks = kin._statics_blocks
         if blocks[2] <= BOXLS_CONDITION_LIMIT:
             f = check.floats("f_e", f_e, 3)
             d = check.floats("w_d", w_d, 3)
-            if tau_prev is None:
-                halves = limits._halves()
-            else:
-                lo_a, hi_a = limits.bounds(n, check.vector("tau_prev", tau_prev, n))
-                lo_l, hi_l = lo_a.tolist(), hi_a.tolist()
-                halves = (lo_l[:3], hi_l[:3], lo_l[3:], hi_l[3:])
+            halves = cast(Limits, limits)._halves(tau_prev)
             return allocate_default_33(kin, blocks, f, d, halves, t_start)
     fe = check.vector("f_e", f_e, 3)
     wd = check.vector("w_d", w_d, 3)

@@ -15,9 +15,10 @@ from time import perf_counter
 from typing import Any
 
 from ._small import Mat3, mv3
+from ._small import readonly as _ro
 from .hierarchy.boxls import box3_ls
 from .kinematics import Kinematics
-from .result import AllocationResult, Audit, LevelResidual, Residuals, Status, _ro
+from .result import AllocationResult, Audit, LevelResidual, Residuals, Status
 
 __all__ = ["BOXLS_CONDITION_LIMIT", "STATUS_TOL", "allocate_default_33"]
 

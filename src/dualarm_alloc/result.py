@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import math
-import struct
 from collections.abc import Callable
 from enum import Enum
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ._small import readonly as _ro
 from ._validate import FloatArray
 
 if TYPE_CHECKING:
@@ -44,22 +44,6 @@ class Status(str, Enum):
 
 #: Marks a part of a deferred result not built yet.
 _UNSET: Any = object()
-
-
-#: Packers of short float vectors: ``np.frombuffer`` over packed bytes gives a
-#: read-only float64 array in half the time of ``np.array`` + ``setflags``.
-_PACKERS = {n: struct.Struct(f"{n}d") for n in range(1, 13)}
-
-
-def _ro(value: object) -> FloatArray:
-    """A read-only float array of ``value`` (a list from the hot path, or an array)."""
-    if type(value) is list:
-        packer = _PACKERS.get(len(value))
-        if packer is not None:
-            return np.frombuffer(packer.pack(*value))
-    arr = np.array(value, dtype=float)
-    arr.setflags(write=False)
-    return arr
 
 
 def _vec(value: FloatArray | list[float]) -> FloatArray:

@@ -208,44 +208,65 @@ def _goals(
             f"{verdict(value <= target, value / target)} |"
         )
 
-    out.append(
-        row(
-            "one allocation, paper trajectory, median",
-            "trajectory_median",
-            medians.get(("paper_trajectory", d), math.nan),
-        )
-    )
-    bind = pooled_of(BINDING)
-    if bind:
-        out.append(
-            row("one allocation, limits binding, median", "binding_median", float(np.median(bind)))
-        )
-        out.append(
-            row("one allocation, limits binding, p99", "p99", float(np.percentile(bind, 99)))
-        )
-    step = pooled_of(BINDING, "qp_step")
-    if step:
-        out.append(
-            row(
-                "complete step from q, limits binding, median",
-                "step_median",
-                float(np.median(step)),
-            )
-        )
-    for peer, factor in (
-        ("cvxpy_cascade / cvxpy / loop", 100.0),
-        ("daqp_raw_cascade / daqp / loop", 1.0),
+    for api, one, step_m in (
+        ("`allocate()`", "qp", "qp_step"),
+        ("`Allocator`", "qp_allocator", "qp_step_allocator"),
     ):
+        key = ("paper_trajectory", f"{one} / default / loop")
+        if key in medians:
+            out.append(
+                row(
+                    f"{api}: one allocation, paper trajectory, median",
+                    "trajectory_median",
+                    medians[key],
+                )
+            )
+        bind = pooled_of(BINDING, one)
+        if bind:
+            out.append(
+                row(
+                    f"{api}: one allocation, limits binding, median",
+                    "binding_median",
+                    float(np.median(bind)),
+                )
+            )
+            out.append(
+                row(
+                    f"{api}: one allocation, limits binding, p99",
+                    "p99",
+                    float(np.percentile(bind, 99)),
+                )
+            )
+        step = pooled_of(BINDING, step_m)
+        if step:
+            out.append(
+                row(
+                    f"{api}: complete step from q, limits binding, median",
+                    "step_median",
+                    float(np.median(step)),
+                )
+            )
+    comparisons = (
+        ("default QP", d, "cvxpy_cascade / cvxpy / loop", 100.0),
+        ("default QP", d, "daqp_raw_cascade / daqp / loop", 1.0),
+        (
+            "complete step from q",
+            "qp_step / default / loop",
+            "daqp_raw_cascade / daqp / loop",
+            1.0,
+        ),
+    )
+    for label, ours, peer, factor in comparisons:
         ratios = []
         for s in BINDING:
-            mine, theirs = medians.get((s, d)), medians.get((s, peer))
-            if mine and theirs and success.get((s, d), 0) >= success.get((s, peer), 0):
+            mine, theirs = medians.get((s, ours)), medians.get((s, peer))
+            if mine and theirs and success.get((s, ours), 0) >= success.get((s, peer), 0):
                 ratios.append(theirs / mine)
         if ratios:
             r = min(ratios)
             name = peer.split(" / ")[0]
             out.append(
-                f"| default QP vs {name} (limits binding, equal or better success) | "
+                f"| {label} vs {name} (limits binding, equal or better success, worst set) | "
                 f">= {factor:g}x faster | {r:.1f}x | {verdict(r >= factor, factor / r)} |"
             )
     out.append("")

@@ -21,6 +21,7 @@ import numpy as np
 
 from .._validate import FloatArray
 from ..allocate import allocate
+from ..allocator import Allocator
 from ..backends import available_backends
 from ..statics import audit
 from .peers import PEERS, Outcome
@@ -106,6 +107,26 @@ def _step(case: Case) -> Callable[[], Outcome]:
     return run
 
 
+def _prepared(from_q: bool) -> Callable[[Case], Callable[[], Outcome]]:
+    """The default QP through an :class:`~dualarm_alloc.Allocator` made once per case."""
+
+    def prepare(case: Case) -> Callable[[], Outcome]:
+        opts: dict[str, Any] = {"limits": case.limits}
+        if case.thrusters is not None:
+            opts["thrusters"] = case.thrusters
+        step = Allocator(case.robot, **opts)
+        f_e, w_d = case.f_e, case.w_d
+        x: Any = np.array(case.kin.q) if from_q else case.kin
+
+        def run() -> Outcome:
+            r = step(x, f_e, w_d)
+            return r.tau, r.u, True
+
+        return run
+
+    return prepare
+
+
 def methods() -> list[Method]:
     """Every method this machine can run."""
     have = set(available_backends())
@@ -114,6 +135,8 @@ def methods() -> list[Method]:
         Method("exact", "-", "loop", _ours("exact"), True),
         Method("qp", "default", "loop", _ours("qp")),
         Method("qp_step", "default", "loop", _step),
+        Method("qp_allocator", "default", "loop", _prepared(from_q=False)),
+        Method("qp_step_allocator", "default", "loop", _prepared(from_q=True)),
     ]
     for b in sorted(have):
         out.append(Method("qp", b, "loop", _ours("qp", "loop", b)))
