@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import inspect
 from collections.abc import Mapping
+from functools import partial
 from time import perf_counter
 from typing import TYPE_CHECKING, Any, cast
 
@@ -13,7 +14,7 @@ from . import _validate as check
 from .allocate import METHODS, allocate
 from .backends import get_backend
 from .exceptions import InputError
-from .kinematics import Kinematics
+from .kinematics import G_V_CONDITION_LIMIT, Kinematics, kinematics_from_33, prepare_33
 from .limits import Limits, Thrusters, WrenchLimits
 from .qp import _default_options, allocate_qp
 from .qp_default import BOXLS_CONDITION_LIMIT, allocate_default_33
@@ -126,6 +127,9 @@ class Allocator:
         )
         if limits is not None:  # a malformed torque box fails now (the rate box needs tau_prev)
             Limits(limits.tau_max, limits.tau_min).bounds(n)
+        self._halves = (
+            limits._halves() if self._fast and limits is not None and limits.rate is None else None
+        )
 
     def __call__(
         self,
@@ -154,16 +158,39 @@ class Allocator:
             As :func:`~dualarm_alloc.allocate` returns it.
         """
         robot = self.robot
-        if self._fast:
-            kin = q if isinstance(q, Kinematics) else robot.kinematics(q)
-            t_start = perf_counter()
-            blocks = kin._statics_blocks
-            if kin.n == 6 and blocks[2] <= BOXLS_CONDITION_LIMIT:
-                f = check.floats("f_e", f_e, 3)
-                d = check.floats("w_d", w_d, 3)
-                halves = cast(Limits, self._limits)._halves(tau_prev)
-                return allocate_default_33(kin, blocks, f, d, halves, t_start)
-            q = kin
+        if self._fast and not (isinstance(q, Kinematics) and q.n != 6):
+            f = check.floats("f_e", f_e, 3)
+            d = check.floats("w_d", w_d, 3)
+            if isinstance(q, Kinematics):
+                kin: Kinematics | partial[Kinematics] = q
+                At, Bt, cond, (JeT_t, JeT_c, JBT_c) = q._statics_blocks
+                x_e, x_b = q._xe, q._xb
+            else:  # from q: the Kinematics object is made only if a result part needs it
+                ql = check.floats("q", q, 6)
+                prep = prepare_33(robot, ql, G_V_CONDITION_LIMIT)
+                _, _, x_e, x_b, JeT_t, JeT_c, JBT_c, At, Bt, cond = prep
+                kin = partial(kinematics_from_33, robot, ql, prep)
+            if cond <= BOXLS_CONDITION_LIMIT:
+                t_start = perf_counter()
+                halves = self._halves
+                if halves is None or tau_prev is not None:
+                    halves = cast(Limits, self._limits)._halves(tau_prev)
+                return allocate_default_33(
+                    kin,
+                    At,  # type: ignore[arg-type]  # not None: the condition is finite
+                    Bt,  # type: ignore[arg-type]
+                    JeT_t,
+                    JeT_c,
+                    JBT_c,
+                    x_e,
+                    x_b,
+                    f,
+                    d,
+                    halves,
+                    t_start,
+                )
+            # The general path (or SingularConfigurationError) takes it from here.
+            q = kin if isinstance(kin, Kinematics) else kin()
         if self.method != "qp":
             return allocate(robot, q, f_e, w_d, self.method, weight=self.weight)
         return allocate(

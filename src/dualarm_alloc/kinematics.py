@@ -375,18 +375,40 @@ def _kinematics_general(robot: DualArm, q: FloatArray, condition_limit: float) -
     )
 
 
-def _kinematics_33(robot: DualArm, ql: list[float], condition_limit: float) -> Kinematics:
-    """:func:`compute_kinematics` for three task and three clamp joints, unrolled.
+#: What :func:`prepare_33` returns: the chain walked on floats, the statics
+#: blocks of (S) and their inverses, in one flat tuple (a control step reads
+#: it once, so no named fields).
+Prepared33 = tuple[
+    tuple[float, ...],  # x of the six joints, from O
+    tuple[float, ...],  # y of the six joints, from O
+    list[float],  # x_e
+    list[float],  # x_b
+    Mat3,  # J_{e,t}^T
+    Mat3,  # J_{e,c}^T
+    Mat3,  # J_{B,c}^T
+    Mat3 | None,  # J_{e,t}^{-T}
+    Mat3 | None,  # J_{B,c}^{-T}
+    float,  # condition of the worse statics block
+]
 
-    The same walk as :func:`_kinematics_general` (tested equal to it) on
-    locals, with the statics blocks of (S) made on the way: this is the
-    paper's robot, and a control step starts here.
+
+def prepare_33(robot: DualArm, ql: list[float], condition_limit: float) -> Prepared33:
+    """Walk a 3 + 3 chain on floats: joints, poses, the statics blocks and their inverses.
+
+    The same walk as :func:`_kinematics_general` (tested equal to it),
+    unrolled on locals: this is the paper's robot, and a control step starts
+    here. :func:`kinematics_from_33` makes the :class:`Kinematics` of it.
+
+    Raises
+    ------
+    SingularConfigurationError
+        If ``G_v`` is singular (condition above ``condition_limit``).
     """
     q0, q1, q2, q3, q4, q5 = ql
-    c1, c2, plat, t2, t1, hand = robot._layout_lists[2]
+    c1, c2, plat, t2, t1, hand, y0, fb = robot._walk_33
     cos, sin = math.cos, math.sin
     # From O: clamp joints 3, 4, 5 (counter-clockwise), then task joints 2, 1, 0.
-    x0, y0 = 0.0, robot.clamp_hand
+    x0 = 0.0
     a = q3
     x1, y1 = x0 + c1 * cos(a), y0 + c1 * sin(a)
     a += q4
@@ -395,7 +417,6 @@ def _kinematics_33(robot: DualArm, ql: list[float], condition_limit: float) -> K
     pb = a
     ca, sa = cos(a), sin(a)
     x3, y3 = x2 + plat * ca, y2 + plat * sa
-    fb = robot.b_fraction * plat
     bx, by = x2 + fb * ca, y2 + fb * sa
     a -= q2
     x4, y4 = x3 + t2 * cos(a), y3 + t2 * sin(a)
@@ -407,36 +428,66 @@ def _kinematics_33(robot: DualArm, ql: list[float], condition_limit: float) -> K
     JeT_t = ((ey - y5, x5 - ex, -1.0), (ey - y4, x4 - ex, -1.0), (ey - y3, x3 - ex, -1.0))
     JeT_c = ((y0 - ey, ex - x0, 1.0), (y1 - ey, ex - x1, 1.0), (y2 - ey, ex - x2, 1.0))
     JBT_c = ((y0 - by, bx - x0, 1.0), (y1 - by, bx - x1, 1.0), (y2 - by, bx - x2, 1.0))
+    # G_v's inverse is made when Gamma is first read; its condition is checked now.
+    dep = robot._indices[0]
+    if dep == (3, 4, 5):  # G_v = J_{e,c}
+        cond = cond3(JeT_c)
+    else:
+        Je = _je_rows_33(JeT_t, JeT_c)
+        cond = cond3([[row[d] for d in dep] for row in Je])
+    if cond > condition_limit:
+        raise SingularConfigurationError("G_v", cond, condition_limit)
+    At, c_a = inv3_floats(JeT_t)
+    Bt, c_b = inv3_floats(JBT_c)
+    return (
+        (x0, x1, x2, x3, x4, x5),
+        (y0, y1, y2, y3, y4, y5),
+        [ex, ey, a + math.pi],
+        [bx, by, pb],
+        JeT_t,
+        JeT_c,
+        JBT_c,
+        At,
+        Bt,
+        max(c_a, c_b),
+    )
+
+
+def _je_rows_33(JeT_t: Mat3, JeT_c: Mat3) -> list[list[float]]:
     (r0, r1, r2), (r3, r4, r5) = JeT_t, JeT_c
-    (m0, m1, m2) = JBT_c
-    Je = [
+    return [
         [r0[0], r1[0], r2[0], r3[0], r4[0], r5[0]],
         [r0[1], r1[1], r2[1], r3[1], r4[1], r5[1]],
         [-1.0, -1.0, -1.0, 1.0, 1.0, 1.0],
     ]
+
+
+def kinematics_from_33(robot: DualArm, ql: list[float], prep: Prepared33) -> Kinematics:
+    """The :class:`Kinematics` of a walk made by :func:`prepare_33`."""
+    xs, ys, x_e, x_b, JeT_t, JeT_c, JBT_c, At, Bt, cond = prep
+    m0, m1, m2 = JBT_c
     JB = [
         [0.0, 0.0, 0.0, m0[0], m1[0], m2[0]],
         [0.0, 0.0, 0.0, m0[1], m1[1], m2[1]],
         [0.0, 0.0, 0.0, 1.0, 1.0, 1.0],
     ]
     dep, ind = robot._indices
-    # G_v's inverse is made when Gamma is first read; its condition is checked now.
-    cond = cond3(JeT_c if dep == (3, 4, 5) else [[row[d] for d in dep] for row in Je])
-    if cond > condition_limit:
-        raise SingularConfigurationError("G_v", cond, condition_limit)
     kin = Kinematics(
         ql,
         ind,
         dep,
-        chain=([3, 4, 5, 2, 1, 0], [x0, x1, x2, x3, x4, x5], [y0, y1, y2, y3, y4, y5]),
-        x_e=[ex, ey, a + math.pi],
-        x_b=[bx, by, pb],
-        J_e=Je,
+        chain=([3, 4, 5, 2, 1, 0], list(xs), list(ys)),
+        x_e=x_e,
+        x_b=x_b,
+        J_e=_je_rows_33(JeT_t, JeT_c),
         J_B=JB,
         G_v_inv=None,
         n_task=3,
     )
-    At, c_a = inv3_floats(JeT_t)
-    Bt, c_b = inv3_floats(JBT_c)
-    kin.__dict__["_statics"] = (At, Bt, max(c_a, c_b), (JeT_t, JeT_c, JBT_c))
+    kin.__dict__["_statics"] = (At, Bt, cond, (JeT_t, JeT_c, JBT_c))
     return kin
+
+
+def _kinematics_33(robot: DualArm, ql: list[float], condition_limit: float) -> Kinematics:
+    """:func:`compute_kinematics` for three task and three clamp joints."""
+    return kinematics_from_33(robot, ql, prepare_33(robot, ql, condition_limit))

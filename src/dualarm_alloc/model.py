@@ -113,6 +113,7 @@ class DualArm:
     dependent: Sequence[int] | None = None
     _n: int = field(init=False, repr=False, compare=False)
     _is_33: bool = field(init=False, repr=False, compare=False)
+    _walk_33: tuple[float, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -144,6 +145,22 @@ class DualArm:
         # Read by every allocation: kept as plain attributes, not recomputed.
         set_(self, "_n", n)
         set_(self, "_is_33", self.n_task == 3 and self.n_clamp == 3)
+        if self._is_33:  # the constants of the unrolled 3 + 3 walk
+            (c1, c2), (t1, t2) = self.clamp_links, self.task_links
+            set_(
+                self,
+                "_walk_33",
+                (
+                    c1,
+                    c2,
+                    self.platform,
+                    t2,
+                    t1,
+                    self.task_hand,
+                    self.clamp_hand,
+                    frac * self.platform,
+                ),
+            )
 
     def _default_dependent(self) -> tuple[int, ...]:
         nt, nc = self.n_task, self.n_clamp

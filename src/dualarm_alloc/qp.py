@@ -36,6 +36,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _validate as check
+from ._small import Mat3
 from ._validate import FloatArray
 from .backends import available_backends, get_backend
 from .backends.base import Backend
@@ -180,12 +181,25 @@ def allocate_qp(
         clamp_limits,
         contact_limits,
     ):
-        blocks = kin._statics_blocks
-        if blocks[2] <= BOXLS_CONDITION_LIMIT:
+        At, Bt, cond, (JeT_t, JeT_c, JBT_c) = kin._statics_blocks
+        if cond <= BOXLS_CONDITION_LIMIT:
             f = check.floats("f_e", f_e, 3)
             d = check.floats("w_d", w_d, 3)
             halves = cast(Limits, limits)._halves(tau_prev)
-            return allocate_default_33(kin, blocks, f, d, halves, t_start)
+            return allocate_default_33(
+                kin,
+                cast(Mat3, At),
+                cast(Mat3, Bt),
+                JeT_t,
+                JeT_c,
+                JBT_c,
+                kin._xe,
+                kin._xb,
+                f,
+                d,
+                halves,
+                t_start,
+            )
     fe = check.vector("f_e", f_e, 3)
     wd = check.vector("w_d", w_d, 3)
     W = None if weight is None else check.spd("weight", weight, n)

@@ -9,8 +9,7 @@ throughout: at this size numpy's call overhead is four times the arithmetic.
 
 from __future__ import annotations
 
-import math
-from functools import partial
+from collections.abc import Callable
 from time import perf_counter
 from typing import Any
 
@@ -58,8 +57,14 @@ def _active_names(tau: list[float], lo: list[float], hi: list[float]) -> tuple[s
 
 
 def allocate_default_33(
-    kin: Kinematics,
-    blocks: tuple[Mat3 | None, Mat3 | None, float, tuple[Mat3, Mat3, Mat3]],
+    kin: Kinematics | Callable[[], Kinematics],
+    At: Mat3,
+    Bt: Mat3,
+    JeT_t: Mat3,
+    JeT_c: Mat3,
+    JBT_c: Mat3,
+    x_e: list[float],
+    x_b: list[float],
     f: list[float],
     d: list[float],
     halves: tuple[list[float], list[float], list[float], list[float]],
@@ -77,11 +82,15 @@ def allocate_default_33(
 
     Parameters
     ----------
-    kin : Kinematics
-        The configuration.
-    blocks : tuple
-        Its statics blocks, ``kin._statics_blocks`` (the block condition
-        already checked against :data:`BOXLS_CONDITION_LIMIT`).
+    kin : Kinematics or callable
+        The configuration, or what makes it (read only by the paper-terms
+        residuals, so a control step from ``q`` need not build it).
+    At, Bt, JeT_t, JeT_c, JBT_c : tuple of 3 tuples of 3 floats
+        The statics blocks :math:`J_{e,t}^{-T}, J_{B,c}^{-T}, J_{e,t}^T,
+        J_{e,c}^T, J_{B,c}^T` (their condition already checked against
+        :data:`BOXLS_CONDITION_LIMIT`).
+    x_e, x_b : list of float
+        Task-hand and platform poses [m, m, rad].
     f, d : list of float
         Task wrench at E and disturbance at B, validated [N, N, N·m].
     halves : tuple of 4 lists of float
@@ -90,8 +99,6 @@ def allocate_default_33(
     t_start : float
         ``perf_counter()`` at the start of the allocation, for ``solve_time``.
     """
-    At, Bt, _, (JeT_t, JeT_c, JBT_c) = blocks
-    assert At is not None and Bt is not None  # for mypy: condition <= the limit
     lo_t, hi_t, lo_c, hi_c = halves
     (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = JeT_t
     f0, f1, f2 = f
@@ -121,28 +128,33 @@ def allocate_default_33(
     elapsed = perf_counter() - t_start
     task = [w_e[0] - f[0], w_e[1] - f[1], w_e[2] - f[2]]
     status = Status.OPTIMAL
-    if solved:
+    if solved:  # squared norms against squared tolerances: no square roots
         tol_t = STATUS_TOL * max(1.0, abs(f[0]), abs(f[1]), abs(f[2]))
         tol_c = STATUS_TOL * max(1.0, abs(d[0]), abs(d[1]), abs(d[2]))
-        if math.sqrt(task[0] ** 2 + task[1] ** 2 + task[2] ** 2) > tol_t:
+        if task[0] * task[0] + task[1] * task[1] + task[2] * task[2] > tol_t * tol_t:
             status = Status.TASK_DEGRADED
-        elif math.sqrt(s[0] ** 2 + s[1] ** 2 + s[2] ** 2) > tol_c:
+        elif s[0] * s[0] + s[1] * s[1] + s[2] * s[2] > tol_c * tol_c:
             status = Status.COMPENSATION_PARTIAL
-    raw = (kin, f, d, tau, w_e, s, task, halves, solved)
     return AllocationResult._deferred(
-        _ro(tau), partial(_part, raw), "qp", status, elapsed, "boxls" if solved else None
+        _ro(tau),
+        _part,
+        (kin, x_e, x_b, f, d, tau, w_e, s, task, halves, solved),
+        "qp",
+        status,
+        elapsed,
+        "boxls" if solved else None,
     )
 
 
 def _part(raw: tuple[Any, ...], name: str) -> Any:
     """One part of a default-path result, built when the caller first reads it."""
-    kin, f, d, tau, w_e, s, task, (lo_t, hi_t, lo_c, hi_c), solved = raw
+    kin, x_e, x_b, f, d, tau, w_e, s, task, (lo_t, hi_t, lo_c, hi_c), solved = raw
     if name == "s_r":
         return _ro(s)
     if name == "audit":
         # Balance of the whole robot, moved to O: w_O = (w_d + s)|_O - w_e|_O.
-        bx, by, _ = kin._xb
-        ex, ey, _ = kin._xe
+        bx, by, _ = x_b
+        ex, ey, _ = x_e
         fx, fy, fm = d[0] + s[0], d[1] + s[1], d[2] + s[2]
         w_O = [
             fx - w_e[0],

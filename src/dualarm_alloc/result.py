@@ -183,7 +183,7 @@ class Residuals:
         self,
         task: FloatArray | list[float],
         compensation: FloatArray | list[float],
-        kin: Kinematics,
+        kin: Kinematics | Callable[[], Kinematics],
         tau: FloatArray | list[float],
         f_e: FloatArray | list[float],
         w_d: FloatArray | list[float],
@@ -210,6 +210,8 @@ class Residuals:
     def _paper_terms(self) -> tuple[FloatArray, FloatArray]:
         if self._paper is None:
             kin, tau = self._kin, _vec(self._tau)
+            if callable(kin):  # made only now: a control step from q skips it
+                kin = self._kin = kin()
             J = kin.J_e
             task: FloatArray = np.linalg.solve(J @ J.T, J @ tau) - _vec(self._f_e)
             comp: FloatArray = kin.Gamma.T @ tau + kin.J_b.T @ _vec(self._w_d)
@@ -273,6 +275,7 @@ class AllocationResult:
         "_levels",
         "_make",
         "_method",
+        "_raw",
         "_residuals",
         "_s_r",
         "_solve_time",
@@ -305,19 +308,21 @@ class AllocationResult:
             solver,
         )
         self._u, self._s_r, self._levels, self._active = u, s_r, levels, active
-        self._make: Callable[[str], Any] | None = None
+        self._make: Callable[[Any, str], Any] | None = None
+        self._raw: Any = None
 
     @classmethod
     def _deferred(
         cls,
         tau: FloatArray,
-        make: Callable[[str], Any],
+        make: Callable[[Any, str], Any],
+        raw: Any,
         method: str,
         status: Status,
         solve_time: float,
         solver: str | None,
     ) -> AllocationResult:
-        """A result whose parts but ``tau`` are built when first read, by ``make(name)``.
+        """A result whose parts but ``tau`` are built when first read, by ``make(raw, name)``.
 
         ``make`` is called at most once for each of ``"audit"``,
         ``"residuals"``, ``"s_r"``, ``"levels"`` and ``"active"``; ``u`` is
@@ -333,7 +338,7 @@ class AllocationResult:
             solve_time,
             solver,
         )
-        self._u, self._make = None, make
+        self._u, self._make, self._raw = None, make, raw
         return self
 
     @property
@@ -347,14 +352,14 @@ class AllocationResult:
     def audit(self) -> Audit:  # noqa: D102
         v = self._audit
         if v is _UNSET:
-            v = self._audit = self._make("audit")  # type: ignore[misc]
+            v = self._audit = self._make(self._raw, "audit")  # type: ignore[misc]
         return v
 
     @property
     def residuals(self) -> Residuals:  # noqa: D102
         v = self._residuals
         if v is _UNSET:
-            v = self._residuals = self._make("residuals")  # type: ignore[misc]
+            v = self._residuals = self._make(self._raw, "residuals")  # type: ignore[misc]
         return v
 
     @property
@@ -381,7 +386,7 @@ class AllocationResult:
     def s_r(self) -> FloatArray | None:  # noqa: D102
         v = self._s_r
         if v is _UNSET:
-            v = self._s_r = self._make("s_r")  # type: ignore[misc]
+            v = self._s_r = self._make(self._raw, "s_r")  # type: ignore[misc]
         elif v is not None and type(v) is not np.ndarray:
             v = self._s_r = _ro(v)
         return v
@@ -390,14 +395,14 @@ class AllocationResult:
     def levels(self) -> tuple[LevelResidual, ...]:  # noqa: D102
         v = self._levels
         if v is _UNSET:
-            v = self._levels = self._make("levels")  # type: ignore[misc]
+            v = self._levels = self._make(self._raw, "levels")  # type: ignore[misc]
         return v
 
     @property
     def active(self) -> tuple[str, ...]:  # noqa: D102
         v = self._active
         if v is _UNSET:
-            v = self._active = self._make("active")  # type: ignore[misc]
+            v = self._active = self._make(self._raw, "active")  # type: ignore[misc]
         return v
 
     def __repr__(self) -> str:
