@@ -54,6 +54,32 @@ def floats(field: str, value: Any, size: int) -> list[float]:
 _F64 = np.dtype(np.float64)
 
 
+def step_floats(
+    q: Any, f_e: Any, w_d: Any, n: int
+) -> tuple[list[float], list[float], list[float]] | None:
+    """``q``, ``f_e``, ``w_d`` as lists when all three are finite float64 vectors of sizes n, 3, 3.
+
+    One check for the three inputs of a control step; ``None`` for anything
+    else, which the caller then checks one by one with :func:`floats` (and
+    its errors).
+    """
+    if (
+        type(q) is np.ndarray
+        and type(f_e) is np.ndarray
+        and type(w_d) is np.ndarray
+        and q.dtype is _F64
+        and f_e.dtype is _F64
+        and w_d.dtype is _F64
+        and q.shape == (n,)
+        and f_e.shape == (3,)
+        and w_d.shape == (3,)
+    ):
+        a, b, c = q.tolist(), f_e.tolist(), w_d.tolist()
+        if math.isfinite(sum(a) + sum(b) + sum(c)):
+            return a, b, c
+    return None
+
+
 def matrix(field: str, value: Any, shape: tuple[int | None, int | None]) -> FloatArray:
     """Return ``value`` as a finite 2-D float array of the given shape."""
     try:

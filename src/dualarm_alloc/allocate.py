@@ -117,16 +117,16 @@ def allocate(
     InputError
         For an unknown method or option, or a malformed argument.
     """
-    kin = q if isinstance(q, Kinematics) else robot.kinematics(q)
-    if kin.n != robot.n_joints:
-        raise InputError("q", f"kinematics of {kin.n} joints for a robot of {robot.n_joints}")
-    if method == "qp":  # validates its own inputs: its default path works on floats
+    if isinstance(q, Kinematics) and q.n != robot.n_joints:
+        raise InputError("q", f"kinematics of {q.n} joints for a robot of {robot.n_joints}")
+    if method == "qp":  # validates its own inputs; its default path works on floats from q
         try:
-            return allocate_qp(robot, kin, f_e, w_d, weight=weight, **options)
+            return allocate_qp(robot, q, f_e, w_d, weight=weight, **options)
         except TypeError as exc:
             if "unexpected keyword" in str(exc):
                 raise InputError("options", str(exc).split("() ")[-1]) from exc
             raise
+    kin = q if isinstance(q, Kinematics) else robot.kinematics(q)
     if method not in METHODS:
         raise InputError("method", f"expected one of {METHODS}, got {method!r}")
     fe = check.vector("f_e", f_e, 3)

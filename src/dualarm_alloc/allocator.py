@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import inspect
 from collections.abc import Mapping
-from functools import partial
-from time import perf_counter
 from typing import TYPE_CHECKING, Any, cast
 
 from numpy.typing import ArrayLike
@@ -14,10 +12,10 @@ from . import _validate as check
 from .allocate import METHODS, allocate
 from .backends import get_backend
 from .exceptions import InputError
-from .kinematics import G_V_CONDITION_LIMIT, Kinematics, kinematics_from_33, prepare_33
+from .kinematics import Kinematics
 from .limits import Limits, Thrusters, WrenchLimits
 from .qp import _default_options, allocate_qp
-from .qp_default import BOXLS_CONDITION_LIMIT, allocate_default_33
+from .qp_default import default_step_33
 from .qp_problem import DEFAULT_ORDER
 from .result import AllocationResult
 
@@ -159,38 +157,11 @@ class Allocator:
         """
         robot = self.robot
         if self._fast and not (isinstance(q, Kinematics) and q.n != 6):
-            f = check.floats("f_e", f_e, 3)
-            d = check.floats("w_d", w_d, 3)
-            if isinstance(q, Kinematics):
-                kin: Kinematics | partial[Kinematics] = q
-                At, Bt, cond, (JeT_t, JeT_c, JBT_c) = q._statics_blocks
-                x_e, x_b = q._xe, q._xb
-            else:  # from q: the Kinematics object is made only if a result part needs it
-                ql = check.floats("q", q, 6)
-                prep = prepare_33(robot, ql, G_V_CONDITION_LIMIT)
-                _, _, x_e, x_b, JeT_t, JeT_c, JBT_c, At, Bt, cond = prep
-                kin = partial(kinematics_from_33, robot, ql, prep)
-            if cond <= BOXLS_CONDITION_LIMIT:
-                t_start = perf_counter()
-                halves = self._halves
-                if halves is None or tau_prev is not None:
-                    halves = cast(Limits, self._limits)._halves(tau_prev)
-                return allocate_default_33(
-                    kin,
-                    At,  # type: ignore[arg-type]  # not None: the condition is finite
-                    Bt,  # type: ignore[arg-type]
-                    JeT_t,
-                    JeT_c,
-                    JBT_c,
-                    x_e,
-                    x_b,
-                    f,
-                    d,
-                    halves,
-                    t_start,
-                )
-            # The general path (or SingularConfigurationError) takes it from here.
-            q = kin if isinstance(kin, Kinematics) else kin()
+            limits = cast(Limits, self._limits)  # the fast path has limits
+            out = default_step_33(robot, q, f_e, w_d, limits, tau_prev, self._halves)
+            if isinstance(out, AllocationResult):
+                return out
+            q = out  # the general cascade (or its errors) from here
         if self.method != "qp":
             return allocate(robot, q, f_e, w_d, self.method, weight=self.weight)
         return allocate(

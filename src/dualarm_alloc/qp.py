@@ -36,7 +36,6 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _validate as check
-from ._small import Mat3
 from ._validate import FloatArray
 from .backends import available_backends, get_backend
 from .backends.base import Backend
@@ -45,7 +44,7 @@ from .exceptions import InputError, SolverError
 from .hierarchy import HierarchySolution, solve_strict, solve_weighted
 from .kinematics import Kinematics
 from .limits import Limits, Thrusters, WrenchLimits
-from .qp_default import BOXLS_CONDITION_LIMIT, STATUS_TOL, allocate_default_33
+from .qp_default import STATUS_TOL, default_step_33
 from .qp_problem import DEFAULT_ORDER, build_problem
 from .result import AllocationResult, LevelResidual, Status, residuals
 from .statics import audit as _audit
@@ -140,7 +139,7 @@ def _default_options(
 
 def allocate_qp(
     robot: DualArm,
-    kin: Kinematics,
+    q: ArrayLike | Kinematics,
     f_e: ArrayLike,
     w_d: ArrayLike,
     *,
@@ -162,10 +161,11 @@ def allocate_qp(
 ) -> AllocationResult:
     """The prioritised QP allocation; called by ``allocate(..., method="qp")``.
 
-    See :func:`dualarm_alloc.allocate` for the parameters.
+    See :func:`dualarm_alloc.allocate` for the parameters. ``q`` is a joint
+    vector or its :class:`Kinematics`; the default 3 + 3 problem from a joint
+    vector never builds the :class:`Kinematics` object.
     """
     t_start = perf_counter()
-    n = kin.n
     # The default case first: every option at its default is valid by itself.
     if _default_options(
         robot,
@@ -181,25 +181,12 @@ def allocate_qp(
         clamp_limits,
         contact_limits,
     ):
-        At, Bt, cond, (JeT_t, JeT_c, JBT_c) = kin._statics_blocks
-        if cond <= BOXLS_CONDITION_LIMIT:
-            f = check.floats("f_e", f_e, 3)
-            d = check.floats("w_d", w_d, 3)
-            halves = cast(Limits, limits)._halves(tau_prev)
-            return allocate_default_33(
-                kin,
-                cast(Mat3, At),
-                cast(Mat3, Bt),
-                JeT_t,
-                JeT_c,
-                JBT_c,
-                kin._xe,
-                kin._xb,
-                f,
-                d,
-                halves,
-                t_start,
-            )
+        out = default_step_33(robot, q, f_e, w_d, cast(Limits, limits), tau_prev)
+        if isinstance(out, AllocationResult):
+            return out
+        q = out
+    kin = q if isinstance(q, Kinematics) else robot.kinematics(q)
+    n = kin.n
     fe = check.vector("f_e", f_e, 3)
     wd = check.vector("w_d", w_d, 3)
     W = None if weight is None else check.spd("weight", weight, n)

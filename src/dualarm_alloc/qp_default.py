@@ -10,16 +10,27 @@ throughout: at this size numpy's call overhead is four times the arithmetic.
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 from time import perf_counter
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+from numpy.typing import ArrayLike
+
+from . import _validate as check
 from ._small import Mat3, mv3
 from ._small import readonly as _ro
 from .hierarchy.boxls import box3_ls
-from .kinematics import Kinematics
+from .kinematics import G_V_CONDITION_LIMIT, Kinematics, kinematics_from_33, prepare_33
 from .result import AllocationResult, Audit, LevelResidual, Residuals, Status
 
-__all__ = ["BOXLS_CONDITION_LIMIT", "STATUS_TOL", "allocate_default_33"]
+if TYPE_CHECKING:
+    from .limits import Limits
+    from .model import DualArm
+
+__all__ = ["BOXLS_CONDITION_LIMIT", "STATUS_TOL", "allocate_default_33", "default_step_33"]
+
+#: Torque bounds split by arm: ``(lo[:3], hi[:3], lo[3:], hi[3:])`` [N·m].
+Halves = tuple[list[float], list[float], list[float], list[float]]
 
 #: A level residual (N, N·m) above this, relative to max(1, |target|), sets
 #: the status ``task_degraded`` or ``compensation_partial``.
@@ -56,6 +67,74 @@ def _active_names(tau: list[float], lo: list[float], hi: list[float]) -> tuple[s
     return tuple(out)
 
 
+def default_step_33(
+    robot: DualArm,
+    q: ArrayLike | Kinematics,
+    f_e: ArrayLike,
+    w_d: ArrayLike,
+    limits: Limits,
+    tau_prev: ArrayLike | None = None,
+    halves: Halves | None = None,
+) -> AllocationResult | Kinematics:
+    """The default problem of a 3 + 3 robot at ``q`` (an array or a :class:`Kinematics`).
+
+    From an array, the chain is walked on floats (:func:`~.kinematics.prepare_33`)
+    and the :class:`Kinematics` object is made only if a part of the result
+    needs it. Returns the result; or, where the statics blocks are too
+    ill-conditioned for the box least squares (:data:`BOXLS_CONDITION_LIMIT`),
+    the :class:`Kinematics`, for the general cascade to take over.
+
+    Parameters
+    ----------
+    halves : tuple of 4 lists, optional
+        ``limits._halves()``, if the caller keeps it (no rate bound).
+
+    Raises
+    ------
+    InputError
+        For a malformed ``q``, ``f_e``, ``w_d`` or ``tau_prev``.
+    SingularConfigurationError
+        If ``G_v`` or a statics block is singular.
+    """
+    if isinstance(q, Kinematics):
+        f = check.floats("f_e", f_e, 3)
+        d = check.floats("w_d", w_d, 3)
+        kin: Kinematics | partial[Kinematics] = q
+        At, Bt, cond, (JeT_t, JeT_c, JBT_c) = q._statics_blocks
+        x_e, x_b = q._xe, q._xb
+    else:
+        lists = check.step_floats(q, f_e, w_d, 6)
+        if lists is None:  # one by one, for the error that names the field
+            lists = (
+                check.floats("q", q, 6),
+                check.floats("f_e", f_e, 3),
+                check.floats("w_d", w_d, 3),
+            )
+        ql, f, d = lists
+        prep = prepare_33(robot, ql, G_V_CONDITION_LIMIT)
+        _, _, x_e, x_b, JeT_t, JeT_c, JBT_c, At, Bt, cond = prep
+        kin = partial(kinematics_from_33, robot, ql, prep)
+    if cond > BOXLS_CONDITION_LIMIT:
+        return kin if isinstance(kin, Kinematics) else kin()
+    t_start = perf_counter()
+    if halves is None or tau_prev is not None:
+        halves = limits._halves(tau_prev)
+    return allocate_default_33(
+        kin,
+        At,  # type: ignore[arg-type]  # not None: the condition is finite
+        Bt,  # type: ignore[arg-type]
+        JeT_t,
+        JeT_c,
+        JBT_c,
+        x_e,
+        x_b,
+        f,
+        d,
+        halves,
+        t_start,
+    )
+
+
 def allocate_default_33(
     kin: Kinematics | Callable[[], Kinematics],
     At: Mat3,
@@ -67,7 +146,7 @@ def allocate_default_33(
     x_b: list[float],
     f: list[float],
     d: list[float],
-    halves: tuple[list[float], list[float], list[float], list[float]],
+    halves: Halves,
     t_start: float,
 ) -> AllocationResult:
     r"""The strict default problem of a 3 + 3 robot without thrusters, exactly.

@@ -94,14 +94,14 @@ def _ours(
 
 
 def _step(case: Case) -> Callable[[], Outcome]:
-    """A complete control step from q: kinematics, then the default QP."""
+    """A complete control step from q: ``allocate(robot, q, ...)``, kinematics included."""
     robot, q, f_e, w_d = case.robot, np.array(case.kin.q), case.f_e, case.w_d
     opts: dict[str, Any] = {"limits": case.limits}
     if case.thrusters is not None:
         opts["thrusters"] = case.thrusters
 
     def run() -> Outcome:
-        r = allocate(robot, robot.kinematics(q), f_e, w_d, method="qp", **opts)
+        r = allocate(robot, q, f_e, w_d, method="qp", **opts)
         return r.tau, r.u, True
 
     return run

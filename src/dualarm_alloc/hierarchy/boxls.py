@@ -255,27 +255,22 @@ def box3_ls(
         if not (w0 or w1 or w2):
             return [x0, x1, x2]
         # Multipliers of the fixed bounds (the gradient H (x - xs)): release
-        # the one of the wrong sign the most, or stop.
+        # every one of the wrong sign (the next step still descends, and the
+        # ratio test keeps it feasible), or stop.
         y0, y1, y2 = x0 - s0, x1 - s1, x2 - s2
         g0 = a * y0 + b * y1 + c * y2
         g1 = b * y0 + d * y1 + e * y2
         g2 = c * y0 + e * y1 + f * y2
-        worst = -DUAL_TOL * (1.0 + abs(g0) + abs(g1) + abs(g2))
-        k = -1
-        if w0 and (g0 if w0 < 0 else -g0) < worst:
-            worst, k = (g0 if w0 < 0 else -g0), 0
-        if w1 and (g1 if w1 < 0 else -g1) < worst:
-            worst, k = (g1 if w1 < 0 else -g1), 1
-        if w2 and (g2 if w2 < 0 else -g2) < worst:
-            k = 2
-        if k < 0:
+        tol = -DUAL_TOL * (1.0 + abs(g0) + abs(g1) + abs(g2))
+        released = False
+        if w0 and (g0 if w0 < 0 else -g0) < tol:
+            w0, released = 0, True
+        if w1 and (g1 if w1 < 0 else -g1) < tol:
+            w1, released = 0, True
+        if w2 and (g2 if w2 < 0 else -g2) < tol:
+            w2, released = 0, True
+        if not released:
             return [x0, x1, x2]
-        if k == 0:
-            w0 = 0
-        elif k == 1:
-            w1 = 0
-        else:
-            w2 = 0
     return _enumerate(H, xs, lo, hi)  # pragma: no cover - not seen to cycle
 
 
