@@ -165,7 +165,6 @@ def allocate_qp(
     vector or its :class:`Kinematics`; the default 3 + 3 problem from a joint
     vector never builds the :class:`Kinematics` object.
     """
-    t_start = perf_counter()
     # The default case first: every option at its default is valid by itself.
     if _default_options(
         robot,
@@ -186,6 +185,7 @@ def allocate_qp(
             return out
         q = out
     kin = q if isinstance(q, Kinematics) else robot.kinematics(q)
+    t_start = perf_counter()
     n = kin.n
     fe = check.vector("f_e", f_e, 3)
     wd = check.vector("w_d", w_d, 3)

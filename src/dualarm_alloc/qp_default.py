@@ -9,7 +9,6 @@ throughout: at this size numpy's call overhead is four times the arithmetic.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from functools import partial
 from time import perf_counter
 from typing import TYPE_CHECKING, Any
@@ -27,7 +26,7 @@ if TYPE_CHECKING:
     from .limits import Limits
     from .model import DualArm
 
-__all__ = ["BOXLS_CONDITION_LIMIT", "STATUS_TOL", "allocate_default_33", "default_step_33"]
+__all__ = ["BOXLS_CONDITION_LIMIT", "STATUS_TOL", "default_step_33"]
 
 #: Torque bounds split by arm: ``(lo[:3], hi[:3], lo[3:], hi[3:])`` [N·m].
 Halves = tuple[list[float], list[float], list[float], list[float]]
@@ -76,18 +75,48 @@ def default_step_33(
     tau_prev: ArrayLike | None = None,
     halves: Halves | None = None,
 ) -> AllocationResult | Kinematics:
-    """The default problem of a 3 + 3 robot at ``q`` (an array or a :class:`Kinematics`).
+    r"""The strict default problem of a 3 + 3 robot without thrusters, exactly.
 
-    From an array, the chain is walked on floats (:func:`~.kinematics.prepare_33`)
-    and the :class:`Kinematics` object is made only if a part of the result
-    needs it. Returns the result; or, where the statics blocks are too
-    ill-conditioned for the box least squares (:data:`BOXLS_CONDITION_LIMIT`),
-    the :class:`Kinematics`, for the general cascade to take over.
+    (S) is block triangular there: :math:`w_e = J_{e,t}^{-T} \tau_t` depends on
+    the task-arm torques only, and with :math:`w_e` fixed
+    :math:`s = J_{B,c}^{-T}(J_{e,c}^T w_e - \tau_c) - w_d` on the clamping-arm
+    torques only. Each level is a strictly convex least squares in a box of
+    three torques,
+
+    .. math::
+
+        \min_{\tau_t \in [l_t, u_t]} |J_{e,t}^{-T} \tau_t - f_e|^2, \qquad
+        \min_{\tau_c \in [l_c, u_c]} |J_{B,c}^{-T}(J_{e,c}^T w_e - \tau_c) - w_d|^2,
+
+    with a unique minimiser (:func:`~.hierarchy.boxls.box3_ls`), so the
+    effort level has nothing left to choose. A level whose unconstrained
+    optimum is inside its box costs two matrix-vector products.
+
+    ``q`` is an array or a :class:`Kinematics`. From an array the chain is
+    walked on floats (:func:`~.kinematics.prepare_33`) and the
+    :class:`Kinematics` object is made only if a part of the result needs it.
 
     Parameters
     ----------
+    robot : DualArm
+        A robot with three task and three clamp joints.
+    q : (6,) array_like or Kinematics
+        Configuration [rad].
+    f_e, w_d : (3,) array_like
+        Task wrench at E and disturbance at B [N, N, N·m].
+    limits : Limits
+        The torque box (and rate bound).
+    tau_prev : (6,) array_like, optional
+        Previous torque, for the rate bound [N·m].
     halves : tuple of 4 lists, optional
         ``limits._halves()``, if the caller keeps it (no rate bound).
+
+    Returns
+    -------
+    AllocationResult or Kinematics
+        The result; or, where the statics blocks are too ill-conditioned for
+        the box least squares (:data:`BOXLS_CONDITION_LIMIT`), the
+        :class:`Kinematics`, for the general cascade to take over.
 
     Raises
     ------
@@ -119,65 +148,7 @@ def default_step_33(
     t_start = perf_counter()
     if halves is None or tau_prev is not None:
         halves = limits._halves(tau_prev)
-    return allocate_default_33(
-        kin,
-        At,  # type: ignore[arg-type]  # not None: the condition is finite
-        Bt,  # type: ignore[arg-type]
-        JeT_t,
-        JeT_c,
-        JBT_c,
-        x_e,
-        x_b,
-        f,
-        d,
-        halves,
-        t_start,
-    )
-
-
-def allocate_default_33(
-    kin: Kinematics | Callable[[], Kinematics],
-    At: Mat3,
-    Bt: Mat3,
-    JeT_t: Mat3,
-    JeT_c: Mat3,
-    JBT_c: Mat3,
-    x_e: list[float],
-    x_b: list[float],
-    f: list[float],
-    d: list[float],
-    halves: Halves,
-    t_start: float,
-) -> AllocationResult:
-    r"""The strict default problem of a 3 + 3 robot without thrusters, exactly.
-
-    (S) is block triangular there: :math:`w_e = J_{e,t}^{-T} \tau_t` depends on
-    the task-arm torques only, and with :math:`w_e` fixed
-    :math:`s = J_{B,c}^{-T}(J_{e,c}^T w_e - \tau_c) - w_d` on the clamping-arm
-    torques only. Each level is a strictly convex least squares in a box of
-    three torques, with a unique minimiser (:func:`~.hierarchy.boxls.box3_ls`),
-    so the effort level has nothing left to choose. A level whose
-    unconstrained optimum is inside its box costs two matrix-vector products.
-
-    Parameters
-    ----------
-    kin : Kinematics or callable
-        The configuration, or what makes it (read only by the paper-terms
-        residuals, so a control step from ``q`` need not build it).
-    At, Bt, JeT_t, JeT_c, JBT_c : tuple of 3 tuples of 3 floats
-        The statics blocks :math:`J_{e,t}^{-T}, J_{B,c}^{-T}, J_{e,t}^T,
-        J_{e,c}^T, J_{B,c}^T` (their condition already checked against
-        :data:`BOXLS_CONDITION_LIMIT`).
-    x_e, x_b : list of float
-        Task-hand and platform poses [m, m, rad].
-    f, d : list of float
-        Task wrench at E and disturbance at B, validated [N, N, N·m].
-    halves : tuple of 4 lists of float
-        Effective torque bounds ``(lo[:3], hi[:3], lo[3:], hi[3:])``: task
-        arm, then clamping arm [N·m].
-    t_start : float
-        ``perf_counter()`` at the start of the allocation, for ``solve_time``.
-    """
+    # The two levels, each a box least squares in three torques.
     lo_t, hi_t, lo_c, hi_c = halves
     (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = JeT_t
     f0, f1, f2 = f
@@ -190,8 +161,8 @@ def allocate_default_33(
     if lo_t[0] <= t0 <= hi_t[0] and lo_t[1] <= t1 <= hi_t[1] and lo_t[2] <= t2 <= hi_t[2]:
         tau_t, w_e = [t0, t1, t2], f
     else:
-        tau_t = box3_ls(_ata(At), (t0, t1, t2), lo_t, hi_t)
-        w_e = mv3(At, tau_t)
+        tau_t = box3_ls(_ata(At), (t0, t1, t2), lo_t, hi_t)  # type: ignore[arg-type]
+        w_e = mv3(At, tau_t)  # type: ignore[arg-type]
         solved = True
     JeTw = mv3(JeT_c, w_e)
     b = mv3(JBT_c, d)
@@ -199,8 +170,8 @@ def allocate_default_33(
     if _within(tau_c, lo_c, hi_c):
         s = [0.0, 0.0, 0.0]
     else:
-        tau_c = box3_ls(_ata(Bt), tau_c, lo_c, hi_c)
-        z = mv3(Bt, [JeTw[0] - tau_c[0], JeTw[1] - tau_c[1], JeTw[2] - tau_c[2]])
+        tau_c = box3_ls(_ata(Bt), tau_c, lo_c, hi_c)  # type: ignore[arg-type]
+        z = mv3(Bt, [JeTw[0] - tau_c[0], JeTw[1] - tau_c[1], JeTw[2] - tau_c[2]])  # type: ignore[arg-type]
         s = [z[0] - d[0], z[1] - d[1], z[2] - d[2]]
         solved = True
     tau = tau_t + tau_c
