@@ -104,7 +104,9 @@ def test_rate_bound_is_applied_per_call() -> None:
     prev = np.zeros(6)
     res = step(DESIGN_Q, DESIGN_F_E, DESIGN_W_D, tau_prev=prev)
     assert np.all(np.abs(res.tau - prev) <= 2.0 + 1e-12)
-    want = allocate(ROBOT, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="qp", limits=lim, tau_prev=prev)
+    want = allocate(
+        ROBOT, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="qp", limits=lim, tau_prev=prev
+    )
     _same(res, want)
     with pytest.raises(InputError, match="tau_prev"):
         step(DESIGN_Q, DESIGN_F_E, DESIGN_W_D)

@@ -113,7 +113,8 @@ def reference_task_level(kin, f_e, w_d, lim, thr):
 def test_limits_hold_and_nothing_is_nan(case) -> None:
     robot, kin, f_e, w_d, lim, thr = case
     TRIED["limits"] += 1
-    res = allocate(robot, kin, f_e, w_d, method="qp", limits=lim, thrusters=thr)
+    # From q (a fresh array): the 3 + 3 default path walks the chain itself.
+    res = allocate(robot, np.array(kin.q), f_e, w_d, method="qp", limits=lim, thrusters=thr)
     lo, hi = lim.bounds(kin.n)
     assert np.all(np.isfinite(res.tau)) and np.all(np.isfinite(res.audit.w_e))
     assert np.all(np.isfinite(res.s_r))
@@ -135,7 +136,7 @@ def test_task_level_is_never_above_the_reference(case) -> None:
 def test_audit_balances_and_matches_the_free_body_solve(case) -> None:
     robot, kin, f_e, w_d, lim, thr = case
     TRIED["balance"] += 1
-    res = allocate(robot, kin, f_e, w_d, method="qp", limits=lim, thrusters=thr)
+    res = allocate(robot, np.array(kin.q), f_e, w_d, method="qp", limits=lim, thrusters=thr)
     fb = free_body_audit(robot, kin.q, res.tau, w_d)
     scale = max(1.0, float(np.max(np.abs(fb.w_O))), float(np.max(np.abs(w_d))))
     np.testing.assert_allclose(res.audit.w_e, fb.w_e, atol=TOL * scale)

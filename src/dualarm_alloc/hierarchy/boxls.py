@@ -183,6 +183,37 @@ def box3_ls(
         x2, w2 = u2, 1
     else:
         x2, w2 = s2, 0
+    if (w0 != 0) + (w1 != 0) + (w2 != 0) > 1:
+        # Guess first that only the most violated bound is active (the usual
+        # answer here); kept only if it passes the KKT conditions.
+        v0, v1, v2 = abs(s0 - x0), abs(s1 - x1), abs(s2 - x2)
+        if v0 >= v1 and v0 >= v2:
+            y = x0 - s0
+            det = d * f - e * e
+            z1 = s1 - (f * b - e * c) * y / det
+            z2 = s2 - (d * c - e * b) * y / det
+            if l1 <= z1 <= u1 and l2 <= z2 <= u2:
+                g = a * y + b * (z1 - s1) + c * (z2 - s2)
+                if (g if w0 < 0 else -g) >= -DUAL_TOL * (1.0 + abs(g)):
+                    return [x0, z1, z2]
+        elif v1 >= v2:
+            y = x1 - s1
+            det = a * f - c * c
+            z0 = s0 - (f * b - c * e) * y / det
+            z2 = s2 - (a * e - c * b) * y / det
+            if l0 <= z0 <= u0 and l2 <= z2 <= u2:
+                g = b * (z0 - s0) + d * y + e * (z2 - s2)
+                if (g if w1 < 0 else -g) >= -DUAL_TOL * (1.0 + abs(g)):
+                    return [z0, x1, z2]
+        else:
+            y = x2 - s2
+            det = a * d - b * b
+            z0 = s0 - (d * c - b * e) * y / det
+            z1 = s1 - (a * e - b * c) * y / det
+            if l0 <= z0 <= u0 and l1 <= z1 <= u1:
+                g = c * (z0 - s0) + e * (z1 - s1) + f * y
+                if (g if w2 < 0 else -g) >= -DUAL_TOL * (1.0 + abs(g)):
+                    return [z0, z1, x2]
     for _ in range(max_iter):
         # Minimiser z over the free variables, the fixed ones held.
         y0, y1, y2 = x0 - s0, x1 - s1, x2 - s2
