@@ -80,7 +80,12 @@ def _ours(
                 return r.tau, None, True
 
             return run
-        opts: dict[str, Any] = {"limits": case.limits, "statics": statics, "backend": backend}
+        # Only what differs from the defaults, as a user writes the call.
+        opts: dict[str, Any] = {"limits": case.limits}
+        if statics != "loop":
+            opts["statics"] = statics
+        if backend is not None:
+            opts["backend"] = backend
         if case.thrusters is not None:
             opts["thrusters"] = case.thrusters
 
