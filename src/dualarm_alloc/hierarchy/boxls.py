@@ -153,10 +153,15 @@ def box3_ls(
 
     Notes
     -----
-    Unrolled over the three variables (locals, no lists): each iteration is
+    Where two or three bounds are violated by ``xs``, the most violated one
+    alone is tried first (one 2 x 2 solve): it is the answer in most
+    allocations, and it is kept only if it satisfies the KKT conditions.
+    Otherwise the primal active-set loop runs from the clipped point,
+    unrolled over the three variables (locals, no lists): each iteration is
     one closed-form solve over the free set, a ratio test and, at a
-    free-set minimiser, the multiplier signs of the fixed bounds. About
-    4 us a problem here, against 6 us for the same loop over lists.
+    free-set minimiser, the multiplier signs of the fixed bounds (every
+    wrong-signed bound is released). About 2 us a problem on the benchmark
+    sets here, 4 us on random boxes.
     """
     l0, l1, l2 = lo
     u0, u1, u2 = hi
