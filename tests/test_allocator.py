@@ -144,3 +144,15 @@ def test_bad_wrenches_fail_per_call(bad) -> None:
         step(DESIGN_Q, bad, DESIGN_W_D)
     with pytest.raises(InputError):
         step(DESIGN_Q, DESIGN_F_E, bad)
+
+
+def test_paper_terms_of_a_step_from_q() -> None:
+    """A step from q builds no Kinematics until the paper-terms residuals are read."""
+    for q, f_e, w_d, lim in _cases(ROBOT, 5, seed=54):
+        res = allocate(ROBOT, q, f_e, w_d, method="qp", limits=lim)
+        kin = ROBOT.kinematics(q)
+        J = kin.J_e
+        task = np.linalg.lstsq(J.T, res.tau, rcond=None)[0] - f_e
+        comp = kin.Gamma.T @ res.tau + kin.J_b.T @ w_d
+        np.testing.assert_allclose(res.residuals.task_paper, task, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(res.residuals.compensation_paper, comp, rtol=0, atol=1e-9)

@@ -431,3 +431,35 @@ def test_box_solver_on_hard_boxes() -> None:
         ref = np.array(_enumerate(H.tolist(), xs.tolist(), lo.tolist(), hi.tolist()))
         f, f_ref = (x - xs) @ H @ (x - xs), (ref - xs) @ H @ (ref - xs)
         assert f <= f_ref * (1 + 1e-9) + 1e-12
+
+
+def test_box_solver_single_active_bound_with_several_violated() -> None:
+    """Problems built from their answer: one bound active, two or three violated by xs.
+
+    The optimum x* and its multiplier are drawn first and xs = x* - H^-1 g is
+    made from the KKT conditions, so the expected answer is known exactly;
+    this is the case the solver's first guess (the most violated bound alone)
+    is for, and the guess must also be rejected when another bound is the
+    active one.
+    """
+    from dualarm_alloc.hierarchy.boxls import box3_ls
+
+    rng = np.random.default_rng(37)
+    checked = 0
+    for _ in range(3000):
+        A = rng.normal(size=(3, 3))
+        H = A.T @ A + 0.1 * np.eye(3)
+        lo, hi = -rng.uniform(0.5, 2, 3), rng.uniform(0.5, 2, 3)
+        k = int(rng.integers(3))
+        x_star = rng.uniform(lo, hi)
+        upper = bool(rng.integers(2))
+        x_star[k] = hi[k] if upper else lo[k]
+        g = np.zeros(3)
+        g[k] = -rng.uniform(0.1, 10) if upper else rng.uniform(0.1, 10)
+        xs = x_star - np.linalg.solve(H, g)
+        if np.sum((xs < lo) | (xs > hi)) < 2:
+            continue
+        x = box3_ls(H.tolist(), xs.tolist(), lo.tolist(), hi.tolist())
+        np.testing.assert_allclose(x, x_star, rtol=0, atol=1e-9 * (1 + np.abs(xs).max()))
+        checked += 1
+    assert checked > 300
