@@ -84,3 +84,23 @@ def test_batch_input_errors() -> None:
     D[1, 1] = np.nan
     with pytest.raises(InputError, match="w_d"):
         allocate_batch(ROBOT, Q, F, D)
+
+
+@pytest.mark.parametrize("method", ["exact", "paper", "none", "qp"])
+def test_batch_names_the_singular_row(method) -> None:
+    """A singular G_v or statics block in one row: the scalar path's typed error, with the row."""
+    from conftest import DESIGN_Q
+
+    from dualarm_alloc import SingularConfigurationError
+
+    Q, F, D = batch(55, 6)
+    opts = {"limits": Limits(20.0)} if method == "qp" else {}
+    straight = np.array([0.3, -0.4, 0.5, np.pi / 2, 1e-9, 0.2])  # clamping elbow straight
+    Q[4] = straight
+    with pytest.raises(SingularConfigurationError, match=r"G_v \(row 4\)"):
+        allocate_batch(ROBOT, Q, F, D, method=method, **opts)
+    Q[4] = DESIGN_Q
+    Q[2] = DESIGN_Q
+    Q[2, 1] = 0.0  # task arm stretched: the statics blocks are singular (the audit says so)
+    with pytest.raises(SingularConfigurationError, match=r"row 2"):
+        allocate_batch(ROBOT, Q, F, D, method=method, **opts)

@@ -74,11 +74,15 @@ def _array(field: str, value: ArrayLike, cols: int) -> FloatArray:
     return arr
 
 
-def batch_kinematics(robot: DualArm, Q: FloatArray) -> dict[str, FloatArray]:
+def batch_kinematics(
+    robot: DualArm, Q: FloatArray, *, nullspace: bool = True
+) -> dict[str, FloatArray]:
     """Kinematics of every row of ``Q`` (N, n).
 
     Returns ``x_e``, ``x_b`` (N, 3), ``J_e``, ``J_B`` (N, 3, n), ``Gamma``
-    (N, n, n-3) and ``J_b`` (N, 3, n-3), as the scalar :class:`Kinematics`.
+    (N, n, n-3) and ``J_b`` (N, 3, n-3), as the scalar :class:`Kinematics`;
+    without ``Gamma`` and ``J_b`` if ``nullspace`` is false (``G_v`` is
+    checked either way).
 
     Raises
     ------
@@ -110,27 +114,75 @@ def batch_kinematics(robot: DualArm, Q: FloatArray) -> dict[str, FloatArray]:
     dep, ind = (list(t) for t in robot._indices)
     G_v = J_e[:, :, dep]
     G_v_inv = _inv(G_v, "G_v", G_V_CONDITION_LIMIT)
-    Gamma = np.zeros((N, n, n - 3))
-    Gamma[:, ind, np.arange(n - 3)] = 1.0
-    Gamma[:, dep, :] = -(G_v_inv @ J_e[:, :, ind])
     x_e = np.column_stack((e[0], e[1], phi[:, -1] + np.pi))
     x_b = np.column_stack((b[0], b[1], phi[:, nc - 1]))
-    return {"x_e": x_e, "x_b": x_b, "J_e": J_e, "J_B": J_B, "Gamma": Gamma, "J_b": J_B @ Gamma}
+    out = {"x_e": x_e, "x_b": x_b, "J_e": J_e, "J_B": J_B}
+    if nullspace:
+        Gamma = np.zeros((N, n, n - 3))
+        Gamma[:, ind, np.arange(n - 3)] = 1.0
+        # matmul, not einsum, for the stacked 3 x 3 products: twice as fast here.
+        Gamma[:, dep, :] = -(G_v_inv @ J_e[:, :, ind])
+        out["Gamma"] = Gamma
+        out["J_b"] = J_B @ Gamma
+    return out
+
+
+def _inv3(M: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Batched 3 x 3 inverses by the adjugate, and their Frobenius condition numbers.
+
+    Elementwise over the batch (about 40 array operations): a tenth of the
+    time of ``np.linalg.inv``, which calls LAPACK once per matrix. Singular
+    rows give non-finite entries and an infinite or NaN condition.
+    """
+    N = M.shape[0]
+    # One contiguous row per entry: the elementwise products then stream.
+    a00, a01, a02, a10, a11, a12, a20, a21, a22 = np.ascontiguousarray(M.reshape(N, 9).T)
+    c00 = a11 * a22 - a12 * a21
+    c01 = a12 * a20 - a10 * a22
+    c02 = a10 * a21 - a11 * a20
+    det = a00 * c00 + a01 * c01 + a02 * c02
+    with np.errstate(all="ignore"):
+        r = 1.0 / det
+        rows = (
+            c00 * r,
+            (a02 * a21 - a01 * a22) * r,
+            (a01 * a12 - a02 * a11) * r,
+            c01 * r,
+            (a00 * a22 - a02 * a20) * r,
+            (a02 * a10 - a00 * a12) * r,
+            c02 * r,
+            (a01 * a20 - a00 * a21) * r,
+            (a00 * a11 - a01 * a10) * r,
+        )
+        fa = a00 * a00 + a01 * a01 + a02 * a02 + a10 * a10 + a11 * a11
+        fa += a12 * a12 + a20 * a20 + a21 * a21 + a22 * a22
+        fi = sum(v * v for v in rows)
+        cond = np.sqrt(fa) * np.sqrt(fi)
+    inv: FloatArray = np.stack(rows, axis=1).reshape(N, 3, 3)
+    return inv, cond
 
 
 def _inv(M: FloatArray, name: str, limit: float) -> FloatArray:
-    """Batched inverse with the Frobenius condition test of the scalar path."""
-    with np.errstate(all="ignore"):
-        inv = np.linalg.inv(M) if np.all(np.linalg.det(M) != 0) else None
-    if inv is None:
-        bad = int(np.flatnonzero(np.linalg.det(M) == 0)[0])
-        raise SingularConfigurationError(f"{name} (row {bad})", float("inf"), limit)
-    cond = np.linalg.norm(M, axis=(1, 2)) * np.linalg.norm(inv, axis=(1, 2))
-    if not np.all(np.isfinite(cond)) or np.max(cond) > limit:
-        bad = int(np.argmax(np.where(np.isfinite(cond), cond, np.inf)))
-        raise SingularConfigurationError(f"{name} (row {bad})", float(cond[bad]), limit)
-    out: FloatArray = np.asarray(inv, dtype=np.float64)
-    return out
+    """:func:`_inv3` with the condition test of the scalar path.
+
+    Raises
+    ------
+    SingularConfigurationError
+        If a matrix is singular or its condition exceeds ``limit`` (the
+        message names the first such row).
+    """
+    inv, cond = _inv3(M)
+    bad_rows = ~(np.isfinite(cond) & (cond <= limit))
+    if bad_rows.any():
+        bad = int(np.flatnonzero(bad_rows)[0])
+        c = float(cond[bad]) if np.isfinite(cond[bad]) else float("inf")
+        raise SingularConfigurationError(f"{name} (row {bad})", c, limit)
+    return inv
+
+
+def _solve3(M: FloatArray, b: FloatArray) -> FloatArray:
+    """``M x = b`` for a batch of well-conditioned 3 x 3 systems (SPD Gram matrices here)."""
+    return _mv(_inv3(M)[0], b)
 
 
 def _mv(M: FloatArray, v: FloatArray) -> FloatArray:
@@ -234,7 +286,7 @@ def allocate_batch(
         return _loop(robot, Q, F, D, method, limits, options, t0)
     if options:
         raise InputError("options", f"method {method!r} takes no options, got {sorted(options)}")
-    kin = batch_kinematics(robot, Q)
+    kin = batch_kinematics(robot, Q, nullspace=method == "paper")
     J_e, J_B = kin["J_e"], kin["J_B"]
     JeT_f = np.einsum("nij,ni->nj", J_e, F)
     status = np.full(Q.shape[0], Status.OPTIMAL.value, dtype=object)
@@ -245,10 +297,13 @@ def allocate_batch(
     elif method == "paper":
         Gamma, J_b = kin["Gamma"], kin["J_b"]
         rhs = -np.einsum("nij,ni->nj", J_b, D)
-        GtG = np.einsum("nki,nkj->nij", Gamma, Gamma)
-        tau_b = _mv(Gamma, np.linalg.solve(GtG, rhs[..., None])[..., 0])
-        JJt = np.einsum("nik,njk->nij", J_e, J_e)
-        z = np.linalg.solve(JJt, _mv(J_e, tau_b)[..., None])[..., 0]
+        GtG = np.transpose(Gamma, (0, 2, 1)) @ Gamma
+        if GtG.shape[1] == 3:
+            tau_b = _mv(Gamma, _solve3(GtG, rhs))
+        else:
+            tau_b = _mv(Gamma, np.linalg.solve(GtG, rhs[..., None])[..., 0])
+        JJt = J_e @ np.transpose(J_e, (0, 2, 1))
+        z = _solve3(JJt, _mv(J_e, tau_b))
         tau = JeT_f + tau_b - np.einsum("nij,ni->nj", J_e, z)
     if method == "qp" and limits is not None:
         lo, hi = limits.bounds(robot.n_joints)
@@ -283,10 +338,12 @@ def _audit_batch(
     J_e, J_B = kin["J_e"], kin["J_B"]
     rhs = tau + np.einsum("nij,ni->nj", J_B, D)
     if robot.n_task == 3 and robot.n_clamp == 3:
-        w_e = np.linalg.solve(np.transpose(J_e[:, :, :3], (0, 2, 1)), rhs[:, :3, None])[..., 0]
+        name = "[J_e^T, -J_B^T]"
+        At = _inv(np.transpose(J_e[:, :, :3], (0, 2, 1)), name, AUDIT_CONDITION_LIMIT)
+        w_e = _mv(At, rhs[:, :3])
         r2 = np.einsum("nij,ni->nj", J_e[:, :, 3:], w_e) - rhs[:, 3:]
-        s = np.linalg.solve(np.transpose(J_B[:, :, 3:], (0, 2, 1)), r2[..., None])[..., 0]
-        return w_e, s
+        Bt = _inv(np.transpose(J_B[:, :, 3:], (0, 2, 1)), name, AUDIT_CONDITION_LIMIT)
+        return w_e, _mv(Bt, r2)
     M = np.concatenate((np.transpose(J_e, (0, 2, 1)), -np.transpose(J_B, (0, 2, 1))), axis=2)
     x = np.linalg.lstsq(M[0], rhs[0], rcond=None)[0][None] if M.shape[0] == 1 else None
     if x is None:
