@@ -90,7 +90,6 @@ def test_batch_input_errors() -> None:
 def test_batch_names_the_singular_row(method) -> None:
     """A singular G_v or statics block in one row: the scalar path's typed error, with the row."""
     from conftest import DESIGN_Q
-
     from dualarm_alloc import SingularConfigurationError
 
     Q, F, D = batch(55, 6)
