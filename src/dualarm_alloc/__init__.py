@@ -2,7 +2,8 @@
 
 One arm clamps a fixed structure, the other presses a tool on a work piece,
 and the current pushes on the vehicle between them. :func:`allocate` decides
-the joint torques; :func:`audit` says what any torque really delivers.
+the joint torques (:class:`Allocator` does it every control step with the
+options fixed); :func:`audit` says what any torque really delivers.
 """
 
 from .allocate import allocate

@@ -118,6 +118,11 @@ def allocate(
     ------
     InputError
         For an unknown method or option, or a malformed argument.
+
+    See Also
+    --------
+    Allocator : the same allocation with the options checked once, for a
+        control loop.
     """
     if isinstance(q, Kinematics) and q.n != robot.n_joints:
         raise InputError("q", f"kinematics of {q.n} joints for a robot of {robot.n_joints}")
