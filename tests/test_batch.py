@@ -21,7 +21,7 @@ def batch(seed: int, count: int = 30):
 def test_batch_kinematics_matches_the_scalar_kinematics() -> None:
     from conftest import robot_45
 
-    for robot in (ROBOT, robot_45()):
+    for robot in (ROBOT, DualArm.paper(dependent=(1, 2, 4)), robot_45()):
         Q = np.array(random_configs(robot, 10, seed=50))
         kin = batch_kinematics(robot, Q)
         for k, q in enumerate(Q):
