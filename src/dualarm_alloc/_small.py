@@ -17,12 +17,6 @@ from ._validate import FloatArray
 Mat3 = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
 
 
-def inv3(a: FloatArray) -> tuple[FloatArray | None, float]:
-    """:func:`inv3_floats` on an array, returning an array."""
-    inv, cond = inv3_floats(a.tolist())
-    return (None if inv is None else np.array(inv)), cond
-
-
 def inv3_floats(a: Sequence[Sequence[float]]) -> tuple[Mat3 | None, float]:
     r"""Inverse of a 3 x 3 matrix by its adjugate, and a condition estimate.
 
@@ -77,12 +71,6 @@ def inv3_floats(a: Sequence[Sequence[float]]) -> tuple[Mat3 | None, float]:
     return inv, math.sqrt(fa) * math.sqrt(fi)
 
 
-def as_mat3(a: FloatArray) -> Mat3:
-    """A 3 x 3 array as nested tuples of floats."""
-    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a.tolist()
-    return ((a00, a01, a02), (a10, a11, a12), (a20, a21, a22))
-
-
 def mv3(M: Mat3, x: list[float]) -> list[float]:
     """``M @ x`` for a 3 x 3 matrix of floats."""
     (a, b, c), (d, e, f), (g, h, i) = M
@@ -90,22 +78,17 @@ def mv3(M: Mat3, x: list[float]) -> list[float]:
     return [a * x0 + b * x1 + c * x2, d * x0 + e * x1 + f * x2, g * x0 + h * x1 + i * x2]
 
 
-def gram3(G: Mat3, h: list[float], sign: float = 1.0) -> tuple[list[list[float]], list[float]]:
-    """``(G^T G, sign * G^T h)`` for a 3 x 3 matrix of floats (unrolled: ~2 us)."""
+def ata3(G: Mat3) -> Mat3:
+    """``G^T G`` for a 3 x 3 matrix of floats."""
     (a, b, c), (d, e, f), (g, k, m) = G
-    h0, h1, h2 = h
-    H = [
-        [a * a + d * d + g * g, a * b + d * e + g * k, a * c + d * f + g * m],
-        [0.0, b * b + e * e + k * k, b * c + e * f + k * m],
-        [0.0, 0.0, c * c + f * f + m * m],
-    ]
-    H[1][0], H[2][0], H[2][1] = H[0][1], H[0][2], H[1][2]
-    v = [
-        sign * (a * h0 + d * h1 + g * h2),
-        sign * (b * h0 + e * h1 + k * h2),
-        sign * (c * h0 + f * h1 + m * h2),
-    ]
-    return H, v
+    h01 = a * b + d * e + g * k
+    h02 = a * c + d * f + g * m
+    h12 = b * c + e * f + k * m
+    return (
+        (a * a + d * d + g * g, h01, h02),
+        (h01, b * b + e * e + k * k, h12),
+        (h02, h12, c * c + f * f + m * m),
+    )
 
 
 def cond3(a: Sequence[Sequence[float]]) -> float:

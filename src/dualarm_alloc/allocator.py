@@ -13,8 +13,8 @@ from .allocate import METHODS, allocate
 from .backends import get_backend
 from .exceptions import InputError
 from .kinematics import Kinematics
-from .limits import Limits, Thrusters, WrenchLimits
-from .qp import _default_options, allocate_qp
+from .limits import Limits, WrenchLimits
+from .qp import _default_options, allocate_qp, check_option_types
 from .qp_default import default_step_33
 from .qp_problem import DEFAULT_ORDER
 from .result import AllocationResult
@@ -98,7 +98,16 @@ class Allocator:
             raise InputError(
                 "options", f"unknown options {unknown}; expected some of {QP_OPTIONS}"
             )
-        _check_types(options)
+        check_option_types(
+            options.get("limits"),
+            options.get("thrusters"),
+            options.get("statics", "loop"),
+            options.get("priority", "strict"),
+        )
+        for name in ("clamp_limits", "contact_limits"):
+            value = options.get(name)
+            if value is not None and not isinstance(value, WrenchLimits):
+                raise InputError(name, f"expected a WrenchLimits, got {type(value).__name__}")
         if isinstance(options.get("backend"), str):
             options["backend"] = get_backend(options["backend"])
         if "order" in options:
@@ -125,9 +134,6 @@ class Allocator:
         )
         if limits is not None:  # a malformed torque box fails now (the rate box needs tau_prev)
             Limits(limits.tau_max, limits.tau_min).bounds(n)
-        self._halves = (
-            limits._halves() if self._fast and limits is not None and limits.rate is None else None
-        )
 
     def __call__(
         self,
@@ -158,7 +164,7 @@ class Allocator:
         robot = self.robot
         if self._fast and not (isinstance(q, Kinematics) and q.n != 6):
             limits = cast(Limits, self._limits)  # the fast path has limits
-            out = default_step_33(robot, q, f_e, w_d, limits, tau_prev, self._halves)
+            out = default_step_33(robot, q, f_e, w_d, limits, tau_prev)
             if isinstance(out, AllocationResult):
                 return out
             q = out  # the general cascade (or its errors) from here
@@ -171,21 +177,3 @@ class Allocator:
     def __repr__(self) -> str:
         opts = ", ".join(f"{k}={v!r}" for k, v in self.options.items())
         return f"Allocator(method={self.method!r}{', ' if opts else ''}{opts})"
-
-
-def _check_types(options: Mapping[str, Any]) -> None:
-    """The checks ``allocate_qp`` makes on each call, made once."""
-    kinds = {
-        "limits": Limits,
-        "thrusters": Thrusters,
-        "clamp_limits": WrenchLimits,
-        "contact_limits": WrenchLimits,
-    }
-    for name, kind in kinds.items():
-        value = options.get(name)
-        if value is not None and not isinstance(value, kind):
-            raise InputError(name, f"expected a {kind.__name__}, got {type(value).__name__}")
-    choices = {"statics": ("loop", "paper"), "priority": ("strict", "weighted")}
-    for name, allowed in choices.items():
-        if name in options and options[name] not in allowed:
-            raise InputError(name, f"expected one of {allowed}, got {options[name]!r}")

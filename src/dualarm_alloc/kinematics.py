@@ -223,20 +223,10 @@ class Kinematics:
         SingularConfigurationError
             If either inverted block is singular.
         """
-        return tuple(_array(b) for b in self.blocks_py)  # type: ignore[return-value]
-
-    @property
-    def blocks_py(self) -> tuple[Mat3, Mat3, Mat3, Mat3, Mat3]:
-        """:attr:`blocks` as nested tuples of floats, for the allocator's hot path."""
-        # Cached by hand: functools.cached_property takes a lock on Python 3.11
-        # (~2 us), more than the allocation it serves.
-        out = self.__dict__.get("_blocks_py")
-        if out is None:
-            At, Bt, cond, transposes = self._statics_blocks
-            if At is None or Bt is None or cond > AUDIT_CONDITION_LIMIT:
-                raise SingularConfigurationError("[J_e^T, -J_B^T]", cond, AUDIT_CONDITION_LIMIT)
-            out = self.__dict__["_blocks_py"] = (At, Bt, *transposes)
-        return out
+        At, Bt, cond, transposes = self._statics_blocks
+        if At is None or Bt is None or cond > AUDIT_CONDITION_LIMIT:
+            raise SingularConfigurationError("[J_e^T, -J_B^T]", cond, AUDIT_CONDITION_LIMIT)
+        return tuple(_array(b) for b in (At, Bt, *transposes))  # type: ignore[return-value]
 
     @property
     def block_condition(self) -> float:

@@ -102,6 +102,25 @@ def _fallbacks(fallback: str | Backend, primary: Backend, default: bool) -> list
     return [get_backend(n) for n in AUTO_FALLBACKS if n in have and n != primary.name]
 
 
+def check_option_types(limits: object, thrusters: object, statics: str, priority: str) -> None:
+    """The checks of ``method="qp"`` options that do not need the configuration.
+
+    Raises
+    ------
+    InputError
+        For a ``limits`` that is not a :class:`Limits`, ``thrusters`` not a
+        :class:`Thrusters`, or an unknown ``statics`` or ``priority``.
+    """
+    if priority not in ("strict", "weighted"):
+        raise InputError("priority", f"expected 'strict' or 'weighted', got {priority!r}")
+    if limits is not None and not isinstance(limits, Limits):
+        raise InputError("limits", f"expected a Limits, got {type(limits).__name__}")
+    if thrusters is not None and not isinstance(thrusters, Thrusters):
+        raise InputError("thrusters", f"expected a Thrusters, got {type(thrusters).__name__}")
+    if statics not in ("loop", "paper"):
+        raise InputError("statics", f"expected 'loop' or 'paper', got {statics!r}")
+
+
 def _default_options(
     robot: DualArm,
     weight: object,
@@ -190,14 +209,7 @@ def allocate_qp(
     fe = check.vector("f_e", f_e, 3)
     wd = check.vector("w_d", w_d, 3)
     W = None if weight is None else check.spd("weight", weight, n)
-    if priority not in ("strict", "weighted"):
-        raise InputError("priority", f"expected 'strict' or 'weighted', got {priority!r}")
-    if limits is not None and not isinstance(limits, Limits):
-        raise InputError("limits", f"expected a Limits, got {type(limits).__name__}")
-    if thrusters is not None and not isinstance(thrusters, Thrusters):
-        raise InputError("thrusters", f"expected a Thrusters, got {type(thrusters).__name__}")
-    if statics not in ("loop", "paper"):
-        raise InputError("statics", f"expected 'loop' or 'paper', got {statics!r}")
+    check_option_types(limits, thrusters, statics, priority)
     if tau_prev is not None:
         tau_prev = check.vector("tau_prev", tau_prev, n)
     bounds = None if limits is None else limits.bounds(n, tau_prev)

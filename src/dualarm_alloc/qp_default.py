@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 from numpy.typing import ArrayLike
 
 from . import _validate as check
-from ._small import Mat3, mv3
+from ._small import ata3, mv3
 from ._small import readonly as _ro
 from .hierarchy.boxls import box3_ls
 from .kinematics import G_V_CONDITION_LIMIT, Kinematics, kinematics_from_33, prepare_33
@@ -27,9 +27,6 @@ if TYPE_CHECKING:
     from .model import DualArm
 
 __all__ = ["BOXLS_CONDITION_LIMIT", "STATUS_TOL", "default_step_33"]
-
-#: Torque bounds split by arm: ``(lo[:3], hi[:3], lo[3:], hi[3:])`` [N·m].
-Halves = tuple[list[float], list[float], list[float], list[float]]
 
 #: A level residual (N, N·m) above this, relative to max(1, |target|), sets
 #: the status ``task_degraded`` or ``compensation_partial``.
@@ -47,19 +44,6 @@ def _within(x: list[float], lo: list[float], hi: list[float]) -> bool:
     return lo[0] <= x[0] <= hi[0] and lo[1] <= x[1] <= hi[1] and lo[2] <= x[2] <= hi[2]
 
 
-def _ata(G: Mat3) -> Mat3:
-    """``G^T G`` for a 3 x 3 matrix of floats."""
-    (a, b, c), (d, e, f), (g, k, m) = G
-    h01 = a * b + d * e + g * k
-    h02 = a * c + d * f + g * m
-    h12 = b * c + e * f + k * m
-    return (
-        (a * a + d * d + g * g, h01, h02),
-        (h01, b * b + e * e + k * k, h12),
-        (h02, h12, c * c + f * f + m * m),
-    )
-
-
 def _active_names(tau: list[float], lo: list[float], hi: list[float]) -> tuple[str, ...]:
     out = [f"tau[{i}]:upper" for i, (v, b) in enumerate(zip(tau, hi, strict=True)) if v >= b]
     out += [f"tau[{i}]:lower" for i, (v, b) in enumerate(zip(tau, lo, strict=True)) if v <= b]
@@ -73,7 +57,6 @@ def default_step_33(
     w_d: ArrayLike,
     limits: Limits,
     tau_prev: ArrayLike | None = None,
-    halves: Halves | None = None,
 ) -> AllocationResult | Kinematics:
     r"""The strict default problem of a 3 + 3 robot without thrusters, exactly.
 
@@ -108,8 +91,6 @@ def default_step_33(
         The torque box (and rate bound).
     tau_prev : (6,) array_like, optional
         Previous torque, for the rate bound [N·m].
-    halves : tuple of 4 lists, optional
-        ``limits._halves()``, if the caller keeps it (no rate bound).
 
     Returns
     -------
@@ -146,8 +127,7 @@ def default_step_33(
     if cond > BOXLS_CONDITION_LIMIT:
         return kin if isinstance(kin, Kinematics) else kin()
     t_start = perf_counter()
-    if halves is None or tau_prev is not None:
-        halves = limits._halves(tau_prev)
+    halves = limits._halves(tau_prev)
     # The two levels, each a box least squares in three torques.
     lo_t, hi_t, lo_c, hi_c = halves
     (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = JeT_t
@@ -161,7 +141,7 @@ def default_step_33(
     if lo_t[0] <= t0 <= hi_t[0] and lo_t[1] <= t1 <= hi_t[1] and lo_t[2] <= t2 <= hi_t[2]:
         tau_t, w_e = [t0, t1, t2], f
     else:
-        tau_t = box3_ls(_ata(At), (t0, t1, t2), lo_t, hi_t)  # type: ignore[arg-type]
+        tau_t = box3_ls(ata3(At), (t0, t1, t2), lo_t, hi_t)  # type: ignore[arg-type]
         w_e = mv3(At, tau_t)  # type: ignore[arg-type]
         solved = True
     JeTw = mv3(JeT_c, w_e)
@@ -170,7 +150,7 @@ def default_step_33(
     if _within(tau_c, lo_c, hi_c):
         s = [0.0, 0.0, 0.0]
     else:
-        tau_c = box3_ls(_ata(Bt), tau_c, lo_c, hi_c)  # type: ignore[arg-type]
+        tau_c = box3_ls(ata3(Bt), tau_c, lo_c, hi_c)  # type: ignore[arg-type]
         z = mv3(Bt, [JeTw[0] - tau_c[0], JeTw[1] - tau_c[1], JeTw[2] - tau_c[2]])  # type: ignore[arg-type]
         s = [z[0] - d[0], z[1] - d[1], z[2] - d[2]]
         solved = True

@@ -184,6 +184,11 @@ def write_report(
     path.write_text("\n".join(lines) + "\n")
 
 
+def _pct(values: Sequence[float], q: float) -> float | None:
+    """The ``q``-th percentile of ``values``, ``None`` when there are none."""
+    return float(np.percentile(values, q)) if len(values) else None
+
+
 def _goals(
     medians: dict[tuple[str, str], float],
     success: dict[tuple[str, str], float],
@@ -212,40 +217,15 @@ def _goals(
         ("`allocate()`", "qp", "qp_step"),
         ("`Allocator`", "qp_allocator", "qp_step_allocator"),
     ):
-        key = ("paper_trajectory", f"{one} / default / loop")
-        if key in medians:
-            out.append(
-                row(
-                    f"{api}: one allocation, paper trajectory, median",
-                    "trajectory_median",
-                    medians[key],
-                )
-            )
-        bind = pooled_of(BINDING, one)
-        if bind:
-            out.append(
-                row(
-                    f"{api}: one allocation, limits binding, median",
-                    "binding_median",
-                    float(np.median(bind)),
-                )
-            )
-            out.append(
-                row(
-                    f"{api}: one allocation, limits binding, p99",
-                    "p99",
-                    float(np.percentile(bind, 99)),
-                )
-            )
-        step = pooled_of(BINDING, step_m)
-        if step:
-            out.append(
-                row(
-                    f"{api}: complete step from q, limits binding, median",
-                    "step_median",
-                    float(np.median(step)),
-                )
-            )
+        traj = medians.get(("paper_trajectory", f"{one} / default / loop"))
+        bind, step = pooled_of(BINDING, one), pooled_of(BINDING, step_m)
+        goals = (
+            ("one allocation, paper trajectory, median", "trajectory_median", traj),
+            ("one allocation, limits binding, median", "binding_median", _pct(bind, 50)),
+            ("one allocation, limits binding, p99", "p99", _pct(bind, 99)),
+            ("complete step from q, limits binding, median", "step_median", _pct(step, 50)),
+        )
+        out += [row(f"{api}: {g}", k, v) for g, k, v in goals if v is not None]
     comparisons = (
         ("default QP", d, "cvxpy_cascade / cvxpy / loop", 100.0),
         ("default QP", d, "daqp_raw_cascade / daqp / loop", 1.0),

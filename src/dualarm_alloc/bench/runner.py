@@ -68,6 +68,18 @@ class Method:
     closed_form: bool = False
 
 
+def _qp_options(case: Case, statics: str = "loop", backend: str | None = None) -> dict[str, Any]:
+    """The case's QP options, only those that differ from the defaults (as a user writes them)."""
+    opts: dict[str, Any] = {"limits": case.limits}
+    if statics != "loop":
+        opts["statics"] = statics
+    if backend is not None:
+        opts["backend"] = backend
+    if case.thrusters is not None:
+        opts["thrusters"] = case.thrusters
+    return opts
+
+
 def _ours(
     method: str, statics: str = "loop", backend: str | None = None
 ) -> Callable[[Case], Callable[[], Outcome]]:
@@ -80,14 +92,7 @@ def _ours(
                 return r.tau, None, True
 
             return run
-        # Only what differs from the defaults, as a user writes the call.
-        opts: dict[str, Any] = {"limits": case.limits}
-        if statics != "loop":
-            opts["statics"] = statics
-        if backend is not None:
-            opts["backend"] = backend
-        if case.thrusters is not None:
-            opts["thrusters"] = case.thrusters
+        opts = _qp_options(case, statics, backend)
 
         def run_qp() -> Outcome:
             r = allocate(robot, kin, f_e, w_d, method="qp", **opts)
@@ -101,9 +106,7 @@ def _ours(
 def _step(case: Case) -> Callable[[], Outcome]:
     """A complete control step from q: ``allocate(robot, q, ...)``, kinematics included."""
     robot, q, f_e, w_d = case.robot, np.array(case.kin.q), case.f_e, case.w_d
-    opts: dict[str, Any] = {"limits": case.limits}
-    if case.thrusters is not None:
-        opts["thrusters"] = case.thrusters
+    opts = _qp_options(case)
 
     def run() -> Outcome:
         r = allocate(robot, q, f_e, w_d, method="qp", **opts)
@@ -116,10 +119,7 @@ def _prepared(from_q: bool) -> Callable[[Case], Callable[[], Outcome]]:
     """The default QP through an :class:`~dualarm_alloc.Allocator` made once per case."""
 
     def prepare(case: Case) -> Callable[[], Outcome]:
-        opts: dict[str, Any] = {"limits": case.limits}
-        if case.thrusters is not None:
-            opts["thrusters"] = case.thrusters
-        step = Allocator(case.robot, **opts)
+        step = Allocator(case.robot, **_qp_options(case))
         f_e, w_d = case.f_e, case.w_d
         x: Any = np.array(case.kin.q) if from_q else case.kin
 

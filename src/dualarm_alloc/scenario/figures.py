@@ -22,6 +22,13 @@ def _plt() -> Any:
     return plt
 
 
+def _save(fig: Any, path: Path) -> None:
+    """Lay out, write and close a figure."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    _plt().close(fig)
+
+
 def _chain(res: ScenarioResult, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     robot = res.robot
     kin = robot.kinematics(q)
@@ -64,9 +71,7 @@ def fig4(res: ScenarioResult, path: Path, snapshots: int = 6) -> None:
     ax.set_ylabel("y [m]")
     ax.set_title("Fig. 4: configurations along the task (blue clamp, red task arm)")
     ax.legend(loc="best", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def fig5(res: ScenarioResult, path: Path) -> None:
@@ -90,9 +95,7 @@ def fig5(res: ScenarioResult, path: Path) -> None:
     for ax in axs[1]:
         ax.set_xlabel("time [s]")
     fig.suptitle("Fig. 5: disturbance model")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def _tau(res: ScenarioResult, method: str) -> np.ndarray:
@@ -146,9 +149,7 @@ def fig6(res: ScenarioResult, path: Path) -> None:
     for ax in axs[1]:
         ax.set_xlabel("time [s]")
     fig.suptitle("Fig. 6: torques and the wrenches they really deliver (statics audit)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def fig7(sweep: Sequence[dict[str, float]], path: Path) -> None:
@@ -169,9 +170,7 @@ def fig7(sweep: Sequence[dict[str, float]], path: Path) -> None:
     ax.set_ylabel("mean |torque| [N·m]")
     ax.set_title("Fig. 7: size effect")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def fig_thrust(res: ScenarioResult, path: Path) -> None:
@@ -194,9 +193,7 @@ def fig_thrust(res: ScenarioResult, path: Path) -> None:
     lines = ax1.get_lines() + ax2.get_lines()
     ax1.legend(lines, [ln.get_label() for ln in lines], fontsize=8, loc="upper left")
     ax1.set_title("Thrust against internal torque")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def write_figures(
