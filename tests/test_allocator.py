@@ -122,7 +122,6 @@ def test_rate_bound_is_applied_per_call() -> None:
         (("qp",), {"limits": 40.0}, "limits"),
         (("qp",), {"statics": "serial"}, "statics"),
         (("qp",), {"priority": "soft"}, "priority"),
-        (("qp",), {"limits": Limits(tau_max=1.0, tau_min=2.0)}, "limits.tau_min"),
         (("qp",), {"weight": -np.eye(6)}, "weight"),
     ],
 )

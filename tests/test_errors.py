@@ -119,3 +119,158 @@ def test_bad_weight(weight) -> None:
     with pytest.raises(InputError) as info:
         allocate(R, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="paper", weight=weight)
     assert info.value.field == "weight"
+
+
+# -- what the library refuses rather than guesses --------------------------------
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field", "words"),
+    [
+        ({"tau_max": "20"}, "limits.tau_max", "string"),
+        ({"tau_max": -5.0}, "limits.tau_max", "non-negative"),
+        ({"tau_max": [20.0, -1.0]}, "limits.tau_max", "non-negative"),
+        ({"tau_max": True}, "limits.tau_max", "booleans"),
+        ({"tau_max": 2 + 1j}, "limits.tau_max", "complex"),
+        ({"tau_max": None}, "limits.tau_max", "real numbers"),
+        ({"tau_max": 20.0, "tau_min": "-20"}, "limits.tau_min", "string"),
+        ({"tau_max": 20.0, "tau_min": 30.0}, "limits.tau_min", "above tau_max"),
+        ({"tau_max": 20.0, "rate": -1.0}, "limits.rate", "non-negative"),
+        ({"tau_max": np.inf}, "limits.tau_max", "NaN or inf"),
+    ],
+)
+def test_limits_refuse_in_the_constructor(kwargs, field, words) -> None:
+    from dualarm_alloc import Limits
+
+    with pytest.raises(InputError, match=words) as info:
+        Limits(**kwargs)
+    assert info.value.field == field
+
+
+@pytest.mark.parametrize(
+    ("bad", "words"),
+    [
+        (np.array([True, False, True]), "booleans"),
+        (np.array([10.0, 50.0, 0.0], dtype=complex), "complex"),
+        (["10", "50", "0"], "strings"),
+        ([10.0, None, 0.0], "real numbers"),
+        ("10 50 0", "string"),
+    ],
+)
+@pytest.mark.parametrize("method", ["exact", "qp"])
+def test_non_real_wrenches_are_refused(bad, words, method) -> None:
+    from dualarm_alloc import Limits
+
+    options = {"limits": Limits(20.0)} if method == "qp" else {}
+    with pytest.raises(InputError, match=words) as info:
+        allocate(R, DESIGN_Q, bad, DESIGN_W_D, method=method, **options)
+    assert info.value.field == "f_e"
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda: allocate(None, DESIGN_Q, DESIGN_F_E, DESIGN_W_D),
+        lambda: allocate("paper", DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="qp"),
+        lambda: audit(None, DESIGN_Q, np.zeros(6), DESIGN_W_D),
+    ],
+)
+def test_a_robot_that_is_not_a_robot(call) -> None:
+    with pytest.raises(InputError) as info:
+        call()
+    assert info.value.field == "robot"
+
+
+def test_allocator_and_batch_refuse_a_missing_robot() -> None:
+    from dualarm_alloc import Allocator
+    from dualarm_alloc.batch import allocate_batch
+
+    with pytest.raises(InputError, match="DualArm"):
+        Allocator(None)
+    with pytest.raises(InputError, match="DualArm"):
+        allocate_batch(None, DESIGN_Q[None], DESIGN_F_E[None], DESIGN_W_D[None])
+
+
+def test_tau_prev_without_a_rate_bound_is_an_error() -> None:
+    from dualarm_alloc import Allocator, Limits
+
+    for options in ({"limits": Limits(20.0)}, {}):
+        with pytest.raises(InputError, match="rate") as info:
+            allocate(R, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, "qp", tau_prev=np.zeros(6), **options)
+        assert info.value.field == "tau_prev"
+    step = Allocator(R, limits=Limits(20.0))
+    with pytest.raises(InputError, match="rate"):
+        step(DESIGN_Q, DESIGN_F_E, DESIGN_W_D, tau_prev=np.zeros(6))
+
+
+@pytest.mark.parametrize("field", ["f_e", "w_d", "q"])
+@pytest.mark.parametrize("magnitude", [1e13, 1e200, 1e308])
+def test_magnitudes_past_the_bound_are_refused(field, magnitude) -> None:
+    from dualarm_alloc import Limits
+    from dualarm_alloc._validate import MAX_MAGNITUDE
+
+    assert magnitude > MAX_MAGNITUDE
+    args = {"q": DESIGN_Q.copy(), "f_e": DESIGN_F_E.copy(), "w_d": DESIGN_W_D.copy()}
+    args[field][0] = magnitude
+    for method, options in (("exact", {}), ("qp", {"limits": Limits(20.0)})):
+        with pytest.raises(InputError, match="exceeds") as info:
+            allocate(R, args["q"], args["f_e"], args["w_d"], method=method, **options)
+        assert info.value.field == field
+
+
+@pytest.mark.parametrize("magnitude", [1e3, 1e6, 1e9, 1e12])
+@pytest.mark.parametrize("field", ["f_e", "w_d"])
+def test_huge_wrenches_within_the_bound_get_an_honest_status(field, magnitude) -> None:
+    """Up to the bound the status is never 'optimal' when a level is not met.
+
+    The levels are judged here independently of the allocator: the audit of the
+    returned torque against f_e, and the platform wrench s against 0.
+    """
+    from dualarm_alloc import Limits, SolverError, Status
+
+    f_e, w_d = DESIGN_F_E.copy(), DESIGN_W_D.copy()
+    if field == "f_e":
+        f_e *= magnitude / np.abs(f_e).max()
+    else:
+        w_d *= magnitude / np.abs(w_d).max()
+    for backend in (None, "daqp"):
+        try:
+            res = allocate(R, DESIGN_Q, f_e, w_d, "qp", limits=Limits(20.0), backend=backend)
+        except SolverError:
+            continue  # a typed failure is honest; a wrong status is not
+        assert np.all(np.abs(res.tau) <= 20.0 + 1e-9)
+        a = audit(R, DESIGN_Q, res.tau, w_d)
+        scale = 1.0 + np.abs(f_e).max() + np.abs(w_d).max()
+        task_met = np.abs(a.w_e - f_e).max() <= 1e-9 * scale
+        comp_met = np.abs(a.s).max() <= 1e-9 * scale
+        if res.status is Status.OPTIMAL:
+            assert task_met and comp_met
+        if not task_met:
+            assert res.status is Status.TASK_DEGRADED
+
+
+def test_batch_names_the_bad_row_and_the_short_argument() -> None:
+    from dualarm_alloc.batch import allocate_batch
+
+    Q = np.tile(DESIGN_Q, (5, 1))
+    F = np.tile(DESIGN_F_E, (5, 1))
+    D = np.tile(DESIGN_W_D, (5, 1))
+    bad = Q.copy()
+    bad[3, 2] = np.nan
+    with pytest.raises(InputError, match="NaN") as info:
+        allocate_batch(R, bad, F, D)
+    assert info.value.field == "q[3]"
+    huge = D.copy()
+    huge[2, 0] = 1e20
+    with pytest.raises(InputError, match="exceeds") as info:
+        allocate_batch(R, Q, F, huge, method="qp")
+    assert info.value.field == "w_d[2]"
+    with pytest.raises(InputError, match="rows") as info:
+        allocate_batch(R, Q, F[:4], D)
+    assert info.value.field == "f_e"
+    with pytest.raises(InputError, match="rows") as info:
+        allocate_batch(R, Q, F, D[:2])
+    assert info.value.field == "w_d"
+    with pytest.raises(InputError, match="booleans") as info:
+        allocate_batch(R, Q, F.astype(bool), D)
+    assert info.value.field == "f_e"

@@ -170,10 +170,12 @@ def test_near_singular_beyond_the_documented_limit() -> None:
     ("kwargs", "field"),
     [
         ({"limits": Limits(tau_max=[1, 2, 3])}, "limits.tau_max"),
-        ({"limits": Limits(tau_max=5.0, tau_min=6.0)}, "limits.tau_min"),
-        ({"limits": Limits(tau_max=np.nan)}, "limits.tau_max"),
+        (lambda: {"limits": Limits(tau_max=5.0, tau_min=6.0)}, "limits.tau_min"),
+        (lambda: {"limits": Limits(tau_max=np.nan)}, "limits.tau_max"),
         ({"limits": Limits(tau_max=5.0, rate=1.0)}, "tau_prev"),
-        ({"limits": Limits(tau_max=5.0, rate=-1.0), "tau_prev": np.zeros(6)}, "limits.rate"),
+        (lambda: {"limits": Limits(5.0, rate=-1.0), "tau_prev": np.zeros(6)}, "limits.rate"),
+        ({"limits": Limits(5.0), "tau_prev": np.zeros(6)}, "tau_prev"),
+        ({"tau_prev": np.zeros(6)}, "tau_prev"),
         ({"limits": Limits(5.0), "tau_prev": np.zeros(3)}, "tau_prev"),
         ({"limits": "20"}, "limits"),
         ({"limits": Limits(5.0), "task_band": [-1, 0, 0]}, "task_band"),
@@ -190,7 +192,10 @@ def test_near_singular_beyond_the_documented_limit() -> None:
     ],
 )
 def test_qp_bad_input_names_the_field(kwargs, field) -> None:
+    """Entries given as a lambda fail already in the constructor they call."""
     with pytest.raises(InputError) as info:
+        if callable(kwargs):
+            kwargs = kwargs()
         allocate(R, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="qp", **kwargs)
     assert info.value.field == field
 

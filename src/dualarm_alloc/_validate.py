@@ -13,6 +13,76 @@ from .exceptions import GeometryError, InputError
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
 
+#: The largest magnitude an input may have, in SI units. No physical angle,
+#: length, wrench or torque comes near it; far larger values (~1e150) overflow
+#: the squared residuals the solvers compare, and well before that the dynamic
+#: range between wrenches and torque bounds defeats every QP backend.
+MAX_MAGNITUDE = 1e12
+
+#: dtype kinds accepted as real numbers: float, signed and unsigned integers.
+_REAL_KINDS = "fiu"
+
+
+def real_array(field: str, value: Any) -> FloatArray:
+    """``value`` as a new float64 array of finite reals within :data:`MAX_MAGNITUDE`.
+
+    Strings, booleans, complex numbers and ``None`` are refused rather than
+    converted: ``"20"`` is not a torque, ``True`` is not a length.
+
+    Raises
+    ------
+    InputError
+        For anything but finite real numbers of magnitude at most
+        :data:`MAX_MAGNITUDE`.
+    """
+    if isinstance(value, (str, bytes)):
+        raise InputError(field, f"expected numbers, got the string {value!r}")
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError) as exc:
+        raise InputError(field, f"expected an array of numbers, got {value!r}") from exc
+    kind = raw.dtype.kind
+    if kind == "O":  # a ragged list or Python objects: each must be a real number
+        flat = raw.ravel().tolist()
+        if not flat or not all(_is_real(v) for v in flat):
+            raise InputError(field, f"expected an array of real numbers, got {value!r}")
+    elif kind not in _REAL_KINDS:
+        what = {"b": "booleans", "c": "complex numbers", "U": "strings", "S": "bytes"}
+        raise InputError(
+            field, f"expected real numbers, got {what.get(kind, raw.dtype.name)}: {value!r}"
+        )
+    try:
+        # A copy: results keep these arrays read-only, the caller's must stay writable.
+        arr = np.array(raw, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InputError(field, f"expected an array of numbers, got {value!r}") from exc
+    _check_finite(field, arr)
+    return arr
+
+
+def _is_real(v: Any) -> bool:
+    if isinstance(v, (bool, np.bool_, str, bytes, complex, np.complexfloating)) or v is None:
+        return False
+    try:
+        float(v)
+    except (TypeError, ValueError):
+        return False
+    return True
+
+
+def _check_finite(field: str, arr: FloatArray) -> None:
+    if arr.size == 0:
+        return
+    if not np.all(np.isfinite(arr)):
+        raise InputError(field, f"contains NaN or inf: {arr}")
+    big = float(np.max(np.abs(arr)))
+    if big > MAX_MAGNITUDE:
+        raise InputError(
+            field,
+            f"magnitude {big:.3g} exceeds {MAX_MAGNITUDE:.0e}: inputs are in SI units "
+            "(m, rad, N, N·m), and no physical value comes near",
+        )
+
 
 def vector(field: str, value: Any, size: int | None = None) -> FloatArray:
     """Return ``value`` as a finite float vector, checking its length.
@@ -22,18 +92,10 @@ def vector(field: str, value: Any, size: int | None = None) -> FloatArray:
     InputError
         If the value is not a 1-D array of ``size`` finite numbers.
     """
-    try:
-        # A copy: results keep these arrays read-only, the caller's must stay writable.
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputError(field, f"expected an array of numbers, got {value!r}") from exc
+    arr = real_array(field, value)
     if arr.ndim != 1 or (size is not None and arr.shape[0] != size):
         want = f"({size},)" if size is not None else "a 1-D array"
         raise InputError(field, f"expected shape {want}, got {arr.shape}")
-    # A sum of plain floats is non-finite iff an entry is (or the sum overflows
-    # past 1e308, far beyond any physical input); 10x cheaper than np.isfinite.
-    if not math.isfinite(sum(arr.tolist())):
-        raise InputError(field, f"contains NaN or inf: {arr}")
     return arr
 
 
@@ -46,7 +108,7 @@ def floats(field: str, value: Any, size: int) -> list[float]:
     """
     if type(value) is np.ndarray and value.dtype is _F64 and value.shape == (size,):
         out: list[float] = value.tolist()
-        if math.isfinite(sum(out)):
+        if _in_range(out):
             return out
     return vector(field, value, size).tolist()  # type: ignore[no-any-return]
 
@@ -75,23 +137,31 @@ def step_floats(
         and w_d.shape == (3,)
     ):
         a, b, c = q.tolist(), f_e.tolist(), w_d.tolist()
-        if math.isfinite(sum(a) + sum(b) + sum(c)):
+        if _in_range(a + b + c):
             return a, b, c
     return None
 
 
+def _in_range(values: list[float]) -> bool:
+    """All finite and within :data:`MAX_MAGNITUDE`.
+
+    A sum of plain floats is NaN or inf iff an entry is (the entries are
+    bounded, so it cannot overflow); ``min``/``max`` skip a NaN, hence both.
+    """
+    return (
+        math.isfinite(sum(values))
+        and -MAX_MAGNITUDE <= min(values)
+        and max(values) <= MAX_MAGNITUDE
+    )
+
+
 def matrix(field: str, value: Any, shape: tuple[int | None, int | None]) -> FloatArray:
     """Return ``value`` as a finite 2-D float array of the given shape."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputError(field, f"expected a matrix of numbers, got {value!r}") from exc
+    arr = real_array(field, value)
     ok = arr.ndim == 2 and all(w is None or w == s for w, s in zip(shape, arr.shape, strict=True))
     if not ok:
         want = "(" + ", ".join("any" if w is None else str(w) for w in shape) + ")"
         raise InputError(field, f"expected shape {want}, got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise InputError(field, "contains NaN or inf")
     return arr
 
 
@@ -109,23 +179,23 @@ def spd(field: str, value: Any, size: int) -> FloatArray:
 
 def length(field: str, value: Any) -> float:
     """Return ``value`` as a positive finite length [m]."""
-    try:
-        x = float(value)
-    except (TypeError, ValueError) as exc:
-        raise GeometryError(field, f"expected a length in metres, got {value!r}") from exc
-    if not np.isfinite(x) or x <= 0.0:
+    if not _is_real(value) or np.ndim(value) != 0:
+        raise GeometryError(field, f"expected a length in metres, got {value!r}")
+    x = float(value)
+    if not np.isfinite(x) or x <= 0.0 or x > MAX_MAGNITUDE:
         raise GeometryError(field, f"must be a positive finite length [m], got {x}")
     return x
 
 
 def scalar(field: str, value: Any, *, positive: bool = False) -> float:
     """Return ``value`` as a finite float, optionally strictly positive."""
-    try:
-        x = float(value)
-    except (TypeError, ValueError) as exc:
-        raise InputError(field, f"expected a number, got {value!r}") from exc
+    if not _is_real(value) or np.ndim(value) != 0:
+        raise InputError(field, f"expected a real number, got {value!r}")
+    x = float(value)
     if not np.isfinite(x):
         raise InputError(field, f"must be finite, got {x}")
+    if abs(x) > MAX_MAGNITUDE:
+        raise InputError(field, f"magnitude {abs(x):.3g} exceeds {MAX_MAGNITUDE:.0e} (SI units)")
     if positive and x <= 0.0:
         raise InputError(field, f"must be positive, got {x}")
     return x

@@ -13,6 +13,7 @@ from .closed_form import exact_torque, paper_torque
 from .exceptions import InputError
 from .kinematics import Kinematics
 from .limits import Limits
+from .model import as_robot
 from .qp import allocate_qp
 from .qp_default import default_step_33
 from .result import AllocationResult, Status, residuals
@@ -124,6 +125,7 @@ def allocate(
     Allocator : the same allocation with the options checked once, for a
         control loop.
     """
+    as_robot(robot)
     if isinstance(q, Kinematics) and q.n != robot.n_joints:
         raise InputError("q", f"kinematics of {q.n} joints for a robot of {robot.n_joints}")
     if method == "qp":  # validates its own inputs; its default path works on floats from q

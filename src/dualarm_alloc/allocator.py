@@ -14,6 +14,7 @@ from .backends import get_backend
 from .exceptions import InputError
 from .kinematics import Kinematics
 from .limits import Limits, WrenchLimits
+from .model import as_robot
 from .qp import _default_options, allocate_qp, check_option_types
 from .qp_default import default_step_33
 from .qp_problem import DEFAULT_ORDER
@@ -83,6 +84,7 @@ class Allocator:
         weight: ArrayLike | None = None,
         **options: Any,
     ) -> None:
+        as_robot(robot)
         if method not in METHODS:
             raise InputError("method", f"expected one of {METHODS}, got {method!r}")
         n = robot.n_joints

@@ -19,10 +19,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import _validate as check
 from ._validate import FloatArray
 from .exceptions import InputError, SingularConfigurationError
 from .kinematics import AUDIT_CONDITION_LIMIT, G_V_CONDITION_LIMIT
 from .limits import Limits
+from .model import as_robot
 from .result import Status
 
 if TYPE_CHECKING:
@@ -66,12 +68,25 @@ class BatchResult:
 
 
 def _array(field: str, value: ArrayLike, cols: int) -> FloatArray:
-    arr = np.array(value, dtype=float)
+    """A batch ``(N, cols)`` of finite reals; a bad entry is named by its row (``q[17]``)."""
+    try:
+        arr = check.real_array(field, value)
+    except InputError:
+        _raise_for_bad_row(field, value)
+        raise
     if arr.ndim != 2 or arr.shape[1] != cols:
         raise InputError(field, f"expected shape (N, {cols}), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise InputError(field, "contains NaN or inf")
     return arr
+
+
+def _raise_for_bad_row(field: str, value: Any) -> None:
+    """Raise the error of the first bad row as ``field[i]``, where ``value`` has rows."""
+    if isinstance(value, (str, bytes)) or np.asarray(value).dtype.kind not in "fiu":
+        return  # strings, booleans, complex: the whole argument is wrong, not a row
+    if np.ndim(value) < 2:
+        return
+    for i, row in enumerate(value):
+        check.real_array(f"{field}[{i}]", row)
 
 
 def batch_kinematics(
@@ -335,11 +350,14 @@ def allocate_batch(
     BatchResult
     """
     t0 = perf_counter()
-    Q = _array("q", q, robot.n_joints)
+    Q = _array("q", q, as_robot(robot).n_joints)
     F = _array("f_e", f_e, 3)
     D = _array("w_d", w_d, 3)
-    if not Q.shape[0] == F.shape[0] == D.shape[0]:
-        raise InputError("q", f"batch sizes differ: {Q.shape[0]}, {F.shape[0]}, {D.shape[0]}")
+    for name, arr in (("f_e", F), ("w_d", D)):
+        if arr.shape[0] != Q.shape[0]:
+            raise InputError(
+                name, f"has {arr.shape[0]} rows where q has {Q.shape[0]}: batch sizes differ"
+            )
     if method not in ("exact", "paper", "none", "qp"):
         raise InputError("method", f"expected exact, paper, none or qp, got {method!r}")
     vector = robot.n_task == 3 and robot.n_clamp == 3

@@ -20,13 +20,23 @@ __all__ = ["Limits", "Thrusters", "WrenchLimits"]
 
 
 def _per_joint(field: str, value: Any, n: int) -> FloatArray:
-    arr = np.asarray(value, dtype=float)
+    arr = check.real_array(field, value)
     if arr.ndim == 0:
-        arr = np.full(n, float(arr))
-    out = check.vector(field, arr, n) if arr.ndim == 1 else None
-    if out is None:
+        return np.full(n, float(arr))
+    if arr.shape != (n,):
         raise InputError(field, f"expected a scalar or shape ({n},), got {arr.shape}")
-    return out
+    return arr
+
+
+def _scalar_or_vector(field: str, value: Any) -> float | FloatArray:
+    """A real scalar, or a read-only 1-D array, checked without knowing the joint count."""
+    arr = check.real_array(field, value)
+    if arr.ndim == 0:
+        return float(arr)
+    if arr.ndim != 1 or arr.size == 0:
+        raise InputError(field, f"expected a scalar or a 1-D array, got shape {arr.shape}")
+    arr.setflags(write=False)
+    return arr
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,6 +63,31 @@ class Limits:
     tau_max: Any
     tau_min: Any = None
     rate: Any = None
+
+    def __post_init__(self) -> None:
+        # Checked here, where the user wrote them; the joint count is checked in bounds().
+        hi = _scalar_or_vector("limits.tau_max", self.tau_max)
+        object.__setattr__(self, "tau_max", hi)
+        if self.tau_min is None:
+            if np.any(np.asarray(hi) < 0):
+                raise InputError(
+                    "limits.tau_max",
+                    f"must be non-negative when tau_min is not given (the box is "
+                    f"[-tau_max, tau_max]), got {hi}",
+                )
+        else:
+            lo = _scalar_or_vector("limits.tau_min", self.tau_min)
+            object.__setattr__(self, "tau_min", lo)
+            lo_a, hi_a = np.asarray(lo), np.asarray(hi)
+            # Arrays of different lengths are reported by bounds(), against the joint count.
+            same = lo_a.ndim == 0 or hi_a.ndim == 0 or lo_a.shape == hi_a.shape
+            if same and np.any(lo_a > hi_a):
+                raise InputError("limits.tau_min", f"above tau_max: {lo} > {hi}")
+        if self.rate is not None:
+            rate = _scalar_or_vector("limits.rate", self.rate)
+            if np.any(np.asarray(rate) < 0):
+                raise InputError("limits.rate", f"must be non-negative, got {rate}")
+            object.__setattr__(self, "rate", rate)
 
     def _lists(self, n: int) -> tuple[list[float], list[float]]:
         """:meth:`bounds` without ``tau_prev``, as lists of floats (cached)."""
@@ -100,8 +135,6 @@ class Limits:
             )
         if self.rate is not None:
             rate = _per_joint("limits.rate", self.rate, n)
-            if np.any(rate < 0):
-                raise InputError("limits.rate", f"must be non-negative, got {rate}")
             if tau_prev is None:
                 raise InputError("tau_prev", "Limits.rate needs the previous torque tau_prev")
             prev = check.vector("tau_prev", tau_prev, n)
@@ -113,6 +146,10 @@ class Limits:
                     f"the rate box around tau_prev misses the torque box at joints {bad.tolist()}",
                 )
         else:
+            if tau_prev is not None:
+                raise InputError(
+                    "tau_prev", "given without Limits(rate=...): there is no rate bound to apply"
+                )
             lo.setflags(write=False)
             hi.setflags(write=False)
             object.__setattr__(self, "_cache", (n, lo, hi))

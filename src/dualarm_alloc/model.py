@@ -28,7 +28,7 @@ from .kinematics import (
     wrap_angle,
 )
 
-__all__ = ["DualArm", "VehicleBox"]
+__all__ = ["DualArm", "VehicleBox", "as_robot"]
 
 
 @dataclass(frozen=True)
@@ -396,3 +396,10 @@ class DualArm:
             residual=float(np.linalg.norm(g)),
             iterations=iterations,
         )
+
+
+def as_robot(value: Any, field: str = "robot") -> DualArm:
+    """``value`` if it is a :class:`DualArm`; an :class:`InputError` naming ``field`` if not."""
+    if not isinstance(value, DualArm):
+        raise InputError(field, f"expected a DualArm, got {type(value).__name__}: {value!r}")
+    return value

@@ -211,6 +211,8 @@ def allocate_qp(
     W = None if weight is None else check.spd("weight", weight, n)
     check_option_types(limits, thrusters, statics, priority)
     if tau_prev is not None:
+        if limits is None:
+            raise InputError("tau_prev", "given without Limits(rate=...): there is no rate bound")
         tau_prev = check.vector("tau_prev", tau_prev, n)
     bounds = None if limits is None else limits.bounds(n, tau_prev)
     simple = (

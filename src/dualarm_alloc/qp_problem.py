@@ -90,7 +90,7 @@ def build_problem(
     L = np.eye(n) if weight is None else np.linalg.cholesky(weight)
     tau_lo, tau_hi = (None, None) if limits is None else limits.bounds(n, tau_prev)
     if limits is None and tau_prev is not None:
-        check.vector("tau_prev", tau_prev, n)
+        raise InputError("tau_prev", "given without Limits(rate=...): there is no rate bound")
 
     if statics == "paper":
         for name, value in (

@@ -23,6 +23,7 @@ from . import _validate as check
 from ._validate import FloatArray
 from .exceptions import GeometryError, SingularConfigurationError
 from .kinematics import AUDIT_CONDITION_LIMIT, Kinematics, chain_points
+from .model import as_robot
 from .result import Audit
 
 if TYPE_CHECKING:
@@ -52,6 +53,7 @@ def move_wrench(w: ArrayLike, at: ArrayLike, to: ArrayLike) -> FloatArray:
 
 
 def _kin(robot: DualArm, q: ArrayLike | Kinematics) -> Kinematics:
+    as_robot(robot)
     return q if isinstance(q, Kinematics) else robot.kinematics(q)
 
 
@@ -154,7 +156,7 @@ def free_body_audit(robot: DualArm, q: ArrayLike, tau: ArrayLike, w_d: ArrayLike
         As :func:`audit`; ``residual`` is the norm of the unbalanced body
         equations.
     """
-    n = robot.n_joints
+    n = as_robot(robot).n_joints
     qv = check.vector("q", q, n)
     t = check.vector("tau", tau, n)
     wd = check.vector("w_d", w_d, 3)
