@@ -78,9 +78,10 @@ def test_audits_of_every_method(short_run) -> None:
 
 
 def test_same_seed_same_disturbance_bit_for_bit() -> None:
-    a = CurrentModel().sample(500, 0.01, seed=7)
-    b = CurrentModel().sample(500, 0.01, seed=7)
-    c = CurrentModel().sample(500, 0.01, seed=8)
+    t = np.linspace(0.0, 5.0, 500)
+    a = CurrentModel().sample(t, seed=7)
+    b = CurrentModel().sample(t, seed=7)
+    c = CurrentModel().sample(t, seed=8)
     assert a.speed.tobytes() == b.speed.tobytes() and a.angle.tobytes() == b.angle.tobytes()
     assert a.speed.tobytes() != c.speed.tobytes()
     r1, r2 = run_scenario(replace(SHORT, steps=11)), run_scenario(replace(SHORT, steps=11))
@@ -152,24 +153,95 @@ def test_calibration_meets_the_paper_peak(short_run) -> None:
     assert peak == pytest.approx(201.07, rel=1e-9)
 
 
-def test_size_sweep_runs_the_main_code_path(monkeypatch, short_run) -> None:
-    calls = []
-    real = run_module.run_scenario
-
-    def spy(config, progress=None):
-        calls.append(config)
-        return real(config, progress)
-
-    monkeypatch.setattr(run_module, "run_scenario", spy)
-    sweep = size_sweep(
-        replace(SHORT, steps=11), factors=(0.5, 1.0), current_scale=short_run.current_scale
-    )
-    assert [c.size_factor for c in calls] == [0.5, 1.0]
-    assert all(c.current_scale == short_run.current_scale for c in calls)
-    main = real(replace(SHORT, steps=11, current_scale=short_run.current_scale))
-    none = np.column_stack([main.column("none", f"tau_{j}") for j in range(6)])
+def test_size_sweep_matches_the_main_run(short_run) -> None:
+    """The sweep's batch closed forms give the main run's per-step audited numbers."""
+    sweep = size_sweep(SHORT, factors=(0.5, 1.0), current_scale=short_run.current_scale)
+    none = np.column_stack([short_run.column("none", f"tau_{j}") for j in range(6)])
+    paper = np.column_stack([short_run.column("paper", f"tau_{j}") for j in range(6)])
     assert sweep[1]["task_tau_mean"] == pytest.approx(float(np.mean(np.abs(none))), rel=1e-12)
+    assert sweep[1]["paper_added_mean"] == pytest.approx(
+        float(np.mean(np.abs(paper - none))), rel=1e-9
+    )
+    assert sweep[1]["paper_added_max"] == pytest.approx(
+        float(short_run.column("paper", "added_tau_max_abs").max()), rel=1e-9
+    )
     assert sweep[0]["task_tau_mean"] < sweep[1]["task_tau_mean"]
+
+
+def test_the_current_does_not_depend_on_the_step_count() -> None:
+    """Coarser sampling of the same seed meets the same path at shared times."""
+    model = CurrentModel()
+    fine = model.sample(np.linspace(0.0, 10.0, 2001), seed=3)
+    coarse = model.sample(np.linspace(0.0, 10.0, 501), seed=3)
+    np.testing.assert_allclose(coarse.speed, fine.speed[::4], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(coarse.angle, fine.angle[::4], rtol=0, atol=1e-12)
+    grid = model.path(10.0, seed=3)  # the grid points themselves are met exactly
+    np.testing.assert_allclose(fine.speed[::20], grid.speed, rtol=0, atol=1e-12)
+
+
+def test_the_path_is_drawn_exactly_on_its_grid() -> None:
+    """Lag-one autocorrelation of the grid path is exp(-mu grid_dt), independent of any run."""
+    gm = GaussMarkov(mean=1.0, sigma=0.3, mu=0.5, lower=-10.0, upper=10.0)
+    model = CurrentModel(speed=gm, grid_dt=0.1)
+    x = model.path(200_000.0, seed=5).speed
+    d = x - x.mean()
+    assert float(d[1:] @ d[:-1] / (d @ d)) == pytest.approx(math.exp(-0.05), abs=5e-3)
+    assert x.var() == pytest.approx(0.09, rel=0.05)
+
+
+def test_max_added_torque_is_the_same_for_501_and_2001_steps() -> None:
+    from dualarm_alloc.scenario.report import summary
+
+    peaks = {}
+    for steps in (501, 2001):
+        res = run_scenario(ScenarioConfig(steps=steps, seed=4))
+        peaks[steps] = summary(res)["paper_added_max"]
+    assert peaks[501] == pytest.approx(peaks[2001], rel=0.05)
+
+
+def test_seed_spread_agrees_with_the_main_run_of_each_seed() -> None:
+    cfg = replace(SHORT, steps=21)
+    spread = run_module.seed_spread(cfg, seeds=(0, 5), factors=(0.5, 1.0))
+    assert {(r["seed"], r["size_factor"]) for r in spread} == {
+        (0, 0.5),
+        (0, 1.0),
+        (5, 0.5),
+        (5, 1.0),
+    }
+    from dualarm_alloc.scenario.report import summary
+
+    for seed in (0, 5):
+        main = run_scenario(replace(cfg, seed=seed))
+        row = next(r for r in spread if r["seed"] == seed and r["size_factor"] == 1.0)
+        assert row["current_scale"] == main.current_scale
+        assert row["peak_force_b"] == pytest.approx(201.07, rel=1e-9)
+        assert row["paper_added_max"] == pytest.approx(summary(main)["paper_added_max"], rel=1e-9)
+    a = [r["paper_added_max"] for r in spread if r["size_factor"] == 1.0]
+    assert a[0] != a[1]  # the seeds really differ
+
+
+def test_growth_measures_by_hand() -> None:
+    from dualarm_alloc.scenario.report import growth
+
+    slope, ratio = growth([0.5, 1.0, 2.0], [1.0, 2.0, 4.0])
+    assert slope == pytest.approx(2.0) and ratio == pytest.approx(4.0)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"steps": 1}, "steps"),
+        ({"steps": 2.5}, "steps"),
+        ({"size_factor": 0.0}, "size_factor"),
+        ({"tau_max": -1.0}, "tau_max"),
+    ],
+)
+def test_bad_scenario_config(kwargs, field) -> None:
+    from dualarm_alloc import InputError
+
+    with pytest.raises(InputError) as info:
+        ScenarioConfig(**kwargs)
+    assert info.value.field == field
 
 
 def test_follow_path_rejects_a_bad_start() -> None:
@@ -183,10 +255,11 @@ def test_cli_reproduce_writes_everything(tmp_path) -> None:
     pytest.importorskip("matplotlib")
     from dualarm_alloc.cli import main
 
-    assert main(["reproduce", "--out", str(tmp_path), "--steps", "11"]) == 0
+    assert main(["reproduce", "--out", str(tmp_path), "--steps", "11", "--seeds", "2"]) == 0
     for name in (
         "scenario.csv",
         "size_sweep.csv",
+        "seed_spread.csv",
         "report.md",
         "fig4_configurations.png",
         "fig5_disturbance.png",

@@ -18,7 +18,12 @@ with :math:`w` zero-mean Gaussian white noise. We write it about a mean
     V_\min,\ V_\max\big), \qquad \xi_k \sim \mathcal N(0, 1).
 
 Without saturation the process is stationary with mean :math:`m`, variance
-:math:`\sigma^2` and autocorrelation :math:`e^{-\mu |\tau|}`. The paper does
+:math:`\sigma^2` and autocorrelation :math:`e^{-\mu |\tau|}`.
+
+The path is drawn on a fixed time grid (:attr:`CurrentModel.grid_dt`, 0.1 s)
+and linearly interpolated at the times a run asks for, so a run's step count
+changes its resolution, not the current it sees: with 501 or 2001 steps the
+scenario meets the same disturbance. The paper does
 not give its parameters; the defaults below are ours, chosen as a strong
 tidal current (about 1.6 m/s; Fossen's examples use 0.5-2 m/s) and then
 scaled so that the peak drag matches the paper's 201.07 N
@@ -31,6 +36,7 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+import numpy.typing as npt
 
 from .. import _validate as check
 from .._validate import FloatArray
@@ -116,22 +122,49 @@ class CurrentModel:
     world x axis. Defaults: speed mean 1.6 m/s, sigma 0.3 m/s, mu 0.5 1/s,
     saturated to [0.4, 2.6] m/s; angle mean 0.3 rad, sigma 0.35 rad, mu
     0.3 1/s, saturated to [-0.6, 1.2] rad (ours: the paper gives none).
+    ``grid_dt`` [s] is the step of the fixed grid the path is drawn on.
     """
 
     speed: GaussMarkov = GaussMarkov(1.6, 0.3, 0.5, 0.4, 2.6)
     angle: GaussMarkov = GaussMarkov(0.3, 0.35, 0.3, -0.6, 1.2)
+    grid_dt: float = 0.1
 
-    def sample(self, steps: int, dt: float, seed: int) -> CurrentSeries:
-        """Sample both processes from one seeded generator (bit-for-bit repeatable)."""
-        if steps < 2:
-            raise InputError("steps", f"need at least 2 steps, got {steps}")
-        check.scalar("dt", dt, positive=True)
-        rng = np.random.default_rng(seed)
-        speed = self.speed.sample(steps, dt, rng)
-        angle = self.angle.sample(steps, dt, rng)
-        t = np.arange(steps, dtype=np.float64) * np.float64(dt)
-        return CurrentSeries(t, speed, angle)
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "grid_dt", check.scalar("grid_dt", self.grid_dt, positive=True))
+
+    def path(self, duration: float, seed: int) -> CurrentSeries:
+        """The path on its own grid ``0, grid_dt, ...`` up to ``duration`` [s] (or just past it).
+
+        Speed and angle draw from two independent streams of one seed, so each
+        path is bit-for-bit repeatable and neither depends on the other's length.
+        """
+        d = check.scalar("duration", duration, positive=True)
+        n = max(2, math.ceil(d / self.grid_dt - 1e-9) + 1)
+        speed_seq, angle_seq = np.random.SeedSequence(_seed(seed)).spawn(2)
+        speed = self.speed.sample(n, self.grid_dt, np.random.default_rng(speed_seq))
+        angle = self.angle.sample(n, self.grid_dt, np.random.default_rng(angle_seq))
+        return CurrentSeries(np.arange(n, dtype=np.float64) * self.grid_dt, speed, angle)
+
+    def sample(self, t: npt.ArrayLike, seed: int) -> CurrentSeries:
+        """The current of seed ``seed`` at the times ``t`` [s] (non-decreasing, from 0).
+
+        Linear interpolation of :meth:`path`: the same seed gives the same
+        current whatever the times asked for.
+        """
+        times = check.vector("t", t)
+        if times.size < 1 or times[0] < 0 or np.any(np.diff(times) < 0):
+            raise InputError("t", "expected non-decreasing times from 0 [s]")
+        grid = self.path(max(float(times[-1]), self.grid_dt), seed)
+        return CurrentSeries(
+            times, np.interp(times, grid.t, grid.speed), np.interp(times, grid.t, grid.angle)
+        )
 
     def scaled(self, factor: float) -> CurrentModel:
         """The same current with every speed times ``factor``."""
         return replace(self, speed=self.speed.scaled(factor))
+
+
+def _seed(seed: int) -> int:
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InputError("seed", f"expected a non-negative integer, got {seed!r}")
+    return int(seed)

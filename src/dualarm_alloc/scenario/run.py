@@ -1,7 +1,10 @@
 """The paper's scenario (Sect. 4), end to end: motion, current, drag, five allocators.
 
-:func:`run_scenario` is the one code path for the main run and for every
-point of the size-factor sweep (:func:`size_sweep`).
+:func:`run_scenario` is the main run: every method allocated and audited at
+every step. :func:`size_sweep` (the paper's Fig. 7) and :func:`seed_spread`
+(the same figures over many current seeds) share its motion
+(:func:`motion`) and disturbance (:func:`disturbance_along`), and compute
+their closed-form torques with :func:`~dualarm_alloc.batch.allocate_batch`.
 """
 
 from __future__ import annotations
@@ -14,8 +17,10 @@ from typing import Any
 
 import numpy as np
 
+from .. import _validate as check
 from .._validate import FloatArray
 from ..allocate import allocate
+from ..exceptions import InputError
 from ..limits import Limits
 from ..model import DualArm
 from .current import CurrentModel, CurrentSeries
@@ -28,7 +33,11 @@ __all__ = [
     "ScenarioConfig",
     "ScenarioResult",
     "calibrate_current",
+    "closed_form_summary",
+    "disturbance_along",
+    "motion",
     "run_scenario",
+    "seed_spread",
     "size_sweep",
 ]
 
@@ -38,9 +47,14 @@ PAPER_PEAK_FORCE = 201.07
 PAPER_PEAK_ADDED_TORQUE = 19.43
 #: Paper Fig. 7: the size factors.
 PAPER_SIZE_FACTORS = (0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0)
-#: The five methods run at every step.
+#: The five methods run at every step: four allocators, and "thrusters" (the
+#: arms do the task only, as "none", and the vehicle's thrusters cancel w_d).
 METHODS = ("none", "paper", "exact", "qp", "thrusters")
-#: Our initial configuration (the DESIGN example): the paper gives none.
+#: What produced a row of the scenario table when no QP solver was involved.
+CLOSED_FORM = "closed form"
+#: Seeds of the spread: 0 .. SPREAD_SEEDS - 1.
+SPREAD_SEEDS = 20
+#: Our initial configuration (the worked example of docs/design.md): the paper gives none.
 DEFAULT_Q0 = (-1.1, -1.3, 1.0, math.pi / 2 - 0.6, -1.2, -0.9)
 
 COLUMNS = (
@@ -90,13 +104,15 @@ class ScenarioConfig:
     Parameters
     ----------
     steps : int
-        Time samples over the task's duration (dt = duration / (steps - 1)).
+        Time samples over the task's duration (dt = duration / (steps - 1)),
+        at least 2. The current is drawn on its own fixed grid, so the step
+        count changes the resolution, not the disturbance.
     seed : int
         Seed of the current.
     size_factor : float
         Paper Fig. 7's size factor of the arms.
     q0 : sequence of float
-        Initial joint angles [rad] (ours: the DESIGN example).
+        Initial joint angles [rad] (ours: the worked example of docs/design.md).
     task : ArcTask
         The arc and its wrench.
     current : CurrentModel
@@ -127,6 +143,39 @@ class ScenarioConfig:
     tau_max: float = 40.0
     backend: str | None = None
 
+    def __post_init__(self) -> None:
+        if isinstance(self.steps, bool) or not isinstance(self.steps, (int, np.integer)):
+            raise InputError("steps", f"expected an integer, got {self.steps!r}")
+        if self.steps < 2:
+            raise InputError("steps", f"need at least 2 time steps, got {self.steps}")
+        check.scalar("size_factor", self.size_factor, positive=True)
+        check.scalar("tau_max", self.tau_max, positive=True)
+
+
+@dataclass(frozen=True, eq=False)
+class Motion:
+    """The task path and the joint motion along it; the current does not change it.
+
+    Attributes
+    ----------
+    robot : DualArm
+        The (scaled) robot.
+    t : (N,) ndarray
+        Time [s].
+    q : (N, n) ndarray
+        Closed configurations, each the nearest to the previous one [rad].
+    poses : (N, 3) ndarray
+        Task-hand poses ``(x, y, theta)`` [m, m, rad].
+    f_e : (N, 3) ndarray
+        Task wrench at E [N, N, N·m].
+    """
+
+    robot: DualArm
+    t: FloatArray
+    q: FloatArray
+    poses: FloatArray
+    f_e: FloatArray
+
 
 @dataclass(frozen=True, eq=False)
 class ScenarioResult:
@@ -149,6 +198,16 @@ class ScenarioResult:
         return np.array([r[name] for r in self.rows if r["method"] == method], dtype=float)
 
 
+def motion(config: ScenarioConfig) -> Motion:
+    """The task path of ``config`` and the minimum-change joint motion that follows it."""
+    robot = DualArm.paper().scaled(config.size_factor)
+    t = np.linspace(0.0, config.task.duration, config.steps)
+    q0 = np.asarray(config.q0, dtype=float)
+    poses = config.task.poses(robot.task_pose(q0), t)
+    q = follow_path(robot, q0, poses)
+    return Motion(robot, t, q, poses, config.task.wrenches(poses))
+
+
 def disturbance(robot: DualArm, q: FloatArray, current: CurrentSeries, drag: Drag) -> FloatArray:
     """Drag wrench at B for every configuration of the trajectory [N, N, N·m]."""
     out = np.empty((q.shape[0], 3))
@@ -166,6 +225,55 @@ def calibrate_current(w_d: FloatArray, peak_force: float) -> float:
     """
     peak = float(np.max(np.hypot(w_d[:, 0], w_d[:, 1])))
     return math.sqrt(peak_force / peak)
+
+
+def disturbance_along(
+    config: ScenarioConfig, path: Motion, seed: int, current_scale: float | None = None
+) -> tuple[CurrentSeries, FloatArray, float]:
+    """The current of ``seed`` along ``path``, its drag at B, and the speed factor used.
+
+    The factor is ``current_scale`` if given, else the one that calibrates the
+    peak force to ``config.peak_force`` (1 when that is ``None``).
+    """
+    current = config.current.sample(path.t, seed)
+    w_d1 = disturbance(path.robot, path.q, current, config.drag)
+    if current_scale is not None:
+        scale = current_scale
+    elif config.peak_force is not None:
+        scale = calibrate_current(w_d1, config.peak_force)
+    else:
+        scale = 1.0
+    return CurrentSeries(current.t, current.speed * scale, current.angle), w_d1 * scale**2, scale
+
+
+def added_torque(tau: FloatArray, tau_none: FloatArray) -> FloatArray:
+    """Per-step largest |added torque| over the joints, against the task torque [N·m]."""
+    out: FloatArray = np.max(np.abs(tau - tau_none), axis=-1)
+    return out
+
+
+def closed_form_summary(path: Motion, w_d: FloatArray) -> dict[str, float]:
+    """Fig. 7's numbers and the closed forms' peaks along ``path`` under ``w_d``.
+
+    Returns mean |task torque| (``J_e^T f_e``) over steps and joints, mean and
+    max |added torque| of Eq. (10) and of the exact torque [N·m], Eq. (10)'s
+    largest audited task-force error [N] and the largest force at B [N].
+    """
+    from ..batch import allocate_batch
+
+    runs = {
+        m: allocate_batch(path.robot, path.q, path.f_e, w_d, method=m)
+        for m in ("none", "paper", "exact")
+    }
+    none = runs["none"].tau
+    out = {"task_tau_mean": float(np.mean(np.abs(none)))}
+    for m in ("paper", "exact"):
+        out[f"{m}_added_mean"] = float(np.mean(np.abs(runs[m].tau - none)))
+        out[f"{m}_added_max"] = float(np.max(added_torque(runs[m].tau, none)))
+    err = runs["paper"].w_e[:, :2] - path.f_e[:, :2]
+    out["paper_task_error_max"] = float(np.max(np.hypot(err[:, 0], err[:, 1])))
+    out["peak_force_b"] = float(np.max(np.hypot(w_d[:, 0], w_d[:, 1])))
+    return out
 
 
 def _row(
@@ -187,7 +295,7 @@ def _row(
         "t": t,
         "method": method,
         "status": res.status.value,
-        "solver": res.solver or "",
+        "solver": res.solver or CLOSED_FORM,
     }
     for i, v in enumerate(res.tau.tolist()):
         row[f"tau_{i}"] = v
@@ -203,7 +311,7 @@ def _row(
             row[f"{prefix}_{suffix}"] = v
     row["speed"], row["angle"] = speed, angle
     row["tau_max_abs"] = float(np.max(np.abs(res.tau)))
-    row["added_tau_max_abs"] = float(np.max(np.abs(res.tau - tau_none)))
+    row["added_tau_max_abs"] = float(added_torque(res.tau, tau_none))
     th = np.zeros(3) if thrust is None else thrust
     row["thrust_force"] = float(math.hypot(th[0], th[1]))
     row["thrust_moment"] = float(abs(th[2]))
@@ -224,70 +332,44 @@ def run_scenario(
         Called as ``progress(done, total)`` after each step.
     """
     t_start = perf_counter()
-    robot = DualArm.paper().scaled(config.size_factor)
-    n = config.steps
-    t = np.linspace(0.0, config.task.duration, n)
-    q0 = np.asarray(config.q0, dtype=float)
-    poses = config.task.poses(robot.task_pose(q0), t)
-    q = follow_path(robot, q0, poses)
-    f_e = config.task.wrenches(poses)
-    current = config.current.sample(n, float(t[1] - t[0]), config.seed)
-    w_d1 = disturbance(robot, q, current, config.drag)
-    if config.current_scale is not None:
-        scale = config.current_scale
-    elif config.peak_force is not None:
-        scale = calibrate_current(w_d1, config.peak_force)
-    else:
-        scale = 1.0
-    current = CurrentSeries(current.t, current.speed * scale, current.angle)
-    w_d = w_d1 * scale**2
+    path = motion(config)
+    robot, t, q, f_e = path.robot, path.t, path.q, path.f_e
+    current, w_d, scale = disturbance_along(config, path, config.seed, config.current_scale)
     limits = Limits(tau_max=config.tau_max)
     rows: list[dict[str, Any]] = []
+    n = config.steps
     for k in range(n):
         kin = robot.kinematics(q[k])
         fe, wd = f_e[k], w_d[k]
         res_none = allocate(robot, kin, fe, wd, method="none")
-        tau_none = res_none.tau
         results = {
             "none": res_none,
             "paper": allocate(robot, kin, fe, wd, method="paper"),
             "exact": allocate(robot, kin, fe, wd, method="exact"),
             "qp": allocate(robot, kin, fe, wd, method="qp", limits=limits, backend=config.backend),
+            # The arms do the task only; the vehicle's thrusters deliver s = -w_d themselves.
+            "thrusters": res_none,
         }
-        for method in ("none", "paper", "exact", "qp"):
+        for method in METHODS:
+            thrust = res_none.audit.s if method == "thrusters" else None
             rows.append(
                 _row(
                     k,
                     float(t[k]),
                     method,
                     results[method],
-                    tau_none,
+                    res_none.tau,
                     fe,
                     wd,
                     float(current.speed[k]),
                     float(current.angle[k]),
-                    None,
+                    thrust,
                 )
             )
-        # Thrusters only: the arms do the task, the vehicle cancels w_d itself (s = -w_d).
-        rows.append(
-            _row(
-                k,
-                float(t[k]),
-                "thrusters",
-                res_none,
-                tau_none,
-                fe,
-                wd,
-                float(current.speed[k]),
-                float(current.angle[k]),
-                res_none.audit.s,
-            )
-        )
         if progress is not None:
             progress(k + 1, n)
     return ScenarioResult(
-        config, robot, t, q, poses, f_e, current, w_d, scale, rows, perf_counter() - t_start
+        config, robot, t, q, path.poses, f_e, current, w_d, scale, rows, perf_counter() - t_start
     )
 
 
@@ -299,22 +381,48 @@ def size_sweep(
 ) -> list[dict[str, float]]:
     """Paper Fig. 7: the same scenario, same platform and same current, arms scaled.
 
-    Every point runs :func:`run_scenario`. Returns one summary per factor:
-    mean |task torque| (``J_e^T f_e``), mean and max |added torque| of Eq. (10)
-    and of the exact torque, and max |torque| of each [N·m].
+    Returns one :func:`closed_form_summary` per factor, with its
+    ``size_factor``. ``current_scale`` fixes the current's speed factor for
+    every size (pass the main run's); ``None`` calibrates each size anew.
     """
     out = []
     for i, f in enumerate(factors):
-        res = run_scenario(replace(config, size_factor=float(f), current_scale=current_scale))
-        summary = {"size_factor": float(f)}
-        none = np.column_stack([res.column("none", f"tau_{j}") for j in range(6)])
-        summary["task_tau_mean"] = float(np.mean(np.abs(none)))
-        for method in ("paper", "exact"):
-            tau = np.column_stack([res.column(method, f"tau_{j}") for j in range(6)])
-            summary[f"{method}_added_mean"] = float(np.mean(np.abs(tau - none)))
-            summary[f"{method}_added_max"] = float(np.max(np.abs(tau - none)))
-        summary["peak_force_b"] = float(np.max(np.hypot(res.w_d[:, 0], res.w_d[:, 1])))
-        out.append(summary)
+        cfg = replace(config, size_factor=float(f))
+        path = motion(cfg)
+        _, w_d, _ = disturbance_along(cfg, path, config.seed, current_scale)
+        out.append({"size_factor": float(f), **closed_form_summary(path, w_d)})
         if progress is not None:
             progress(i + 1, len(factors))
     return out
+
+
+def seed_spread(
+    config: ScenarioConfig,
+    seeds: Sequence[int] = tuple(range(SPREAD_SEEDS)),
+    factors: Sequence[float] = PAPER_SIZE_FACTORS,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[dict[str, float]]:
+    """The headline numbers and Fig. 7 over many current seeds.
+
+    For each seed, the current is calibrated at size 1 (as the main run is)
+    and that speed factor is kept for every size, as in :func:`size_sweep`.
+    The motion does not depend on the current and is computed once per size.
+
+    Returns
+    -------
+    list of dict
+        One row per (seed, size factor): ``seed``, ``size_factor``,
+        ``current_scale`` and the :func:`closed_form_summary`.
+    """
+    sizes = sorted({float(f) for f in factors} | {1.0})
+    paths = {f: motion(replace(config, size_factor=f)) for f in sizes}
+    rows = []
+    for i, seed in enumerate(seeds):
+        _, _, scale = disturbance_along(config, paths[1.0], seed, config.current_scale)
+        for f in sizes:
+            _, w_d, _ = disturbance_along(config, paths[f], seed, scale)
+            summary = closed_form_summary(paths[f], w_d)
+            rows.append({"seed": seed, "size_factor": f, "current_scale": scale, **summary})
+        if progress is not None:
+            progress(i + 1, len(seeds))
+    return rows
