@@ -12,7 +12,7 @@ from dualarm_alloc import DualArm, SingularConfigurationError
 FD_STEP = 1e-6
 FD_TOL = 1e-8
 #: Two independent linear solves of a well-conditioned statics problem
-#: (condition < 1e4, wrenches ~ 1e2) agree to ~1e-12; DESIGN asks for 1e-9.
+#: (condition < 1e4, wrenches ~ 1e2) agree to ~1e-12; we ask for 1e-9.
 #: Used as an absolute tolerance in N and N·m, and scaled by the magnitude of
 #: the wrench where random torques produce wrenches of 1e4 N.
 STATICS_TOL = 1e-9
@@ -62,9 +62,9 @@ def robot(request: pytest.FixtureRequest) -> DualArm:
     return ROBOTS[request.param]()
 
 
-DESIGN_Q = np.array([-1.1, -1.3, 1.0, np.pi / 2 - 0.6, -1.2, -0.9])
-DESIGN_F_E = np.array([10.0, 50.0, 0.0])
-DESIGN_W_D = np.array([150.0, -80.0, 12.0])
+EXAMPLE_Q = np.array([-1.1, -1.3, 1.0, np.pi / 2 - 0.6, -1.2, -0.9])
+EXAMPLE_F_E = np.array([10.0, 50.0, 0.0])
+EXAMPLE_W_D = np.array([150.0, -80.0, 12.0])
 
 
 def pytest_terminal_summary(terminalreporter) -> None:

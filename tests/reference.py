@@ -1,6 +1,6 @@
 """An independent reference cascade: cvxpy + Clarabel at tight tolerance.
 
-Written from DESIGN Sect. 4 directly, with tau, w_e, s_r and u all as
+Written from docs/design.md, Sect. 4, directly, with tau, w_e, s_r and u all as
 variables and Eq. (S) as an equality constraint: no code of the library's
 hierarchy or backends is used. Each level's optimum is kept as the linear
 equality A x = A x* (the optimal residual of a convex least-squares level is

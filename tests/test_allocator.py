@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import DESIGN_F_E, DESIGN_Q, DESIGN_W_D, STATICS_TOL, random_configs, robot_45
+from conftest import EXAMPLE_F_E, EXAMPLE_Q, EXAMPLE_W_D, STATICS_TOL, random_configs, robot_45
 from dualarm_alloc import (
     Allocator,
     BackendNotFound,
@@ -102,14 +102,14 @@ def test_rate_bound_is_applied_per_call() -> None:
     lim = Limits(tau_max=200.0, rate=2.0)
     step = Allocator(ROBOT, limits=lim)
     prev = np.zeros(6)
-    res = step(DESIGN_Q, DESIGN_F_E, DESIGN_W_D, tau_prev=prev)
+    res = step(EXAMPLE_Q, EXAMPLE_F_E, EXAMPLE_W_D, tau_prev=prev)
     assert np.all(np.abs(res.tau - prev) <= 2.0 + 1e-12)
     want = allocate(
-        ROBOT, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="qp", limits=lim, tau_prev=prev
+        ROBOT, EXAMPLE_Q, EXAMPLE_F_E, EXAMPLE_W_D, method="qp", limits=lim, tau_prev=prev
     )
     _same(res, want)
     with pytest.raises(InputError, match="tau_prev"):
-        step(DESIGN_Q, DESIGN_F_E, DESIGN_W_D)
+        step(EXAMPLE_Q, EXAMPLE_F_E, EXAMPLE_W_D)
 
 
 @pytest.mark.parametrize(
@@ -140,9 +140,9 @@ def test_missing_backend_fails_at_construction() -> None:
 def test_bad_wrenches_fail_per_call(bad) -> None:
     step = Allocator(ROBOT, limits=Limits(40.0))
     with pytest.raises(InputError):
-        step(DESIGN_Q, bad, DESIGN_W_D)
+        step(EXAMPLE_Q, bad, EXAMPLE_W_D)
     with pytest.raises(InputError):
-        step(DESIGN_Q, DESIGN_F_E, bad)
+        step(EXAMPLE_Q, EXAMPLE_F_E, bad)
 
 
 def test_paper_terms_of_a_step_from_q() -> None:

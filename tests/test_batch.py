@@ -89,7 +89,7 @@ def test_batch_input_errors() -> None:
 @pytest.mark.parametrize("method", ["exact", "paper", "none", "qp"])
 def test_batch_names_the_singular_row(method) -> None:
     """A singular G_v or statics block in one row: the scalar path's typed error, with the row."""
-    from conftest import DESIGN_Q
+    from conftest import EXAMPLE_Q
     from dualarm_alloc import SingularConfigurationError
 
     Q, F, D = batch(55, 6)
@@ -98,8 +98,8 @@ def test_batch_names_the_singular_row(method) -> None:
     Q[4] = straight
     with pytest.raises(SingularConfigurationError, match=r"G_v \(row 4\)"):
         allocate_batch(ROBOT, Q, F, D, method=method, **opts)
-    Q[4] = DESIGN_Q
-    Q[2] = DESIGN_Q
+    Q[4] = EXAMPLE_Q
+    Q[2] = EXAMPLE_Q
     Q[2, 1] = 0.0  # task arm stretched: the statics blocks are singular (the audit says so)
     with pytest.raises(SingularConfigurationError, match=r"row 2"):
         allocate_batch(ROBOT, Q, F, D, method=method, **opts)

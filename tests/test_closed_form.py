@@ -1,4 +1,4 @@
-"""Eq. (10) and the exact torque: the DESIGN example and their identities."""
+"""Eq. (10) and the exact torque: the worked example of docs/design.md and their identities."""
 
 from __future__ import annotations
 
@@ -6,43 +6,43 @@ import numpy as np
 import pytest
 
 from conftest import (
-    DESIGN_F_E,
-    DESIGN_Q,
-    DESIGN_W_D,
     EXACT_TOL,
+    EXAMPLE_F_E,
+    EXAMPLE_Q,
+    EXAMPLE_W_D,
     STATICS_TOL,
     random_configs,
 )
 from dualarm_alloc import DualArm, allocate, free_body_audit
 
-# The DESIGN example, printed to 2 and 4 decimals there.
-DESIGN_EQ10_W_E = np.array([84.35, -45.83, 7.08])
-DESIGN_TAU_STAR = np.array([-4.5503, -16.8944, -13.2923, 71.8607, 15.1755, -3.7829])
+# The worked example of docs/design.md, printed to 2 and 4 decimals there.
+EXAMPLE_EQ10_W_E = np.array([84.35, -45.83, 7.08])
+EXAMPLE_TAU_STAR = np.array([-4.5503, -16.8944, -13.2923, 71.8607, 15.1755, -3.7829])
 
 
 def test_design_example_eq10_delivers_the_wrong_task_wrench() -> None:
     r = DualArm.paper()
-    res = allocate(r, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="paper")
-    np.testing.assert_allclose(res.audit.w_e, DESIGN_EQ10_W_E, atol=5e-3)
+    res = allocate(r, EXAMPLE_Q, EXAMPLE_F_E, EXAMPLE_W_D, method="paper")
+    np.testing.assert_allclose(res.audit.w_e, EXAMPLE_EQ10_W_E, atol=5e-3)
     np.testing.assert_allclose(res.audit.s, 0.0, atol=STATICS_TOL)
     # ... while the paper's serial bookkeeping claims f_e was delivered.
     np.testing.assert_allclose(res.residuals.task_paper, 0.0, atol=EXACT_TOL)
     np.testing.assert_allclose(res.residuals.compensation_paper, 0.0, atol=EXACT_TOL)
-    fb = free_body_audit(r, DESIGN_Q, res.tau, DESIGN_W_D)
-    np.testing.assert_allclose(fb.w_e, DESIGN_EQ10_W_E, atol=5e-3)
+    fb = free_body_audit(r, EXAMPLE_Q, res.tau, EXAMPLE_W_D)
+    np.testing.assert_allclose(fb.w_e, EXAMPLE_EQ10_W_E, atol=5e-3)
 
 
 def test_design_example_exact_torque() -> None:
     r = DualArm.paper()
-    res = allocate(r, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="exact")
-    np.testing.assert_allclose(res.tau, DESIGN_TAU_STAR, atol=5e-5)
-    np.testing.assert_allclose(res.audit.w_e, DESIGN_F_E, atol=STATICS_TOL)
+    res = allocate(r, EXAMPLE_Q, EXAMPLE_F_E, EXAMPLE_W_D, method="exact")
+    np.testing.assert_allclose(res.tau, EXAMPLE_TAU_STAR, atol=5e-5)
+    np.testing.assert_allclose(res.audit.w_e, EXAMPLE_F_E, atol=STATICS_TOL)
     np.testing.assert_allclose(res.audit.s, 0.0, atol=STATICS_TOL)
     np.testing.assert_allclose(res.residuals.task, 0.0, atol=STATICS_TOL)
 
 
 def test_eq10_task_error_is_the_disturbance_seen_through_J_e(robot: DualArm) -> None:
-    """Audited w_e - f_e = (J_e^T)^+ J_B^T w_d, and s = 0 (DESIGN fact 1)."""
+    """Audited w_e - f_e = (J_e^T)^+ J_B^T w_d, and s = 0 (docs/design.md, Sect. 3, fact 1)."""
     rng = np.random.default_rng(20)
     for q in random_configs(robot, 10, seed=21):
         kin = robot.kinematics(q)
@@ -88,7 +88,7 @@ def test_weighted_inverse_is_the_weighted_least_torque(robot: DualArm) -> None:
 
 
 def test_exact_torque_is_unique_for_more_joints() -> None:
-    """For n = 9, (S) with w_e = f_e, s = 0 still fixes tau (DESIGN fact 2)."""
+    """For n = 9, (S) with w_e = f_e, s = 0 still fixes tau (docs/design.md, Sect. 3, fact 2)."""
     from conftest import robot_45
 
     robot = robot_45()
@@ -102,7 +102,7 @@ def test_exact_torque_is_unique_for_more_joints() -> None:
 
 
 def test_result_reports_method_and_time() -> None:
-    res = allocate(DualArm.paper(), DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="paper")
+    res = allocate(DualArm.paper(), EXAMPLE_Q, EXAMPLE_F_E, EXAMPLE_W_D, method="paper")
     assert res.method == "paper" and res.status.value == "optimal"
     assert res.solve_time > 0.0 and res.solver is None
     with pytest.raises(ValueError):

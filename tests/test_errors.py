@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import DESIGN_F_E, DESIGN_Q, DESIGN_W_D
+from conftest import EXAMPLE_F_E, EXAMPLE_Q, EXAMPLE_W_D
 from dualarm_alloc import (
     AllocationError,
     ConvergenceError,
@@ -25,7 +25,7 @@ R = DualArm.paper()
 @pytest.mark.parametrize(
     ("kwargs", "field"),
     [
-        ({"q": DESIGN_Q[:5]}, "q"),
+        ({"q": EXAMPLE_Q[:5]}, "q"),
         ({"q": np.zeros((6, 1))}, "q"),
         ({"f_e": [1.0, 2.0]}, "f_e"),
         ({"w_d": np.zeros(4)}, "w_d"),
@@ -33,7 +33,7 @@ R = DualArm.paper()
     ],
 )
 def test_wrong_shapes_name_the_field(kwargs, field) -> None:
-    args = {"q": DESIGN_Q, "f_e": DESIGN_F_E, "w_d": DESIGN_W_D, **kwargs}
+    args = {"q": EXAMPLE_Q, "f_e": EXAMPLE_F_E, "w_d": EXAMPLE_W_D, **kwargs}
     with pytest.raises(InputError) as info:
         allocate(R, args["q"], args["f_e"], args["w_d"])
     assert info.value.field == field and field in str(info.value)
@@ -42,7 +42,7 @@ def test_wrong_shapes_name_the_field(kwargs, field) -> None:
 @pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
 @pytest.mark.parametrize("field", ["q", "f_e", "w_d"])
 def test_non_finite_input_is_rejected(field, bad) -> None:
-    args = {"q": DESIGN_Q.copy(), "f_e": DESIGN_F_E.copy(), "w_d": DESIGN_W_D.copy()}
+    args = {"q": EXAMPLE_Q.copy(), "f_e": EXAMPLE_F_E.copy(), "w_d": EXAMPLE_W_D.copy()}
     args[field][1] = bad
     with pytest.raises(InputError, match="NaN or inf") as info:
         allocate(R, args["q"], args["f_e"], args["w_d"], method="paper")
@@ -51,7 +51,7 @@ def test_non_finite_input_is_rejected(field, bad) -> None:
 
 def test_non_finite_torque_in_audit() -> None:
     with pytest.raises(InputError, match="tau"):
-        audit(R, DESIGN_Q, [0, 0, np.nan, 0, 0, 0], DESIGN_W_D)
+        audit(R, EXAMPLE_Q, [0, 0, np.nan, 0, 0, 0], EXAMPLE_W_D)
 
 
 @pytest.mark.parametrize(
@@ -82,7 +82,7 @@ def test_bad_vehicle_and_scale() -> None:
 
 def test_unreachable_pose_is_reported_with_the_reach() -> None:
     with pytest.raises(UnreachablePoseError) as info:
-        R.close_loop(DESIGN_Q, [2.0, 2.0, 0.0])
+        R.close_loop(EXAMPLE_Q, [2.0, 2.0, 0.0])
     _, hi = info.value.reach
     assert info.value.distance > hi and "out of reach" in str(info.value)
     assert isinstance(info.value, AllocationError) and isinstance(info.value, RuntimeError)
@@ -90,8 +90,8 @@ def test_unreachable_pose_is_reported_with_the_reach() -> None:
 
 def test_newton_failure_is_a_convergence_error() -> None:
     with pytest.raises(ConvergenceError) as info:
-        guess = DESIGN_Q + np.array([0, 0, 0, 0.5, 0.5, 0.5])
-        R.close_loop(guess, R.task_pose(DESIGN_Q), max_iter=1)
+        guess = EXAMPLE_Q + np.array([0, 0, 0, 0.5, 0.5, 0.5])
+        R.close_loop(guess, R.task_pose(EXAMPLE_Q), max_iter=1)
     assert info.value.iterations == 1 and info.value.residual > 0
 
 
@@ -105,11 +105,11 @@ def test_singular_G_v_is_a_typed_error() -> None:
 
 def test_unknown_method_and_options() -> None:
     with pytest.raises(InputError, match="method"):
-        allocate(R, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="magic")
+        allocate(R, EXAMPLE_Q, EXAMPLE_F_E, EXAMPLE_W_D, method="magic")
     with pytest.raises(InputError, match="options"):
-        allocate(R, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="paper", tau_max=3.0)
+        allocate(R, EXAMPLE_Q, EXAMPLE_F_E, EXAMPLE_W_D, method="paper", tau_max=3.0)
     with pytest.raises(InputError, match="weight"):
-        allocate(R, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="exact", weight=np.eye(6))
+        allocate(R, EXAMPLE_Q, EXAMPLE_F_E, EXAMPLE_W_D, method="exact", weight=np.eye(6))
 
 
 @pytest.mark.parametrize(
@@ -117,7 +117,7 @@ def test_unknown_method_and_options() -> None:
 )
 def test_bad_weight(weight) -> None:
     with pytest.raises(InputError) as info:
-        allocate(R, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="paper", weight=weight)
+        allocate(R, EXAMPLE_Q, EXAMPLE_F_E, EXAMPLE_W_D, method="paper", weight=weight)
     assert info.value.field == "weight"
 
 
@@ -163,16 +163,16 @@ def test_non_real_wrenches_are_refused(bad, words, method) -> None:
 
     options = {"limits": Limits(20.0)} if method == "qp" else {}
     with pytest.raises(InputError, match=words) as info:
-        allocate(R, DESIGN_Q, bad, DESIGN_W_D, method=method, **options)
+        allocate(R, EXAMPLE_Q, bad, EXAMPLE_W_D, method=method, **options)
     assert info.value.field == "f_e"
 
 
 @pytest.mark.parametrize(
     "call",
     [
-        lambda: allocate(None, DESIGN_Q, DESIGN_F_E, DESIGN_W_D),
-        lambda: allocate("paper", DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="qp"),
-        lambda: audit(None, DESIGN_Q, np.zeros(6), DESIGN_W_D),
+        lambda: allocate(None, EXAMPLE_Q, EXAMPLE_F_E, EXAMPLE_W_D),
+        lambda: allocate("paper", EXAMPLE_Q, EXAMPLE_F_E, EXAMPLE_W_D, method="qp"),
+        lambda: audit(None, EXAMPLE_Q, np.zeros(6), EXAMPLE_W_D),
     ],
 )
 def test_a_robot_that_is_not_a_robot(call) -> None:
@@ -188,7 +188,7 @@ def test_allocator_and_batch_refuse_a_missing_robot() -> None:
     with pytest.raises(InputError, match="DualArm"):
         Allocator(None)
     with pytest.raises(InputError, match="DualArm"):
-        allocate_batch(None, DESIGN_Q[None], DESIGN_F_E[None], DESIGN_W_D[None])
+        allocate_batch(None, EXAMPLE_Q[None], EXAMPLE_F_E[None], EXAMPLE_W_D[None])
 
 
 def test_tau_prev_without_a_rate_bound_is_an_error() -> None:
@@ -196,11 +196,11 @@ def test_tau_prev_without_a_rate_bound_is_an_error() -> None:
 
     for options in ({"limits": Limits(20.0)}, {}):
         with pytest.raises(InputError, match="rate") as info:
-            allocate(R, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, "qp", tau_prev=np.zeros(6), **options)
+            allocate(R, EXAMPLE_Q, EXAMPLE_F_E, EXAMPLE_W_D, "qp", tau_prev=np.zeros(6), **options)
         assert info.value.field == "tau_prev"
     step = Allocator(R, limits=Limits(20.0))
     with pytest.raises(InputError, match="rate"):
-        step(DESIGN_Q, DESIGN_F_E, DESIGN_W_D, tau_prev=np.zeros(6))
+        step(EXAMPLE_Q, EXAMPLE_F_E, EXAMPLE_W_D, tau_prev=np.zeros(6))
 
 
 @pytest.mark.parametrize("field", ["f_e", "w_d", "q"])
@@ -210,7 +210,7 @@ def test_magnitudes_past_the_bound_are_refused(field, magnitude) -> None:
     from dualarm_alloc._validate import MAX_MAGNITUDE
 
     assert magnitude > MAX_MAGNITUDE
-    args = {"q": DESIGN_Q.copy(), "f_e": DESIGN_F_E.copy(), "w_d": DESIGN_W_D.copy()}
+    args = {"q": EXAMPLE_Q.copy(), "f_e": EXAMPLE_F_E.copy(), "w_d": EXAMPLE_W_D.copy()}
     args[field][0] = magnitude
     for method, options in (("exact", {}), ("qp", {"limits": Limits(20.0)})):
         with pytest.raises(InputError, match="exceeds") as info:
@@ -228,18 +228,18 @@ def test_huge_wrenches_within_the_bound_get_an_honest_status(field, magnitude) -
     """
     from dualarm_alloc import Limits, SolverError, Status
 
-    f_e, w_d = DESIGN_F_E.copy(), DESIGN_W_D.copy()
+    f_e, w_d = EXAMPLE_F_E.copy(), EXAMPLE_W_D.copy()
     if field == "f_e":
         f_e *= magnitude / np.abs(f_e).max()
     else:
         w_d *= magnitude / np.abs(w_d).max()
     for backend in (None, "daqp"):
         try:
-            res = allocate(R, DESIGN_Q, f_e, w_d, "qp", limits=Limits(20.0), backend=backend)
+            res = allocate(R, EXAMPLE_Q, f_e, w_d, "qp", limits=Limits(20.0), backend=backend)
         except SolverError:
             continue  # a typed failure is honest; a wrong status is not
         assert np.all(np.abs(res.tau) <= 20.0 + 1e-9)
-        a = audit(R, DESIGN_Q, res.tau, w_d)
+        a = audit(R, EXAMPLE_Q, res.tau, w_d)
         scale = 1.0 + np.abs(f_e).max() + np.abs(w_d).max()
         task_met = np.abs(a.w_e - f_e).max() <= 1e-9 * scale
         comp_met = np.abs(a.s).max() <= 1e-9 * scale
@@ -252,9 +252,9 @@ def test_huge_wrenches_within_the_bound_get_an_honest_status(field, magnitude) -
 def test_batch_names_the_bad_row_and_the_short_argument() -> None:
     from dualarm_alloc.batch import allocate_batch
 
-    Q = np.tile(DESIGN_Q, (5, 1))
-    F = np.tile(DESIGN_F_E, (5, 1))
-    D = np.tile(DESIGN_W_D, (5, 1))
+    Q = np.tile(EXAMPLE_Q, (5, 1))
+    F = np.tile(EXAMPLE_F_E, (5, 1))
+    D = np.tile(EXAMPLE_W_D, (5, 1))
     bad = Q.copy()
     bad[3, 2] = np.nan
     with pytest.raises(InputError, match="NaN") as info:

@@ -8,7 +8,7 @@ import sys
 import numpy as np
 
 import dualarm_alloc
-from conftest import DESIGN_F_E, DESIGN_W_D
+from conftest import EXAMPLE_F_E, EXAMPLE_W_D
 from dualarm_alloc.cli import main
 
 
@@ -33,14 +33,14 @@ def test_cli_allocate_prints_both_methods(capsys) -> None:
     assert main(["allocate"]) == 0
     out = capsys.readouterr().out
     assert "method paper" in out and "method exact" in out
-    # Eq. (10)'s audited contact wrench of the DESIGN example.
+    # Eq. (10)'s audited contact wrench of the worked example (docs/design.md, Sect. 7).
     assert "84.3500" in out and "-45.8348" in out
-    assert "-4.5503" in out and "71.8607" in out  # tau* of the DESIGN example
+    assert "-4.5503" in out and "71.8607" in out  # tau* of the worked example
 
 
 def test_cli_rejects_bad_input_with_exit_code_2(capsys) -> None:
     assert main(["allocate", "--q", "1 2 3"]) == 2
-    assert "InputError: q" in capsys.readouterr().err
+    assert "--q: expected 6 numbers" in capsys.readouterr().err
 
 
 def test_cli_entry_point_is_installed() -> None:
@@ -51,9 +51,9 @@ def test_cli_entry_point_is_installed() -> None:
             "dualarm_alloc.cli",
             "allocate",
             "--f-e",
-            " ".join(map(str, DESIGN_F_E)),
+            " ".join(map(str, EXAMPLE_F_E)),
             "--w-d",
-            " ".join(map(str, DESIGN_W_D)),
+            " ".join(map(str, EXAMPLE_W_D)),
         ],
         capture_output=True,
         text=True,
@@ -66,7 +66,7 @@ def test_cli_entry_point_is_installed() -> None:
 def test_inputs_are_not_frozen_or_aliased() -> None:
     from dualarm_alloc import DualArm, Limits, allocate
 
-    f_e, w_d = DESIGN_F_E.copy(), DESIGN_W_D.copy()
+    f_e, w_d = EXAMPLE_F_E.copy(), EXAMPLE_W_D.copy()
     q = np.array([-1.1, -1.3, 1.0, np.pi / 2 - 0.6, -1.2, -0.9])
     for method, opts in (("exact", {}), ("qp", {"limits": Limits(500.0)})):
         res = allocate(DualArm.paper(), q, f_e, w_d, method=method, **opts)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import DESIGN_F_E, DESIGN_Q, DESIGN_W_D, STATICS_TOL, random_configs
+from conftest import EXAMPLE_F_E, EXAMPLE_Q, EXAMPLE_W_D, STATICS_TOL, random_configs
 from dualarm_alloc import (
     DualArm,
     InfeasibleError,
@@ -149,28 +149,28 @@ def test_level_one_is_never_traded_for_level_two(backend) -> None:
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_statuses_follow_the_level_that_fails(backend) -> None:
-    kin = ROBOT.kinematics(DESIGN_Q)
-    tau_star = allocate(ROBOT, kin, DESIGN_F_E, DESIGN_W_D).tau
+    kin = ROBOT.kinematics(EXAMPLE_Q)
+    tau_star = allocate(ROBOT, kin, EXAMPLE_F_E, EXAMPLE_W_D).tau
     ok = allocate(
         ROBOT,
         kin,
-        DESIGN_F_E,
-        DESIGN_W_D,
+        EXAMPLE_F_E,
+        EXAMPLE_W_D,
         method="qp",
         limits=Limits(1.01 * np.max(np.abs(tau_star))),
         backend=backend,
     )
     assert ok.status.value == "optimal" and ok.active == ()
     part = allocate(
-        ROBOT, kin, DESIGN_F_E, DESIGN_W_D, method="qp", limits=Limits(20.0), backend=backend
+        ROBOT, kin, EXAMPLE_F_E, EXAMPLE_W_D, method="qp", limits=Limits(20.0), backend=backend
     )
     assert part.status.value == "compensation_partial"
-    close(part.audit.w_e, DESIGN_F_E, 1e-7)  # the task is kept ...
+    close(part.audit.w_e, EXAMPLE_F_E, 1e-7)  # the task is kept ...
     assert np.linalg.norm(part.s_r) > 1.0  # ... and the vehicle is told what is left
     close(part.s_r, part.audit.s, 1e-12)
     assert "tau[3]:upper" in part.active
     bad = allocate(
-        ROBOT, kin, DESIGN_F_E, DESIGN_W_D, method="qp", limits=Limits(2.0), backend=backend
+        ROBOT, kin, EXAMPLE_F_E, EXAMPLE_W_D, method="qp", limits=Limits(2.0), backend=backend
     )
     assert bad.status.value == "task_degraded"
     assert np.all(np.abs(bad.tau) <= 2.0 + BOUND) and np.all(np.isfinite(bad.tau))
@@ -178,15 +178,15 @@ def test_statuses_follow_the_level_that_fails(backend) -> None:
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_thrusters_with_generous_limits_follow_their_cost(backend) -> None:
-    kin = ROBOT.kinematics(DESIGN_Q)
+    kin = ROBOT.kinematics(EXAMPLE_Q)
     lim = Limits(500.0)
     thrust = []
     for cost in (0.01, 1.0, 100.0, 1e6):
         res = allocate(
             ROBOT,
             kin,
-            DESIGN_F_E,
-            DESIGN_W_D,
+            EXAMPLE_F_E,
+            EXAMPLE_W_D,
             method="qp",
             limits=lim,
             thrusters=Thrusters.planar(1000.0, 300.0, cost=cost),
@@ -204,20 +204,27 @@ def test_thrusters_with_generous_limits_follow_their_cost(backend) -> None:
 def test_thrusters_take_the_remainder_under_tight_limits(backend) -> None:
     from reference import reference_loop
 
-    kin = ROBOT.kinematics(DESIGN_Q)
+    kin = ROBOT.kinematics(EXAMPLE_Q)
     thr = Thrusters.planar(300.0, 60.0, cost=1e3)
     lim = Limits(20.0)
     res = allocate(
-        ROBOT, kin, DESIGN_F_E, DESIGN_W_D, method="qp", limits=lim, thrusters=thr, backend=backend
+        ROBOT,
+        kin,
+        EXAMPLE_F_E,
+        EXAMPLE_W_D,
+        method="qp",
+        limits=lim,
+        thrusters=thr,
+        backend=backend,
     )
     assert res.status.value == "optimal"
-    close(res.audit.w_e, DESIGN_F_E, 1e-7)
+    close(res.audit.w_e, EXAMPLE_F_E, 1e-7)
     close(res.s_r, np.zeros(3), 1e-6)
     # Balance: the platform gets exactly the thrust, by the free-body solve.
-    fb = free_body_audit(ROBOT, DESIGN_Q, res.tau, DESIGN_W_D)
+    fb = free_body_audit(ROBOT, EXAMPLE_Q, res.tau, EXAMPLE_W_D)
     close(fb.s, thr.B_u @ res.u, 1e-6)
     assert np.all(np.abs(res.tau) <= 20.0 + BOUND)
-    norms, _ = reference_loop(kin, DESIGN_F_E, DESIGN_W_D, *lim.bounds(6), thrusters=thr)
+    norms, _ = reference_loop(kin, EXAMPLE_F_E, EXAMPLE_W_D, *lim.bounds(6), thrusters=thr)
     assert res.levels[2].norm == pytest.approx(norms["effort"], rel=LEVEL[backend])
 
 
@@ -259,9 +266,9 @@ def test_contradictory_hard_constraints_raise_with_a_diagnostic(backend) -> None
     with pytest.raises(InfeasibleError) as info:
         allocate(
             ROBOT,
-            DESIGN_Q,
-            DESIGN_F_E,
-            DESIGN_W_D,
+            EXAMPLE_Q,
+            EXAMPLE_F_E,
+            EXAMPLE_W_D,
             method="qp",
             limits=Limits(50.0),
             contact_limits=contact,
@@ -273,12 +280,12 @@ def test_contradictory_hard_constraints_raise_with_a_diagnostic(backend) -> None
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_compensation_first_keeps_the_platform_balanced(backend) -> None:
-    kin = ROBOT.kinematics(DESIGN_Q)
+    kin = ROBOT.kinematics(EXAMPLE_Q)
     res = allocate(
         ROBOT,
         kin,
-        DESIGN_F_E,
-        DESIGN_W_D,
+        EXAMPLE_F_E,
+        EXAMPLE_W_D,
         method="qp",
         limits=Limits(20.0),
         backend=backend,
@@ -291,13 +298,13 @@ def test_compensation_first_keeps_the_platform_balanced(backend) -> None:
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_rate_bound_around_the_previous_torque(backend) -> None:
-    kin = ROBOT.kinematics(DESIGN_Q)
+    kin = ROBOT.kinematics(EXAMPLE_Q)
     prev = np.zeros(6)
     res = allocate(
         ROBOT,
         kin,
-        DESIGN_F_E,
-        DESIGN_W_D,
+        EXAMPLE_F_E,
+        EXAMPLE_W_D,
         method="qp",
         backend=backend,
         limits=Limits(100.0, rate=5.0),
@@ -309,46 +316,48 @@ def test_rate_bound_around_the_previous_torque(backend) -> None:
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_task_band_lets_the_contact_share_load(backend) -> None:
-    kin = ROBOT.kinematics(DESIGN_Q)
+    kin = ROBOT.kinematics(EXAMPLE_Q)
     lim = Limits(20.0)
-    strict = allocate(ROBOT, kin, DESIGN_F_E, DESIGN_W_D, method="qp", limits=lim, backend=backend)
+    strict = allocate(
+        ROBOT, kin, EXAMPLE_F_E, EXAMPLE_W_D, method="qp", limits=lim, backend=backend
+    )
     band = np.array([5.0, 5.0, 1.0])
     loose = allocate(
         ROBOT,
         kin,
-        DESIGN_F_E,
-        DESIGN_W_D,
+        EXAMPLE_F_E,
+        EXAMPLE_W_D,
         method="qp",
         limits=lim,
         backend=backend,
         task_band=band,
     )
-    assert np.all(np.abs(loose.audit.w_e - DESIGN_F_E) <= band + 1e-7)
+    assert np.all(np.abs(loose.audit.w_e - EXAMPLE_F_E) <= band + 1e-7)
     assert loose.levels[0].norm <= 1e-7  # inside the band the task is met
     assert np.linalg.norm(loose.s_r) < np.linalg.norm(strict.s_r) - 1.0
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_clamp_capacity_is_respected(backend) -> None:
-    kin = ROBOT.kinematics(DESIGN_Q)
-    exact = allocate(ROBOT, kin, DESIGN_F_E, DESIGN_W_D)
+    kin = ROBOT.kinematics(EXAMPLE_Q)
+    exact = allocate(ROBOT, kin, EXAMPLE_F_E, EXAMPLE_W_D)
     cap = 0.5 * np.abs(exact.audit.w_O)
     box = WrenchLimits.box(-cap, cap)
     thr = Thrusters.planar(500.0, 100.0, cost=1.0)
     res = allocate(
         ROBOT,
         kin,
-        DESIGN_F_E,
-        DESIGN_W_D,
+        EXAMPLE_F_E,
+        EXAMPLE_W_D,
         method="qp",
         limits=Limits(200.0),
         thrusters=thr,
         clamp_limits=box,
         backend=backend,
     )
-    fb = free_body_audit(ROBOT, DESIGN_Q, res.tau, DESIGN_W_D)
+    fb = free_body_audit(ROBOT, EXAMPLE_Q, res.tau, EXAMPLE_W_D)
     assert np.all(np.abs(fb.w_O) <= cap * (1 + 1e-7) + 1e-7)
-    close(res.audit.w_e, DESIGN_F_E, 1e-6)
+    close(res.audit.w_e, EXAMPLE_F_E, 1e-6)
 
 
 def test_friction_polygon_rows() -> None:
@@ -382,9 +391,9 @@ def test_default_path_boxls_matches_the_reference_cascade() -> None:
 
 
 def test_none_method_leaves_the_disturbance_on_the_platform() -> None:
-    res = allocate(ROBOT, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="none")
-    close(res.audit.s, -DESIGN_W_D, STATICS_TOL)
-    close(res.audit.w_e, DESIGN_F_E, STATICS_TOL)
+    res = allocate(ROBOT, EXAMPLE_Q, EXAMPLE_F_E, EXAMPLE_W_D, method="none")
+    close(res.audit.s, -EXAMPLE_W_D, STATICS_TOL)
+    close(res.audit.w_e, EXAMPLE_F_E, STATICS_TOL)
 
 
 def test_box_solver_against_bvls() -> None:

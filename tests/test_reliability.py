@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import DESIGN_F_E, DESIGN_Q, DESIGN_W_D
+from conftest import EXAMPLE_F_E, EXAMPLE_Q, EXAMPLE_W_D
 from dualarm_alloc import (
     BackendNotFound,
     DualArm,
@@ -49,9 +49,9 @@ def test_solver_faults_become_our_typed_error_carrying_the_problem(mode) -> None
     with pytest.raises(SolverError) as info:
         allocate(
             R,
-            DESIGN_Q,
-            DESIGN_F_E,
-            DESIGN_W_D,
+            EXAMPLE_Q,
+            EXAMPLE_F_E,
+            EXAMPLE_W_D,
             method="qp",
             limits=Limits(20.0),
             backend=Broken(mode),
@@ -65,16 +65,16 @@ def test_solver_faults_become_our_typed_error_carrying_the_problem(mode) -> None
 def test_a_configured_fallback_is_used_and_named(mode) -> None:
     res = allocate(
         R,
-        DESIGN_Q,
-        DESIGN_F_E,
-        DESIGN_W_D,
+        EXAMPLE_Q,
+        EXAMPLE_F_E,
+        EXAMPLE_W_D,
         method="qp",
         limits=Limits(20.0),
         backend=Broken(mode),
         fallback="daqp",
     )
     ref = allocate(
-        R, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="qp", limits=Limits(20.0), backend="daqp"
+        R, EXAMPLE_Q, EXAMPLE_F_E, EXAMPLE_W_D, method="qp", limits=Limits(20.0), backend="daqp"
     )
     assert res.solver.startswith("daqp (fallback: broken failed")
     np.testing.assert_allclose(res.tau, ref.tau, atol=1e-9)
@@ -84,9 +84,9 @@ def test_both_failing_is_one_error() -> None:
     with pytest.raises(SolverError, match="the fallback broken: "):
         allocate(
             R,
-            DESIGN_Q,
-            DESIGN_F_E,
-            DESIGN_W_D,
+            EXAMPLE_Q,
+            EXAMPLE_F_E,
+            EXAMPLE_W_D,
             method="qp",
             limits=Limits(20.0),
             backend=Broken("raise"),
@@ -100,9 +100,9 @@ def test_registered_backends_are_found_by_name() -> None:
     with pytest.raises(SolverError):
         allocate(
             R,
-            DESIGN_Q,
-            DESIGN_F_E,
-            DESIGN_W_D,
+            EXAMPLE_Q,
+            EXAMPLE_F_E,
+            EXAMPLE_W_D,
             method="qp",
             limits=Limits(20.0),
             backend="broken-test",
@@ -141,14 +141,14 @@ def test_fully_stretched_chain_is_singular() -> None:
 
 
 def test_stretched_task_arm_makes_the_statics_singular() -> None:
-    q = DESIGN_Q.copy()
+    q = EXAMPLE_Q.copy()
     q[1] = 0.0  # r_1 and r_2 aligned: J1, J2, J3 collinear
     kin = R.kinematics(q)  # G_v is fine ...
     for method in ("exact", "paper", "none"):
         with pytest.raises(SingularConfigurationError, match=r"\[J_e\^T, -J_B\^T\]"):
-            allocate(R, kin, DESIGN_F_E, DESIGN_W_D, method=method)
+            allocate(R, kin, EXAMPLE_F_E, EXAMPLE_W_D, method=method)
     with pytest.raises(SingularConfigurationError):
-        allocate(R, kin, DESIGN_F_E, DESIGN_W_D, method="qp", limits=Limits(20.0))
+        allocate(R, kin, EXAMPLE_F_E, EXAMPLE_W_D, method="qp", limits=Limits(20.0))
 
 
 def test_near_singular_beyond_the_documented_limit() -> None:
@@ -196,7 +196,7 @@ def test_qp_bad_input_names_the_field(kwargs, field) -> None:
     with pytest.raises(InputError) as info:
         if callable(kwargs):
             kwargs = kwargs()
-        allocate(R, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="qp", **kwargs)
+        allocate(R, EXAMPLE_Q, EXAMPLE_F_E, EXAMPLE_W_D, method="qp", **kwargs)
     assert info.value.field == field
 
 
@@ -224,7 +224,13 @@ def test_rate_box_that_misses_the_torque_box() -> None:
     lim = Limits(tau_max=5.0, rate=1.0)
     with pytest.raises(InputError, match="misses the torque box"):
         allocate(
-            R, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="qp", limits=lim, tau_prev=np.full(6, 20.0)
+            R,
+            EXAMPLE_Q,
+            EXAMPLE_F_E,
+            EXAMPLE_W_D,
+            method="qp",
+            limits=lim,
+            tau_prev=np.full(6, 20.0),
         )
 
 
@@ -235,15 +241,15 @@ def test_auto_fallback_only_replaces_the_default_backend(monkeypatch) -> None:
     monkeypatch.setitem(reg._INSTANCES, reg._DEFAULT, broken)
     thr = Thrusters.planar(300.0, 60.0)  # the general cascade, not the 3+3 box path
     res = allocate(
-        R, DESIGN_Q, DESIGN_F_E, DESIGN_W_D, method="qp", limits=Limits(20.0), thrusters=thr
+        R, EXAMPLE_Q, EXAMPLE_F_E, EXAMPLE_W_D, method="qp", limits=Limits(20.0), thrusters=thr
     )
     assert broken.calls > 0 and "fallback: broken failed" in res.solver
     with pytest.raises(SolverError):
         allocate(
             R,
-            DESIGN_Q,
-            DESIGN_F_E,
-            DESIGN_W_D,
+            EXAMPLE_Q,
+            EXAMPLE_F_E,
+            EXAMPLE_W_D,
             method="qp",
             limits=Limits(20.0),
             thrusters=thr,

@@ -12,7 +12,7 @@ inertia-weighted, dynamically consistent inverse the paper asks for):
     \tau &= J_e^T f_e + N_A \tau_b
 
 With :math:`A = I` this is :math:`(\Gamma^T)^+ J_b^T(-w_d)` and
-:math:`I - J_e^T (J_e^T)^+`. The exact torque (DESIGN Sect. 3, fact 2) is
+:math:`I - J_e^T (J_e^T)^+`. The exact torque (docs/design.md, Sect. 3, fact 2) is
 :math:`\tau^* = J_e^T f_e - J_B^T w_d`: the unique torque with
 :math:`w_e = f_e` and :math:`s = 0`.
 """

@@ -1,6 +1,6 @@
 r"""Forward kinematics, Jacobians and the closed-loop quantities of the chain.
 
-The chain is walked from the clamp point O outward (DESIGN Sect. 1)::
+The chain is walked from the clamp point O outward (docs/design.md, Sect. 1)::
 
     O -[r_o, +y]- clamp joints - platform (B) - task joints -[r_e]- E
 

@@ -217,14 +217,14 @@ class Thrusters:
 class WrenchLimits:
     """A linear capacity ``G @ w <= h`` on a planar wrench ``(f_x, f_y, m)``.
 
+    Use :meth:`box` or :meth:`friction` to build the common cases.
+
     Parameters
     ----------
     G : (k, 3) array_like
         Rows of the polygon.
     h : (k,) array_like
         Right-hand sides [N or N·m].
-
-    Use :meth:`box` or :meth:`friction` to build the common cases.
     """
 
     G: Any

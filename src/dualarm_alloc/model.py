@@ -1,6 +1,6 @@
 """The robot: a planar closed chain clamp - arm - platform - arm - task point.
 
-:class:`DualArm` holds the geometry (DESIGN Sect. 1) and is the entry point to
+:class:`DualArm` holds the geometry (docs/design.md, Sect. 1) and is the entry point to
 the kinematics (:meth:`DualArm.kinematics`) and to loop closure
 (:meth:`DualArm.close_loop`). Lengths are in metres, angles in radians.
 """

@@ -1,6 +1,6 @@
 r"""The prioritised QP allocator: problem building, fast path and result.
 
-Loop statics (DESIGN Sect. 4). With the contact wrench :math:`w_e`, the
+Loop statics (docs/design.md, Sect. 4). With the contact wrench :math:`w_e`, the
 platform remainder :math:`s_r` and the thrust commands :math:`u` as variables
 :math:`x = (w_e, s_r, u)`, Eq. (S) *defines* the torque,
 

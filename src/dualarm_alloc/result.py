@@ -51,7 +51,7 @@ def _vec(value: FloatArray | list[float]) -> FloatArray:
 
 
 class Audit:
-    r"""Wrenches a torque really produces in the closed chain (DESIGN Sect. 3).
+    r"""Wrenches a torque really produces in the closed chain (docs/design.md, Sect. 3).
 
     Attributes
     ----------

@@ -1,7 +1,7 @@
 r"""Statics of the closed chain: the wrench audit and a free-body check.
 
 Joint equilibrium of the chain held at O, with rigid grasps at O and E
-(DESIGN Sect. 3):
+(docs/design.md, Sect. 3):
 
 .. math::
 

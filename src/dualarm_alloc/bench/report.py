@@ -16,7 +16,7 @@ __all__ = ["batch_rows", "shifted_geometric_mean", "write_report"]
 
 #: Shift of the shifted geometric mean [us] (qpbenchmark's convention, in our unit).
 SGM_SHIFT_US = 10.0
-#: Issue 3's latency targets [us].
+#: The latency goals the benchmark report checks [us].
 TARGETS = {"trajectory_median": 15.0, "binding_median": 35.0, "p99": 60.0, "step_median": 40.0}
 BINDING = ("bind_compensation", "bind_task")
 

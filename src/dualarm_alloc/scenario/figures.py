@@ -23,10 +23,15 @@ def _plt() -> Any:
     return plt
 
 
-def _save(fig: Any, path: Path) -> None:
-    """Lay out, write and close a figure."""
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+#: Resolution of the written PNG files [dots per inch]; notebooks pass a smaller one.
+DPI = 110
+
+
+def _save(fig: Any, path: Path, dpi: int = DPI, layout: bool = True) -> None:
+    """Lay out (unless the caller did), write and close a figure."""
+    if layout:
+        fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
     _plt().close(fig)
 
 
@@ -38,7 +43,7 @@ def _chain(res: ScenarioResult, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return pts, kin.x_b
 
 
-def fig4(res: ScenarioResult, path: Path, snapshots: int = 6) -> None:
+def fig4(res: ScenarioResult, path: Path, snapshots: int = 6, dpi: int = DPI) -> None:
     """Configuration snapshots along the task, with B, E and the vehicle box."""
     plt = _plt()
     from matplotlib.lines import Line2D
@@ -96,10 +101,10 @@ def fig4(res: ScenarioResult, path: Path, snapshots: int = 6) -> None:
     ax.set_ylabel("y [m]")
     ax.set_title(f"Fig. 4: {snapshots} configurations along the task, t = 0 to {res.t[-1]:.0f} s")
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
-    _save(fig, path)
+    _save(fig, path, dpi)
 
 
-def fig5(res: ScenarioResult, path: Path) -> None:
+def fig5(res: ScenarioResult, path: Path, dpi: int = DPI) -> None:
     """Current speed, side angle, force and moment at B."""
     plt = _plt()
     fig, axs = plt.subplots(2, 2, figsize=(10, 6), sharex=True)
@@ -120,14 +125,14 @@ def fig5(res: ScenarioResult, path: Path) -> None:
     for ax in axs[1]:
         ax.set_xlabel("time [s]")
     fig.suptitle("Fig. 5: disturbance model")
-    _save(fig, path)
+    _save(fig, path, dpi)
 
 
 def _tau(res: ScenarioResult, method: str) -> np.ndarray:
     return np.column_stack([res.column(method, f"tau_{j}") for j in range(6)])
 
 
-def fig6(res: ScenarioResult, path: Path) -> None:
+def fig6(res: ScenarioResult, path: Path, dpi: int = DPI) -> None:
     """Torques of every method, the platform force left, and the forces at E."""
     plt = _plt()
     from matplotlib.lines import Line2D
@@ -217,13 +222,14 @@ def fig6(res: ScenarioResult, path: Path) -> None:
     for ax in axs[1]:
         ax.set_xlabel("time [s]")
     fig.suptitle("Fig. 6: torques and the wrenches they really deliver (statics audit)")
-    _save(fig, path)
+    _save(fig, path, dpi)
 
 
 def fig7(
     sweep: Sequence[dict[str, float]],
     path: Path,
     spread: Sequence[dict[str, float]] | None = None,
+    dpi: int = DPI,
 ) -> None:
     """Size-factor sweep: task torque against added torque; bands over seeds if given."""
     plt = _plt()
@@ -247,10 +253,10 @@ def fig7(
     ax.set_ylabel("mean |torque| [N·m]")
     ax.set_title("Fig. 7: size effect")
     ax.legend(fontsize=8)
-    _save(fig, path)
+    _save(fig, path, dpi)
 
 
-def fig_thrust(res: ScenarioResult, path: Path) -> None:
+def fig_thrust(res: ScenarioResult, path: Path, dpi: int = DPI) -> None:
     """Thrust the vehicle would need against the arms' added internal torque."""
     plt = _plt()
     t = res.t
@@ -306,8 +312,7 @@ def fig_thrust(res: ScenarioResult, path: Path) -> None:
         "delivers the task wrench)."
     )
     fig.text(0.5, 0.015, "\n".join(textwrap.wrap(caption, 110)), ha="center", fontsize=8)
-    fig.savefig(path, dpi=110)
-    _plt().close(fig)
+    _save(fig, path, dpi, layout=False)
 
 
 def write_figures(

@@ -255,9 +255,10 @@ def added_torque(tau: FloatArray, tau_none: FloatArray) -> FloatArray:
 def closed_form_summary(path: Motion, w_d: FloatArray) -> dict[str, float]:
     """Fig. 7's numbers and the closed forms' peaks along ``path`` under ``w_d``.
 
-    Returns mean |task torque| (``J_e^T f_e``) over steps and joints, mean and
-    max |added torque| of Eq. (10) and of the exact torque [N·m], Eq. (10)'s
-    largest audited task-force error [N] and the largest force at B [N].
+    Returns the mean absolute task torque (``J_e^T f_e``) over steps and
+    joints, the mean and largest absolute added torque of Eq. (10) and of the
+    exact torque [N·m], Eq. (10)'s largest audited task-force error [N] and
+    the largest force at B [N].
     """
     from ..batch import allocate_batch
 

@@ -1,0 +1,7 @@
+"""``python -m dualarm_alloc``: the command line, as ``dualarm-alloc``."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())

@@ -1,0 +1,110 @@
+"""The command line: a user's mistake gets one line and a non-zero exit, never a traceback."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from dualarm_alloc import __version__
+from dualarm_alloc.cli import main
+
+
+def _run(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "dualarm_alloc", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=120,
+    )
+
+
+MISTAKES = [
+    (("reproduce", "--out", "/dev/null/x"), "--out"),
+    (("reproduce", "--out", "AFILE"), "--out"),
+    (("reproduce", "--steps", "0"), "--steps"),
+    (("reproduce", "--steps", "1"), "--steps"),
+    (("reproduce", "--steps", "-3"), "--steps"),
+    (("reproduce", "--steps", "many"), "--steps"),
+    (("reproduce", "--seeds", "-2"), "--seeds"),
+    (("reproduce", "--backend", "nosuch"), "--backend"),
+    (("bench", "--out", "/dev/null/x"), "--out"),
+    (("bench", "--out", "AFILE"), "--out"),
+    (("allocate", "--tau-max", "-5"), "--tau-max"),
+    (("allocate", "--tau-max", "0"), "--tau-max"),
+    (("allocate", "--size", "0"), "--size"),
+    (("allocate", "--size", "nan"), "--size"),
+    (("allocate", "--backend", "nosuch"), "--backend"),
+    (("allocate", "--tau-max", "20", "--backend", "nosuch"), "--backend"),
+    (("allocate", "--q", "1,2,3"), "--q"),
+    (("allocate", "--q=-1.1,x,1,1,1,1"), "--q"),
+    (("allocate", "--f-e", "1,inf,0"), "--f-e"),
+    (("allocate", "--q", "0,0,0,0,0,0"), "G_v"),  # a singular configuration
+    (("nosuchcommand",), "COMMAND"),
+]
+
+
+@pytest.mark.parametrize(("args", "names"), MISTAKES, ids=lambda a: " ".join(a))
+def test_a_mistake_is_one_line_without_traceback(args, names, tmp_path) -> None:
+    (tmp_path / "AFILE").write_text("not a folder")
+    proc = _run(*args, cwd=tmp_path)
+    assert proc.returncode != 0
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert "Traceback" not in proc.stderr and lines[0].startswith("dualarm-alloc")
+    assert names in lines[0]
+    assert not list(tmp_path.glob("*.csv"))  # nothing was run before the check
+
+
+def test_version_and_help(tmp_path) -> None:
+    proc = _run("--version", cwd=tmp_path)
+    assert proc.returncode == 0 and proc.stdout.strip() == f"dualarm-alloc {__version__}"
+    text = _run("allocate", "--help", cwd=tmp_path).stdout
+    assert "--q=-1.1" in text and "[rad]" in text and "default:" in text
+    text = _run("reproduce", "--help", cwd=tmp_path).stdout
+    assert "default: 1001" in text and "default: 20" in text
+
+
+def test_a_value_with_a_leading_minus_as_documented(capsys) -> None:
+    assert main(["allocate", "--q=-1.1,-1.3,1.0,0.9708,-1.2,-0.9", "--tau-max", "20"]) == 0
+    out = capsys.readouterr().out
+    assert "method qp" in out and "-1.1000" in out
+
+
+def test_bench_without_out_leaves_the_committed_results_alone(tmp_path, monkeypatch) -> None:
+    """The default output is a fresh folder, never benchmarks/results/."""
+    import dualarm_alloc.bench.runner as runner
+
+    committed = tmp_path / "benchmarks" / "results"
+    committed.mkdir(parents=True)
+    (committed / "latest.csv").write_text("committed\n")
+    written = []
+
+    def fake_run_benchmark(quick, out, seed, log):
+        written.append(out)
+        (out / "latest.csv").write_text("new\n")
+        return []
+
+    monkeypatch.setattr(runner, "run_benchmark", fake_run_benchmark)
+    monkeypatch.chdir(tmp_path)
+    assert main(["bench", "--quick"]) == 0
+    assert main(["bench", "--quick"]) == 0
+    assert (committed / "latest.csv").read_text() == "committed\n"
+    assert len(written) == 2 and written[0] != written[1]
+    for out in written:
+        assert out.resolve().parent == tmp_path.resolve() and out.name.startswith("bench-")
+        assert (out / "latest.csv").read_text() == "new\n"
+
+
+def test_bench_checks_out_before_the_work(monkeypatch, capsys) -> None:
+    import dualarm_alloc.bench.runner as runner
+
+    def must_not_run(**_kwargs):
+        raise AssertionError("the benchmark ran before --out was checked")
+
+    monkeypatch.setattr(runner, "run_benchmark", must_not_run)
+    assert main(["bench", "--out", "/dev/null/x"]) == 2
+    assert "--out" in capsys.readouterr().err
