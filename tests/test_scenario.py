@@ -270,6 +270,14 @@ def test_cli_reproduce_writes_everything(tmp_path) -> None:
         assert (tmp_path / name).stat().st_size > 0, name
     text = (tmp_path / "report.md").read_text()
     assert "201.07" in text and "19.43" in text
+    lines = text.splitlines()
+    headers = [lines[i - 1] for i, ln in enumerate(lines) if ln.startswith("|---")]
+    assert len(headers) >= 5
+    for header in headers:  # every table says its units
+        assert "[" in header, header
+    assert "*calibrated*" in text and "slope" in text and "ratio" in text
+    for method in ("none", "Eq. (10)", "exact", "QP", "thrusters"):
+        assert f"| {method}" in text
     import csv
 
     rows = list(csv.DictReader((tmp_path / "scenario.csv").open()))

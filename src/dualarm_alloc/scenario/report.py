@@ -180,7 +180,7 @@ def _spread_table(spread: Sequence[dict[str, float]], s: dict[str, float]) -> li
         "run), and the main run's seed alone. Rows marked *calibrated* match the paper "
         "because we scaled the current to them: they are not a result.",
         "",
-        "| quantity | paper | ours, main seed | ours, median [range] over seeds |",
+        "| quantity [unit] | paper | ours, main seed | ours, median [range] over seeds |",
         "|---|---|---|---|",
         f"| max force at B [N] (*calibrated*) | {PAPER_PEAK_FORCE} | "
         f"{s['peak_force_b']:.2f} | {_band([r['peak_force_b'] for r in main])} |",
@@ -214,7 +214,7 @@ def _sweep_section(
         "",
         "Main seed; with a spread, median [min, max] over the seeds below it.",
         "",
-        "| size factor | mean task torque [N·m] | mean added, Eq. 10 [N·m] | "
+        "| size factor [-] | mean task torque [N·m] | mean added, Eq. 10 [N·m] | "
         "mean added, exact [N·m] | max added, Eq. 10 [N·m] |",
         "|---|---|---|---|---|",
     ]
@@ -235,7 +235,7 @@ def _sweep_section(
         "(N·m per unit size factor); the **ratio** last/first is the relative growth. "
         "They can disagree, so we give both:",
         "",
-        "| growth of the mean torque | task torque | Eq. (10)'s added torque | "
+        "| growth of the mean torque [unit in the row] | task torque | Eq. (10)'s added torque | "
         "task grows faster? |",
         "|---|---|---|---|",
         f"| slope [N·m per unit size factor], main seed | {slope_t:.2f} | {slope_a:.2f} | "
@@ -262,7 +262,7 @@ def _sweep_section(
             f"| ratio, median [range] over {len(seeds)} seeds | {_band(arr[:, 2])} | "
             f"{_band(arr[:, 3])} | in {int(np.sum(arr[:, 2] > arr[:, 3]))} of {len(seeds)} |",
             "",
-            "| size factor | mean task torque [N·m] | mean added, Eq. 10 [N·m], "
+            "| size factor [-] | mean task torque [N·m] | mean added, Eq. 10 [N·m], "
             "median [range] over seeds |",
             "|---|---|---|",
         ]
