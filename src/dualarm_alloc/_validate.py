@@ -92,6 +92,14 @@ def vector(field: str, value: Any, size: int | None = None) -> FloatArray:
     InputError
         If the value is not a 1-D array of ``size`` finite numbers.
     """
+    if (
+        type(value) is np.ndarray
+        and value.dtype is _F64
+        and value.ndim == 1
+        and (size is None or value.shape[0] == size)
+        and _in_range(value.tolist())
+    ):  # the common case, without real_array's dtype inspection
+        return value.copy()  # results keep these read-only; the caller's stay writable
     arr = real_array(field, value)
     if arr.ndim != 1 or (size is not None and arr.shape[0] != size):
         want = f"({size},)" if size is not None else "a 1-D array"
@@ -148,6 +156,8 @@ def _in_range(values: list[float]) -> bool:
     A sum of plain floats is NaN or inf iff an entry is (the entries are
     bounded, so it cannot overflow); ``min``/``max`` skip a NaN, hence both.
     """
+    if not values:
+        return True
     return (
         math.isfinite(sum(values))
         and -MAX_MAGNITUDE <= min(values)

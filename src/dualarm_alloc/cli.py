@@ -288,27 +288,12 @@ def build_parser() -> argparse.ArgumentParser:
         "(with '=') or quoted with a leading space (--q ' -1.1 -1.3 ...').",
         formatter_class=fmt,
     )
-    a.add_argument(
-        "--q",
-        type=_floats,
-        default=list(EXAMPLE_Q),
-        metavar="Q1,...,Q6",
-        help="joint angles, paper order q1..q6 [rad]",
-    )
-    a.add_argument(
-        "--f-e",
-        type=_floats,
-        default=list(EXAMPLE_F_E),
-        metavar="FX,FY,M",
-        help="task wrench on the work piece at E [N, N, N·m]",
-    )
-    a.add_argument(
-        "--w-d",
-        type=_floats,
-        default=list(EXAMPLE_W_D),
-        metavar="FX,FY,M",
-        help="disturbance wrench on the platform at B [N, N, N·m]",
-    )
+    for flag, default, metavar, what in (
+        ("--q", EXAMPLE_Q, "Q1,...,Q6", "joint angles, paper order q1..q6 [rad]"),
+        ("--f-e", EXAMPLE_F_E, "FX,FY,M", "task wrench on the work piece at E [N, N, N·m]"),
+        ("--w-d", EXAMPLE_W_D, "FX,FY,M", "disturbance wrench on the platform at B [N, N, N·m]"),
+    ):
+        a.add_argument(flag, type=_floats, default=list(default), metavar=metavar, help=what)
     a.add_argument(
         "--size",
         type=_number(float, positive=True),

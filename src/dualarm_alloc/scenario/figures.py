@@ -181,39 +181,26 @@ def fig6(res: ScenarioResult, path: Path, dpi: int = DPI) -> None:
     axs[1, 0].set_title("(d) platform force the arms leave, |s|", fontsize=10)
     axs[1, 0].set_ylabel("force at B [N]")
     axs[1, 0].legend(fontsize=7)
+    # The bookkeeping, the QP and exact coincide with f_e: wide translucent lines under thin ones.
+    at_e = (
+        (
+            "paper",
+            "fe_paper",
+            {"color": "tab:red", "lw": 5, "alpha": 0.3},
+            "Eq. 10, paper bookkeeping (J_e^T)^+ τ",
+        ),
+        ("qp", "w_e", {"color": "tab:green", "lw": 2.5, "alpha": 0.6}, "QP, audited w_e"),
+        ("exact", "w_e", {"color": "k", "lw": 1.2, "ls": ":"}, "exact, audited w_e (= task f_e)"),
+        (
+            "paper",
+            "w_e",
+            {"color": "tab:red", "lw": 1.2, "ls": "--"},
+            "Eq. 10, audited contact w_e",
+        ),
+    )
     for ax, comp in ((axs[1, 1], "x"), (axs[1, 2], "y")):
-        ax.plot(
-            t,
-            res.column("paper", f"fe_paper_{comp}"),
-            color="tab:red",
-            lw=5,
-            alpha=0.3,
-            label="Eq. 10, paper bookkeeping (J_e^T)^+ τ",
-        )
-        ax.plot(
-            t,
-            res.column("qp", f"w_e_{comp}"),
-            color="tab:green",
-            lw=2.5,
-            alpha=0.6,
-            label="QP, audited w_e",
-        )
-        ax.plot(
-            t,
-            res.column("exact", f"w_e_{comp}"),
-            color="k",
-            lw=1.2,
-            ls=":",
-            label="exact, audited w_e (= task f_e)",
-        )
-        ax.plot(
-            t,
-            res.column("paper", f"w_e_{comp}"),
-            color="tab:red",
-            lw=1.2,
-            ls="--",
-            label="Eq. 10, audited contact w_e",
-        )
+        for method, prefix, style, label in at_e:
+            ax.plot(t, res.column(method, f"{prefix}_{comp}"), label=label, **style)
         ax.set_title(
             f"({'e' if comp == 'x' else 'f'}) task force at E, {comp} component", fontsize=10
         )
