@@ -274,3 +274,44 @@ def test_batch_names_the_bad_row_and_the_short_argument() -> None:
     with pytest.raises(InputError, match="booleans") as info:
         allocate_batch(R, Q, F.astype(bool), D)
     assert info.value.field == "f_e"
+
+
+def test_the_box_solver_raises_only_typed_errors() -> None:
+    from dualarm_alloc import SolverError
+    from dualarm_alloc.hierarchy.boxls import box3, box3_ls
+
+    singular = [[1.0, 1.0, 0.0], [1.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+    zero = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
+    lo, hi = [-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]
+    with pytest.raises(SolverError, match="boxls") as info:
+        box3(singular, [1.0, 2.0, 0.0], lo, hi)
+    assert info.value.backend == "boxls"
+    with pytest.raises(SolverError, match="boxls"):
+        box3_ls(zero, [5.0, 5.0, 5.0], lo, hi)
+
+
+def test_backend_is_an_abstract_base() -> None:
+    from dualarm_alloc import QP, Backend, QPSolution, QPStatus
+
+    class NoSolve(Backend):
+        name = "nosolve"
+
+    with pytest.raises(TypeError, match="abstract"):
+        NoSolve()
+
+    class Zero(Backend):
+        name = "zero"
+
+        def solve(self, qp: QP) -> QPSolution:
+            return QPSolution(np.zeros(qp.R.shape[1]), QPStatus.OPTIMAL)
+
+    qp = QP(
+        np.eye(2),
+        np.zeros(2),
+        np.full(2, -1.0),
+        np.ones(2),
+        np.zeros((0, 2)),
+        np.zeros(0),
+        np.zeros(0),
+    )
+    assert Zero().solve(qp).x.shape == (2,)

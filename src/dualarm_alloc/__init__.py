@@ -8,7 +8,16 @@ options fixed); :func:`audit` says what any torque really delivers.
 
 from .allocate import allocate
 from .allocator import Allocator
-from .backends import available_backends, get_backend, register_backend
+from .backends import (
+    QP,
+    Backend,
+    QPSolution,
+    QPStatus,
+    available_backends,
+    get_backend,
+    register_backend,
+)
+from .batch import BatchResult, allocate_batch
 from .exceptions import (
     AllocationError,
     BackendNotFound,
@@ -30,11 +39,14 @@ from .statics import audit, free_body_audit, move_wrench
 __version__ = "0.1.0"
 
 __all__ = [
+    "QP",
     "AllocationError",
     "AllocationResult",
     "Allocator",
     "Audit",
+    "Backend",
     "BackendNotFound",
+    "BatchResult",
     "ConvergenceError",
     "DualArm",
     "GeometryError",
@@ -44,6 +56,8 @@ __all__ = [
     "LevelResidual",
     "Limits",
     "LoopClosureError",
+    "QPSolution",
+    "QPStatus",
     "Residuals",
     "SingularConfigurationError",
     "SolverError",
@@ -54,6 +68,7 @@ __all__ = [
     "WrenchLimits",
     "__version__",
     "allocate",
+    "allocate_batch",
     "audit",
     "available_backends",
     "free_body_audit",

@@ -1,7 +1,7 @@
 """Small dense linear algebra on plain floats, for the per-call hot path.
 
-``numpy.linalg`` spends ~10 us of call overhead on a 3 x 3 solve, more than
-the arithmetic; these closed forms take ~2 us.
+``numpy.linalg``'s call overhead on a 3 x 3 solve is larger than the
+arithmetic; these closed forms avoid it (the benchmark report has the times).
 """
 
 from __future__ import annotations

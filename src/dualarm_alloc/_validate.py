@@ -99,7 +99,8 @@ def vector(field: str, value: Any, size: int | None = None) -> FloatArray:
         and (size is None or value.shape[0] == size)
         and _in_range(value.tolist())
     ):  # the common case, without real_array's dtype inspection
-        return value.copy()  # results keep these read-only; the caller's stay writable
+        copy: FloatArray = value.copy()  # results keep these read-only; the caller's stay writable
+        return copy
     arr = real_array(field, value)
     if arr.ndim != 1 or (size is not None and arr.shape[0] != size):
         want = f"({size},)" if size is not None else "a 1-D array"

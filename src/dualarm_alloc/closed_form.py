@@ -24,7 +24,7 @@ import numpy as np
 from ._validate import FloatArray
 from .kinematics import Kinematics
 
-__all__ = ["exact_torque", "paper_task_wrench", "paper_torque"]
+__all__ = ["exact_torque", "paper_torque"]
 
 
 def paper_torque(
@@ -76,14 +76,4 @@ def exact_torque(kin: Kinematics, f_e: FloatArray, w_d: FloatArray) -> FloatArra
         :math:`J_e^T f_e - J_B^T w_d` [N·m].
     """
     result: FloatArray = kin.J_e.T @ f_e - kin.J_B.T @ w_d
-    return result
-
-
-def paper_task_wrench(kin: Kinematics, tau: FloatArray) -> FloatArray:
-    r"""The paper's serial bookkeeping of the E wrench, :math:`(J_e^T)^+ \tau`.
-
-    This is not the contact wrench of the closed loop; see :func:`audit`.
-    """
-    J_e = kin.J_e
-    result: FloatArray = np.linalg.solve(J_e @ J_e.T, J_e @ tau)
     return result

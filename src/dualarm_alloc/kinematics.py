@@ -229,11 +229,6 @@ class Kinematics:
         return tuple(_array(b) for b in (At, Bt, *transposes))  # type: ignore[return-value]
 
     @property
-    def block_condition(self) -> float:
-        """Frobenius condition number of the worse of the two diagonal blocks of (S)."""
-        return self._statics_blocks[2]
-
-    @property
     def _statics_blocks(self) -> tuple[Mat3 | None, Mat3 | None, float, tuple[Mat3, Mat3, Mat3]]:
         """``(J_{e,t}^{-T}, J_{B,c}^{-T}, condition, (J_{e,t}^T, J_{e,c}^T, J_{B,c}^T))``."""
         out = self.__dict__.get("_statics")

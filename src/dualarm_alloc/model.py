@@ -61,10 +61,6 @@ class VehicleBox:
             object.__setattr__(self, name, check.length(f"vehicle.{name}", getattr(self, name)))
         object.__setattr__(self, "offset", check.scalar("vehicle.offset", self.offset))
 
-    def scaled(self, factor: float) -> VehicleBox:
-        """The same box; the vehicle does not change with the arms' size factor."""
-        return self
-
 
 @dataclass(frozen=True)
 class DualArm:

@@ -11,6 +11,7 @@ A backend is a class with ``name``, ``exact`` and ``solve(qp) -> QPSolution``.
 
 from __future__ import annotations
 
+import abc
 from dataclasses import dataclass
 from enum import Enum
 from functools import cached_property
@@ -103,7 +104,7 @@ class QPSolution:
     raw: Any = None
 
 
-class Backend:
+class Backend(abc.ABC):
     """Base of every backend: subclasses set ``name`` and implement ``solve``.
 
     Attributes
@@ -118,17 +119,9 @@ class Backend:
     name: ClassVar[str] = ""
     exact: ClassVar[bool] = True
 
-    def solve(self, qp: QP) -> QPSolution:  # pragma: no cover - abstract
+    @abc.abstractmethod
+    def solve(self, qp: QP) -> QPSolution:
         """Solve ``qp``; never raises for an infeasible problem, reports it."""
-        raise NotImplementedError
-
-    def solve_robust(self, qp: QP) -> QPSolution:
-        """Solve ``qp`` with the backend's most forgiving settings (for retries).
-
-        The default is :meth:`solve`; a backend whose tight settings can fail on
-        degenerate problems overrides it.
-        """
-        return self.solve(qp)
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}()"

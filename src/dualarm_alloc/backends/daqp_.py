@@ -59,20 +59,5 @@ class DaqpBackend(Backend):
             np.asarray(x, dtype=float), status, int(info.get("iterations", 0)), raw=(flag, info)
         )
 
-    def solve_robust(self, qp: QP) -> QPSolution:
-        """Solve with DAQP's own default tolerances (primal 1e-6).
-
-        On degenerate levels (kept rows that have become bands of width
-        ~1e-13) the tight primal tolerance can make DAQP report infeasibility;
-        its defaults then succeed. The allocator projects the result onto the
-        torque box.
-        """
-        tight = self.settings
-        self.settings = {k: v for k, v in tight.items() if k != "primal_tol"}
-        try:
-            return self.solve(qp)
-        finally:
-            self.settings = tight
-
 
 BACKEND = DaqpBackend

@@ -8,10 +8,12 @@ r"""Exact box-constrained least squares in three variables, in plain floats.
 by the primal active-set method (Nocedal and Wright, Algorithm 16.3) on
 Python floats: it ends in a few iterations, each a closed-form solve over the
 free variables (one of eight unrolled cases). It needs no solver package, and
-it is the exact solver of the default QP path: on random problems here it
-takes ~4 us, where one ``daqp.solve`` call with its array conversions takes
-~20 us. Should the active set ever cycle, every one of the 27 active sets is
-tried and the KKT point kept.
+it is the exact solver of the default QP path, faster there than a call into
+a QP solver with its array conversions (see the benchmark report). Should the
+active set ever cycle, every one of the 27 active sets is tried and the KKT
+point kept. A singular Hessian or an empty answer raises
+:class:`~dualarm_alloc.SolverError` (``backend == "boxls"``), never a bare
+``ZeroDivisionError``.
 
 It serves the decoupled strict problem of the paper's 3 + 3 robot (see
 :mod:`dualarm_alloc.qp_default`): there the task level touches only the task-arm
@@ -23,6 +25,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+
+from ..exceptions import SolverError
 
 __all__ = ["box3", "box3_ls", "solve_small"]
 
@@ -160,9 +164,24 @@ def box3_ls(
     unrolled over the three variables (locals, no lists): each iteration is
     one closed-form solve over the free set, a ratio test and, at a
     free-set minimiser, the multiplier signs of the fixed bounds (every
-    wrong-signed bound is released). About 2 us a problem on the benchmark
-    sets here, 4 us on random boxes.
+    wrong-signed bound is released).
+
+    Raises
+    ------
+    SolverError
+        If ``H`` is singular (a zero pivot) or no active set satisfies the
+        KKT conditions.
     """
+    try:
+        return _box3_ls(H, xs, lo, hi, max_iter)
+    except ZeroDivisionError as exc:
+        raise SolverError(f"boxls: singular Hessian {H}", backend="boxls") from exc
+
+
+def _box3_ls(
+    H: Mat, xs: Sequence[float], lo: Sequence[float], hi: Sequence[float], max_iter: int
+) -> list[float]:
+    """:func:`box3_ls` without its error translation."""
     l0, l1, l2 = lo
     u0, u1, u2 = hi
     s0, s1, s2 = xs
@@ -332,7 +351,7 @@ def _enumerate(
         if f < best_f:
             best, best_f = z_in, f
     if best is None:
-        raise RuntimeError("box3: no active set satisfies the KKT conditions")
+        raise SolverError("boxls: no active set satisfies the KKT conditions", backend="boxls")
     return best
 
 
@@ -360,4 +379,8 @@ def box3(
     list of float
         The unique minimiser.
     """
-    return box3_ls(H, solve_small(H, c), lo, hi)
+    try:
+        xs = solve_small(H, c)
+    except ZeroDivisionError as exc:
+        raise SolverError(f"boxls: singular Hessian {H}", backend="boxls") from exc
+    return box3_ls(H, xs, lo, hi)

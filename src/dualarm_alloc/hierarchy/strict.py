@@ -26,7 +26,7 @@ from ..backends.base import QP, Backend, QPStatus
 from ..exceptions import InfeasibleError, SolverError
 from .problem import Level, PrioritisedProblem
 
-__all__ = ["HierarchySolution", "diagnose_infeasible", "solve_strict"]
+__all__ = ["HierarchySolution", "solve_strict"]
 
 #: Singular values of a level's rows below this fraction of the largest
 #: count as zero: rows that close to dependent are treated as duplicates.
@@ -57,13 +57,10 @@ class HierarchySolution:
         Solution.
     residuals : tuple of ndarray
         Weighted residual of every level at ``x``, in level order.
-    qp_solves : int
-        How many QPs went to the backend (0: every level was unconstrained).
     """
 
     x: FloatArray
     residuals: tuple[FloatArray, ...]
-    qp_solves: int
 
 
 def _hard_rows(
@@ -194,7 +191,6 @@ def solve_strict(problem: PrioritisedProblem, backend: Backend) -> HierarchySolu
     sel: list[int] | None = list(range(n))
     last = len(problem.levels) - 1
     extra: list[tuple[FloatArray, FloatArray, FloatArray]] = []
-    solves = 0
     for index, level in enumerate(problem.levels):
         if Z.shape[1] == 0:
             break
@@ -212,7 +208,6 @@ def solve_strict(problem: PrioritisedProblem, backend: Backend) -> HierarchySolu
                 lb, ub, C, cl, cu = _hard_rows(problem, x0, Z, extra, first, sel)
                 qp = QP(R, r, lb, ub, C, cl, cu, tag=f"{index}:{level.name}")
                 x = x0 + Z @ _solve(backend, qp, problem, level)
-                solves += 1
         else:
             k, dz = A.shape[0], Z.shape[1]
             lb, ub, C, cl, cu = _hard_rows(problem, x0, Z, extra, first, sel)
@@ -230,7 +225,6 @@ def solve_strict(problem: PrioritisedProblem, backend: Backend) -> HierarchySolu
                 tag=f"{index}:{level.name}:band",
             )
             yw = _solve(backend, qp, problem, level)
-            solves += 1
             x = x0 + Z @ yw[:dz]
             Ax = A @ x
             w = Ax - np.clip(Ax, level.lower, level.upper)
@@ -254,19 +248,15 @@ def solve_strict(problem: PrioritisedProblem, backend: Backend) -> HierarchySolu
             Z = Z @ Vt[rank:].T
             sel = None
     residuals = tuple(level.residual(x0) for level in problem.levels)
-    return HierarchySolution(x=x0, residuals=residuals, qp_solves=solves)
+    return HierarchySolution(x=x0, residuals=residuals)
 
 
-def diagnose_infeasible(problem: PrioritisedProblem, backend: Backend) -> str:
-    r"""Name the hard rows that cannot hold together.
+def _conflicts(problem: PrioritisedProblem, backend: Backend) -> tuple[bool, str]:
+    r"""Name the hard rows that cannot hold together: ``(found, text)``.
 
     Solves :math:`\min \|w\|^2` with :math:`l_C \le C x - w \le u_C` and
     the variable bounds kept; rows with a non-zero slack conflict.
     """
-    return _conflicts(problem, backend)[1]
-
-
-def _conflicts(problem: PrioritisedProblem, backend: Backend) -> tuple[bool, str]:
     p, n = problem.C.shape
     if p == 0:
         empty = bool(np.any(problem.lb > problem.ub))

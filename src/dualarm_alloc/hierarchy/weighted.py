@@ -57,6 +57,4 @@ def solve_weighted(
         np.concatenate(cu),
     )
     x = _solve(backend, qp, problem, problem.levels[0])[:n]
-    return HierarchySolution(
-        x=x, residuals=tuple(lv.residual(x) for lv in problem.levels), qp_solves=1
-    )
+    return HierarchySolution(x=x, residuals=tuple(lv.residual(x) for lv in problem.levels))
