@@ -12,10 +12,9 @@ from . import _validate as check
 from .closed_form import exact_torque, paper_torque
 from .exceptions import InputError
 from .kinematics import Kinematics
-from .limits import Limits
 from .model import as_robot
+from .options import QPOptions
 from .qp import allocate_qp
-from .qp_default import default_step_33
 from .result import AllocationResult, Status, residuals
 from .statics import audit as _audit
 
@@ -128,22 +127,11 @@ def allocate(
     as_robot(robot)
     if isinstance(q, Kinematics) and q.n != robot.n_joints:
         raise InputError("q", f"kinematics of {q.n} joints for a robot of {robot.n_joints}")
-    if method == "qp":  # validates its own inputs; its default path works on floats from q
-        if weight is None and robot._is_33 and len(options) == 1:
-            # allocate(robot, q, f_e, w_d, method="qp", limits=...): the default problem,
-            # without binding the other options one by one.
-            limits = options.get("limits")
-            if type(limits) is Limits:
-                out = default_step_33(robot, q, f_e, w_d, limits)
-                if isinstance(out, AllocationResult):
-                    return out
-                q = out
-        try:
-            return allocate_qp(robot, q, f_e, w_d, weight=weight, **options)
-        except TypeError as exc:
-            if "unexpected keyword" in str(exc):
-                raise InputError("options", str(exc).split("() ")[-1]) from exc
-            raise
+    if method == "qp":
+        tau_prev = options.pop("tau_prev", None)
+        return allocate_qp(
+            robot, q, f_e, w_d, QPOptions.from_kwargs(options), weight=weight, tau_prev=tau_prev
+        )
     kin = q if isinstance(q, Kinematics) else robot.kinematics(q)
     if method not in METHODS:
         raise InputError("method", f"expected one of {METHODS}, got {method!r}")

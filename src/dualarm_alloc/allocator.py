@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import inspect
-from collections.abc import Mapping
-from typing import TYPE_CHECKING, Any, cast
+from dataclasses import replace
+from typing import TYPE_CHECKING, Any
 
 from numpy.typing import ArrayLike
 
@@ -13,11 +12,10 @@ from .allocate import METHODS, allocate
 from .backends import get_backend
 from .exceptions import InputError
 from .kinematics import Kinematics
-from .limits import Limits, WrenchLimits
+from .limits import Limits
 from .model import as_robot
-from .qp import _default_options, allocate_qp, check_option_types
-from .qp_default import default_step_33
-from .qp_problem import DEFAULT_ORDER
+from .options import QPOptions
+from .qp import allocate_qp
 from .result import AllocationResult
 
 if TYPE_CHECKING:
@@ -25,23 +23,16 @@ if TYPE_CHECKING:
 
 __all__ = ["Allocator"]
 
-#: Options of ``method="qp"`` that an :class:`Allocator` fixes (``tau_prev`` is per call).
-QP_OPTIONS = tuple(
-    name
-    for name, p in inspect.signature(allocate_qp).parameters.items()
-    if p.kind is p.KEYWORD_ONLY and name not in ("weight", "tau_prev")
-)
-
 
 class Allocator:
     r"""Torque allocation with the robot, the method and its options fixed.
 
     ``Allocator(robot, method, **options)(q, f_e, w_d)`` returns what
     ``allocate(robot, q, f_e, w_d, method, **options)`` returns, for a
-    controller that calls it every step: the options are checked once, here
-    (a missing backend raises now, not at the first binding step), and the
-    paper's 3 + 3 robot with the default QP options goes straight from ``q``
-    to the two box least squares of :mod:`dualarm_alloc.qp_default`.
+    controller that calls it every step: the options are checked once, here,
+    into one :class:`~dualarm_alloc.options.QPOptions` (a missing backend
+    raises now, not at the first binding step), and every call hands them to
+    the same allocator as :func:`~dualarm_alloc.allocate`.
 
     Parameters
     ----------
@@ -95,47 +86,15 @@ class Allocator:
             raise InputError(
                 "options", f"method {method!r} takes no options, got {sorted(options)}"
             )
-        unknown = sorted(set(options) - set(QP_OPTIONS))
-        if unknown:
-            raise InputError(
-                "options", f"unknown options {unknown}; expected some of {QP_OPTIONS}"
-            )
-        check_option_types(
-            options.get("limits"),
-            options.get("thrusters"),
-            options.get("statics", "loop"),
-            options.get("priority", "strict"),
-        )
-        for name in ("clamp_limits", "contact_limits"):
-            value = options.get(name)
-            if value is not None and not isinstance(value, WrenchLimits):
-                raise InputError(name, f"expected a WrenchLimits, got {type(value).__name__}")
-        if isinstance(options.get("backend"), str):
-            options["backend"] = get_backend(options["backend"])
-        if "order" in options:
-            options["order"] = tuple(options["order"])
+        opts = QPOptions.from_kwargs(options)
+        if isinstance(opts.backend, str):
+            opts = replace(opts, backend=get_backend(opts.backend))
+        if opts.limits is not None:  # a torque box of the wrong length fails now
+            Limits(opts.limits.tau_max, opts.limits.tau_min).bounds(n)
         self.robot = robot
         self.method = method
         self.weight = W
-        self.options: Mapping[str, Any] = dict(options)
-        limits = options.get("limits")
-        self._limits: Limits | None = limits
-        self._fast = method == "qp" and _default_options(
-            robot,
-            W,
-            limits,
-            options.get("thrusters"),
-            options.get("statics", "loop"),
-            options.get("backend"),
-            options.get("priority", "strict"),
-            options.get("order", DEFAULT_ORDER),
-            options.get("row_weights"),
-            options.get("task_band"),
-            options.get("clamp_limits"),
-            options.get("contact_limits"),
-        )
-        if limits is not None:  # a malformed torque box fails now (the rate box needs tau_prev)
-            Limits(limits.tau_max, limits.tau_min).bounds(n)
+        self.options = opts
 
     def __call__(
         self,
@@ -163,19 +122,18 @@ class Allocator:
         AllocationResult
             As :func:`~dualarm_alloc.allocate` returns it.
         """
-        robot = self.robot
-        if self._fast and not (isinstance(q, Kinematics) and q.n != 6):
-            limits = cast(Limits, self._limits)  # the fast path has limits
-            out = default_step_33(robot, q, f_e, w_d, limits, tau_prev)
-            if isinstance(out, AllocationResult):
-                return out
-            q = out  # the general cascade (or its errors) from here
         if self.method != "qp":
-            return allocate(robot, q, f_e, w_d, self.method, weight=self.weight)
-        return allocate(
-            robot, q, f_e, w_d, "qp", weight=self.weight, tau_prev=tau_prev, **self.options
+            return allocate(self.robot, q, f_e, w_d, self.method, weight=self.weight)
+        return allocate_qp(
+            self.robot, q, f_e, w_d, self.options, weight=self.weight, tau_prev=tau_prev
         )
 
     def __repr__(self) -> str:
-        opts = ", ".join(f"{k}={v!r}" for k, v in self.options.items())
+        given = {
+            name: getattr(self.options, name)
+            for name in QPOptions.__dataclass_fields__
+            if name != "default_path"
+            and getattr(self.options, name) is not QPOptions.__dataclass_fields__[name].default
+        }
+        opts = ", ".join(f"{k}={v!r}" for k, v in given.items())
         return f"Allocator(method={self.method!r}{', ' if opts else ''}{opts})"

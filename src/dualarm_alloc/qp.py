@@ -28,7 +28,7 @@ built or solved (``AllocationResult.solver is None``).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from time import perf_counter
 from typing import TYPE_CHECKING, cast
 
@@ -43,19 +43,18 @@ from .closed_form import paper_torque
 from .exceptions import InputError, SolverError
 from .hierarchy import HierarchySolution, solve_strict, solve_weighted
 from .kinematics import Kinematics
-from .limits import Limits, Thrusters, WrenchLimits
-from .qp_default import STATUS_TOL, default_step_33
-from .qp_problem import DEFAULT_ORDER, build_problem
+from .limits import Limits, Thrusters
+from .options import DEFAULT_ORDER, DEFAULT_PRIORITY_WEIGHTS, QPOptions
+from .qp_default import STATUS_TOL, default_step
+from .qp_problem import build_problem
 from .result import AllocationResult, LevelResidual, Status, residuals
 from .statics import audit as _audit
 
 if TYPE_CHECKING:
     from .model import DualArm
 
-__all__ = ["DEFAULT_ORDER", "STATUS_TOL", "allocate_qp", "build_problem"]
+__all__ = ["STATUS_TOL", "allocate_qp", "build_problem"]
 
-#: Default level weights of ``priority="weighted"``.
-DEFAULT_PRIORITY_WEIGHTS = {"task": 1e6, "compensation": 1e3, "effort": 1.0}
 #: Hard constraints this close (relative) to a bound are reported active.
 ACTIVE_TOL = 1e-7
 #: Torques past their bound by at most this (relative) are projected back;
@@ -102,104 +101,27 @@ def _fallbacks(fallback: str | Backend, primary: Backend, default: bool) -> list
     return [get_backend(n) for n in AUTO_FALLBACKS if n in have and n != primary.name]
 
 
-def check_option_types(limits: object, thrusters: object, statics: str, priority: str) -> None:
-    """The checks of ``method="qp"`` options that do not need the configuration.
-
-    Raises
-    ------
-    InputError
-        For a ``limits`` that is not a :class:`Limits`, ``thrusters`` not a
-        :class:`Thrusters`, or an unknown ``statics`` or ``priority``.
-    """
-    if priority not in ("strict", "weighted"):
-        raise InputError("priority", f"expected 'strict' or 'weighted', got {priority!r}")
-    if limits is not None and not isinstance(limits, Limits):
-        raise InputError("limits", f"expected a Limits, got {type(limits).__name__}")
-    if thrusters is not None and not isinstance(thrusters, Thrusters):
-        raise InputError("thrusters", f"expected a Thrusters, got {type(thrusters).__name__}")
-    if statics not in ("loop", "paper"):
-        raise InputError("statics", f"expected 'loop' or 'paper', got {statics!r}")
-
-
-def _default_options(
-    robot: DualArm,
-    weight: object,
-    limits: object,
-    thrusters: object,
-    statics: str,
-    backend: object,
-    priority: str,
-    order: Sequence[str],
-    row_weights: object,
-    task_band: object,
-    clamp_limits: object,
-    contact_limits: object,
-) -> bool:
-    """Whether these options pose the default problem of :mod:`.qp_default`.
-
-    A 3 + 3 robot, a torque box (with or without a rate bound), the default
-    backend, statics, priority and order, and nothing else.
-    """
-    return (
-        robot._is_33
-        and type(limits) is Limits
-        and backend is None
-        and weight is None
-        and thrusters is None
-        and statics == "loop"
-        and priority == "strict"
-        and task_band is None
-        and clamp_limits is None
-        and contact_limits is None
-        and not row_weights
-        and (order is DEFAULT_ORDER or tuple(order) == DEFAULT_ORDER)
-    )
-
-
 def allocate_qp(
     robot: DualArm,
     q: ArrayLike | Kinematics,
     f_e: ArrayLike,
     w_d: ArrayLike,
+    options: QPOptions,
     *,
     weight: ArrayLike | None = None,
-    limits: Limits | None = None,
-    thrusters: Thrusters | None = None,
-    statics: str = "loop",
-    backend: str | Backend | None = None,
-    priority: str = "strict",
-    order: Sequence[str] = DEFAULT_ORDER,
-    row_weights: Mapping[str, ArrayLike] | None = None,
-    priority_weights: Mapping[str, float] | None = None,
     tau_prev: ArrayLike | None = None,
-    task_band: ArrayLike | None = None,
-    clamp_limits: WrenchLimits | None = None,
-    contact_limits: WrenchLimits | None = None,
-    skip_unconstrained: bool = True,
-    fallback: str | Backend | None = "auto",
 ) -> AllocationResult:
-    """The prioritised QP allocation; called by ``allocate(..., method="qp")``.
+    """The prioritised QP allocation, for ``allocate(..., method="qp")`` and :class:`Allocator`.
 
-    See :func:`dualarm_alloc.allocate` for the parameters. ``q`` is a joint
-    vector or its :class:`Kinematics`; the default 3 + 3 problem from a joint
-    vector never builds the :class:`Kinematics` object.
+    See :func:`dualarm_alloc.allocate` for the parameters; ``options`` holds
+    every QP option. ``q`` is a joint vector or its :class:`Kinematics`.
+    Where the options pose the default problem (``options.default_path``)
+    the specialised path of :mod:`dualarm_alloc.qp_default` takes it, for the
+    robots whose shape it knows; everything else, and whatever it hands back,
+    goes through the general strict cascade.
     """
-    # The default case first: every option at its default is valid by itself.
-    if _default_options(
-        robot,
-        weight,
-        limits,
-        thrusters,
-        statics,
-        backend,
-        priority,
-        order,
-        row_weights,
-        task_band,
-        clamp_limits,
-        contact_limits,
-    ):
-        out = default_step_33(robot, q, f_e, w_d, cast(Limits, limits), tau_prev)
+    if options.default_path and weight is None:
+        out = default_step(robot, q, f_e, w_d, cast(Limits, options.limits), tau_prev)
         if isinstance(out, AllocationResult):
             return out
         q = out
@@ -209,21 +131,22 @@ def allocate_qp(
     fe = check.vector("f_e", f_e, 3)
     wd = check.vector("w_d", w_d, 3)
     W = None if weight is None else check.spd("weight", weight, n)
-    check_option_types(limits, thrusters, statics, priority)
+    limits, thrusters, statics = options.limits, options.thrusters, options.statics
+    order = options.order
     if tau_prev is not None:
         if limits is None:
             raise InputError("tau_prev", "given without Limits(rate=...): there is no rate bound")
         tau_prev = check.vector("tau_prev", tau_prev, n)
     bounds = None if limits is None else limits.bounds(n, tau_prev)
     simple = (
-        task_band is None
-        and clamp_limits is None
-        and contact_limits is None
-        and tuple(order) == DEFAULT_ORDER
-        and not row_weights
-        and priority == "strict"
+        options.task_band is None
+        and options.clamp_limits is None
+        and options.contact_limits is None
+        and order == DEFAULT_ORDER
+        and not options.row_weights
+        and options.priority == "strict"
     )
-    if skip_unconstrained and simple:
+    if options.skip_unconstrained and simple:
         tau, u = _unconstrained(kin, fe, wd, statics, thrusters, W)
         ok = True
         if bounds is not None:
@@ -249,38 +172,25 @@ def allocate_qp(
                 order,
             )
 
-    problem, layout = build_problem(
-        kin,
-        fe,
-        wd,
-        statics=statics,
-        limits=limits,
-        thrusters=thrusters,
-        tau_prev=tau_prev,
-        task_band=task_band,
-        clamp_limits=clamp_limits,
-        contact_limits=contact_limits,
-        weight=W,
-        order=order,
-        row_weights=row_weights,
-    )
+    problem, layout = build_problem(kin, fe, wd, options, weight=W, tau_prev=tau_prev)
 
     # Resolved only now: an allocation that needs no QP needs no backend.
+    backend = options.backend
     be = backend if isinstance(backend, Backend) else get_backend(backend)
 
     def solve(b: Backend) -> HierarchySolution:
-        if priority == "strict":
+        if options.priority == "strict":
             return solve_strict(problem, b)
-        pw = {**DEFAULT_PRIORITY_WEIGHTS, **(priority_weights or {})}
+        pw = {**DEFAULT_PRIORITY_WEIGHTS, **(options.priority_weights or {})}
         return solve_weighted(problem, b, [float(pw[name]) for name in order])
 
     solver_name = be.name
     try:
         sol = solve(be)
     except SolverError as exc:
-        if fallback is None:
+        if options.fallback is None:
             raise
-        chain = _fallbacks(fallback, be, backend is None)
+        chain = _fallbacks(options.fallback, be, backend is None)
         if not chain:
             raise
         errors = [str(exc)]
@@ -329,7 +239,7 @@ def allocate_qp(
         solver_name,
         active,
         order,
-        task_band,
+        options.task_band,
     )
 
 

@@ -26,7 +26,7 @@ if TYPE_CHECKING:
     from .limits import Limits
     from .model import DualArm
 
-__all__ = ["BOXLS_CONDITION_LIMIT", "STATUS_TOL", "default_step_33"]
+__all__ = ["BOXLS_CONDITION_LIMIT", "STATUS_TOL", "default_step"]
 
 #: A level residual (N, N·m) above this, relative to max(1, |target|), sets
 #: the status ``task_degraded`` or ``compensation_partial``.
@@ -50,7 +50,28 @@ def _active_names(tau: list[float], lo: list[float], hi: list[float]) -> tuple[s
     return tuple(out)
 
 
-def default_step_33(
+def default_step(
+    robot: DualArm,
+    q: ArrayLike | Kinematics,
+    f_e: ArrayLike,
+    w_d: ArrayLike,
+    limits: Limits,
+    tau_prev: ArrayLike | None = None,
+) -> AllocationResult | Kinematics | ArrayLike:
+    """The one entry point of the specialised default path.
+
+    For the problem the default options pose (a torque box and nothing else,
+    see :attr:`~dualarm_alloc.options.QPOptions.default_path`). Returns the
+    result where this module knows the robot's shape (three task and three
+    clamp joints); otherwise ``q`` (or its :class:`Kinematics`) unchanged, for
+    the general cascade to take.
+    """
+    if not robot._is_33 or (isinstance(q, Kinematics) and q.n != 6):
+        return q
+    return _step_33(robot, q, f_e, w_d, limits, tau_prev)
+
+
+def _step_33(
     robot: DualArm,
     q: ArrayLike | Kinematics,
     f_e: ArrayLike,

@@ -5,7 +5,7 @@ See :mod:`dualarm_alloc.qp` for the formulation (loop and paper statics).
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,12 +16,9 @@ from ._validate import FloatArray
 from .exceptions import InputError
 from .hierarchy import Level, PrioritisedProblem
 from .kinematics import Kinematics
-from .limits import Limits, Thrusters, WrenchLimits
+from .options import DEFAULT_ORDER, QPOptions
 
 __all__ = ["DEFAULT_ORDER", "QPLayout", "build_problem"]
-
-#: The default priority order.
-DEFAULT_ORDER = ("task", "compensation", "effort")
 
 
 @dataclass(frozen=True, eq=False)
@@ -45,8 +42,9 @@ class QPLayout:
 def _row_weights(row_weights: Mapping[str, ArrayLike] | None, name: str, k: int) -> FloatArray:
     if not row_weights or name not in row_weights:
         return np.ones(k)
-    w = np.asarray(row_weights[name], dtype=float)
-    w = np.full(k, float(w)) if w.ndim == 0 else check.vector(f"row_weights[{name!r}]", w, k)
+    field = f"row_weights[{name!r}]"
+    w = check.real_array(field, row_weights[name])
+    w = np.full(k, float(w)) if w.ndim == 0 else check.vector(field, w, k)
     if np.any(w <= 0) or not np.all(np.isfinite(w)):
         raise InputError(f"row_weights[{name!r}]", f"must be positive and finite, got {w}")
     return w
@@ -56,21 +54,25 @@ def build_problem(
     kin: Kinematics,
     f_e: FloatArray,
     w_d: FloatArray,
+    options: QPOptions,
     *,
-    statics: str = "loop",
-    limits: Limits | None = None,
-    thrusters: Thrusters | None = None,
-    tau_prev: ArrayLike | None = None,
-    task_band: ArrayLike | None = None,
-    clamp_limits: WrenchLimits | None = None,
-    contact_limits: WrenchLimits | None = None,
     weight: FloatArray | None = None,
-    order: Sequence[str] = DEFAULT_ORDER,
-    row_weights: Mapping[str, ArrayLike] | None = None,
+    tau_prev: FloatArray | None = None,
 ) -> tuple[PrioritisedProblem, QPLayout]:
     """Build the backend-free prioritised problem of one allocation.
 
-    Parameters are those of :func:`allocate_qp`.
+    Parameters
+    ----------
+    kin : Kinematics
+        The configuration's kinematics.
+    f_e, w_d : (3,) ndarray
+        Task wrench at E and disturbance at B [N, N, N·m], checked.
+    options : QPOptions
+        The QP's options.
+    weight : (n, n) ndarray, optional
+        SPD effort weight, checked.
+    tau_prev : (n,) ndarray, optional
+        Previous torque, for the rate bound [N·m].
 
     Returns
     -------
@@ -80,26 +82,15 @@ def build_problem(
         How to read ``tau`` off the solution.
     """
     n = kin.n
-    if statics not in ("loop", "paper"):
-        raise InputError("statics", f"expected 'loop' or 'paper', got {statics!r}")
-    if sorted(order) != sorted(DEFAULT_ORDER):
-        raise InputError("order", f"expected a permutation of {DEFAULT_ORDER}, got {tuple(order)}")
-    band = None if task_band is None else check.vector("task_band", task_band, 3)
-    if band is not None and np.any(band < 0):
-        raise InputError("task_band", f"must be non-negative, got {band}")
+    statics, limits, thrusters = options.statics, options.limits, options.thrusters
+    clamp_limits, contact_limits = options.clamp_limits, options.contact_limits
+    band = options.task_band
     L = np.eye(n) if weight is None else np.linalg.cholesky(weight)
     tau_lo, tau_hi = (None, None) if limits is None else limits.bounds(n, tau_prev)
     if limits is None and tau_prev is not None:
         raise InputError("tau_prev", "given without Limits(rate=...): there is no rate bound")
 
     if statics == "paper":
-        for name, value in (
-            ("thrusters", thrusters),
-            ("clamp_limits", clamp_limits),
-            ("contact_limits", contact_limits),
-        ):
-            if value is not None:
-                raise InputError(name, "is only modelled with statics='loop'")
         J = kin.J_e
         P = np.linalg.solve(J @ J.T, J)  # (J_e^T)^+
         rows = {
@@ -166,9 +157,9 @@ def build_problem(
         layout = QPLayout("loop", T, t0)
 
     levels = []
-    for name in order:
+    for name in options.order:
         A, b = rows[name]
-        w = _row_weights(row_weights, name, A.shape[0])
+        w = _row_weights(options.row_weights, name, A.shape[0])
         if name == "task" and band is not None:
             levels.append(Level(name, A, b - band, b + band, w))
         else:
