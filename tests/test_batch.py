@@ -103,3 +103,21 @@ def test_batch_names_the_singular_row(method) -> None:
     Q[2, 1] = 0.0  # task arm stretched: the statics blocks are singular (the audit says so)
     with pytest.raises(SingularConfigurationError, match=r"row 2"):
         allocate_batch(ROBOT, Q, F, D, method=method, **opts)
+
+
+@pytest.mark.parametrize("method", ["exact", "paper", "none"])
+def test_closed_forms_in_batch_for_another_shape(method) -> None:
+    """4 + 5 joints: the batch takes the scalar formulas and the scalar audit (SVD) row by row."""
+    from conftest import random_configs, robot_45
+
+    robot = robot_45()
+    Q = np.array(random_configs(robot, 12, seed=71))
+    rng = np.random.default_rng(72)
+    F, D = rng.normal(0, 40, (12, 3)), rng.normal(0, 120, (12, 3))
+    res = allocate_batch(robot, Q, F, D, method=method)
+    for k in range(len(Q)):
+        ref = allocate(robot, Q[k], F[k], D[k], method=method)
+        scale = max(1.0, float(np.abs(D[k]).max()))
+        np.testing.assert_allclose(res.tau[k], ref.tau, atol=1e-9 * scale)
+        np.testing.assert_allclose(res.w_e[k], ref.audit.w_e, atol=1e-8 * scale)
+        np.testing.assert_allclose(res.s[k], ref.audit.s, atol=1e-8 * scale)

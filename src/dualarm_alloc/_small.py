@@ -9,12 +9,31 @@ from __future__ import annotations
 import math
 import struct
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
 from ._validate import FloatArray
 
 Mat3 = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
+
+try:  # numpy's own gufunc behind np.linalg.solve, without its per-call Python checks
+    from numpy.linalg import _umath_linalg
+
+    _solve1: Any = _umath_linalg.solve1
+except (ImportError, AttributeError):  # pragma: no cover - a numpy without it
+    _solve1 = np.linalg.solve
+
+
+def spd_solve(G: FloatArray, b: FloatArray) -> FloatArray:
+    """``G x = b`` for one small, non-singular ``G`` (a Gram matrix ``J A J^T`` here).
+
+    The same LAPACK solve as :func:`numpy.linalg.solve`; a singular ``G``
+    gives non-finite entries, which the caller checks, instead of an error.
+    """
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        x: FloatArray = _solve1(G, b)
+    return x
 
 
 def inv3_floats(a: Sequence[Sequence[float]]) -> tuple[Mat3 | None, float]:

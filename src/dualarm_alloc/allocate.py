@@ -5,11 +5,10 @@ from __future__ import annotations
 from time import perf_counter
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _validate as check
-from .closed_form import exact_torque, paper_torque
+from .closed_form import exact_torque, paper_torque, task_torque
 from .exceptions import InputError
 from .kinematics import Kinematics
 from .model import as_robot
@@ -17,6 +16,7 @@ from .options import QPOptions
 from .qp import allocate_qp
 from .result import AllocationResult, Status, residuals
 from .statics import audit as _audit
+from .statics import require_auditable
 
 if TYPE_CHECKING:
     from .model import DualArm
@@ -140,26 +140,35 @@ def allocate(
     W = None if weight is None else check.spd("weight", weight, kin.n)
     if options:
         raise InputError("options", f"method {method!r} takes no options, got {sorted(options)}")
+    if W is not None and method != "paper":
+        raise InputError("weight", f"method {method!r} has a unique torque and takes no weight")
     t0 = perf_counter()
     if method == "paper":
-        tau = paper_torque(kin, fe, wd, W)
+        tau = paper_torque(kin.J_e, kin.J_B, fe, wd, W)
     elif method == "none":
-        if W is not None:
-            raise InputError("weight", "method 'none' takes no weight")
-        tau = kin.J_e.T @ fe
+        tau = task_torque(kin.J_e, fe)
     else:
-        if W is not None:
-            raise InputError("weight", "method 'exact' has a unique torque and takes no weight")
-        tau = exact_torque(kin, fe, wd)
+        tau = exact_torque(kin.J_e, kin.J_B, fe, wd)
     elapsed = perf_counter() - t0
-    aud = _audit(robot, kin, tau, wd)
-    if not np.all(np.isfinite(tau)):  # pragma: no cover - guarded by the kinematics checks
-        raise InputError("tau", "the closed form produced a non-finite torque")
-    return AllocationResult(
-        tau=tau,
-        audit=aud,
-        residuals=residuals(kin, tau, fe, wd, aud),
-        method=method,
-        status=Status.OPTIMAL,
-        solve_time=elapsed,
+    # A singular audit is an error now, not when the audit is first read.
+    require_auditable(robot, kin)
+    tau.setflags(write=False)
+    return AllocationResult._deferred(
+        tau,
+        _closed_form_part,
+        [robot, kin, tau, fe, wd, None],
+        method,
+        Status.OPTIMAL,
+        elapsed,
+        None,
     )
+
+
+def _closed_form_part(raw: list[Any], name: str) -> Any:
+    """The parts of a closed form's result, built when first read (the audit once)."""
+    robot, kin, tau, fe, wd, aud = raw
+    if name in ("audit", "residuals"):
+        if aud is None:
+            aud = raw[5] = _audit(robot, kin, tau, wd)
+        return aud if name == "audit" else residuals(kin, tau, fe, wd, aud)
+    return {"s_r": None, "levels": (), "active": ()}[name]

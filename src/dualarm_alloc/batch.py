@@ -21,11 +21,13 @@ from numpy.typing import ArrayLike
 
 from . import _validate as check
 from ._validate import FloatArray
+from .closed_form import exact_torque, paper_torque, task_torque
 from .exceptions import InputError, SingularConfigurationError
 from .kinematics import AUDIT_CONDITION_LIMIT, G_V_CONDITION_LIMIT
 from .limits import Limits
 from .model import as_robot
 from .result import Status
+from .statics import solve_audit, statics_matrix
 
 if TYPE_CHECKING:
     from .model import DualArm
@@ -256,11 +258,6 @@ def _inv(M: FloatArray, name: str, limit: float) -> FloatArray:
     return inv
 
 
-def _solve3(M: FloatArray, b: FloatArray) -> FloatArray:
-    """``M x = b`` for a batch of well-conditioned 3 x 3 systems (SPD Gram matrices here)."""
-    return _mv(_inv3(M)[0], b)
-
-
 def _mv(M: FloatArray, v: FloatArray) -> FloatArray:
     out: FloatArray = np.einsum("nij,nj->ni", M, v)
     return out
@@ -365,25 +362,16 @@ def allocate_batch(
         return _loop(robot, Q, F, D, method, limits, options, t0)
     if options:
         raise InputError("options", f"method {method!r} takes no options, got {sorted(options)}")
-    kin = batch_kinematics(robot, Q, nullspace=method == "paper")
+    kin = batch_kinematics(robot, Q, nullspace=False)
     J_e, J_B = kin["J_e"], kin["J_B"]
-    JeT_f = np.einsum("nij,ni->nj", J_e, F)
+    JeT_f = task_torque(J_e, F)
     status = np.full(Q.shape[0], Status.OPTIMAL.value, dtype=object)
     if method == "none":
         tau = JeT_f
     elif method == "exact":
-        tau = JeT_f - np.einsum("nij,ni->nj", J_B, D)
+        tau = exact_torque(J_e, J_B, F, D)
     elif method == "paper":
-        Gamma, J_b = kin["Gamma"], kin["J_b"]
-        rhs = -np.einsum("nij,ni->nj", J_b, D)
-        GtG = np.transpose(Gamma, (0, 2, 1)) @ Gamma
-        if GtG.shape[1] == 3:
-            tau_b = _mv(Gamma, _solve3(GtG, rhs))
-        else:
-            tau_b = _mv(Gamma, np.linalg.solve(GtG, rhs[..., None])[..., 0])
-        JJt = J_e @ np.transpose(J_e, (0, 2, 1))
-        z = _solve3(JJt, _mv(J_e, tau_b))
-        tau = JeT_f + tau_b - np.einsum("nij,ni->nj", J_e, z)
+        tau = paper_torque(J_e, J_B, F, D)
     if method == "qp" and limits is not None:
         lo, hi = limits.bounds(robot.n_joints)
         At = _inv(np.transpose(J_e[:, :, :3], (0, 2, 1)), "[J_e^T, -J_B^T]", AUDIT_CONDITION_LIMIT)
@@ -423,11 +411,7 @@ def _audit_batch(
         r2 = np.einsum("nij,ni->nj", J_e[:, :, 3:], w_e) - rhs[:, 3:]
         Bt = _inv(np.transpose(J_B[:, :, 3:], (0, 2, 1)), name, AUDIT_CONDITION_LIMIT)
         return w_e, _mv(Bt, r2)
-    M = np.concatenate((np.transpose(J_e, (0, 2, 1)), -np.transpose(J_B, (0, 2, 1))), axis=2)
-    x = np.linalg.lstsq(M[0], rhs[0], rcond=None)[0][None] if M.shape[0] == 1 else None
-    if x is None:
-        MtM = np.einsum("nki,nkj->nij", M, M)
-        x = np.linalg.solve(MtM, np.einsum("nki,nk->ni", M, rhs)[..., None])[..., 0]
+    x, _ = solve_audit(statics_matrix(J_e, J_B), rhs)
     return x[:, :3], x[:, 3:]
 
 

@@ -72,7 +72,7 @@ def _unconstrained(
 ) -> tuple[FloatArray, FloatArray | None]:
     """The lexicographic optimum without hard limits: ``(tau, u)``."""
     if statics == "paper":
-        return paper_torque(kin, f_e, w_d), None
+        return paper_torque(kin.J_e, kin.J_B, f_e, w_d), None
     tau0: FloatArray = kin.J_e.T @ f_e - kin.J_B.T @ w_d
     if thrusters is None:
         return tau0, None

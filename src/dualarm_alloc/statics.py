@@ -14,6 +14,7 @@ from the equilibrium of every link under its pin forces.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -104,17 +105,67 @@ def audit(robot: DualArm, q: ArrayLike | Kinematics, tau: ArrayLike, w_d: ArrayL
         w_e = A_inv @ rhs[:3]
         s = B_inv @ (JeT_c @ w_e - rhs[3:])
     else:
-        M = np.hstack((kin.J_e.T, -kin.J_B.T))
-        cond = float(np.linalg.cond(M))
-        if not np.isfinite(cond) or cond > AUDIT_CONDITION_LIMIT:
-            raise SingularConfigurationError("[J_e^T, -J_B^T]", cond, AUDIT_CONDITION_LIMIT)
-        if n == 6:
-            x = np.linalg.solve(M, rhs)
-        else:
-            x = np.linalg.lstsq(M, rhs, rcond=None)[0]
-            res = float(np.linalg.norm(M @ x - rhs))
-        w_e, s = x[:3], x[3:]
+        x, resid = solve_audit(statics_matrix(kin.J_e, kin.J_B), rhs)
+        w_e, s, res = x[:3], x[3:], float(resid)
     return Audit(w_e=w_e, s=s, w_O=clamp_wrench(kin, w_e, s, wd), residual=res)
+
+
+def statics_matrix(J_e: FloatArray, J_B: FloatArray) -> FloatArray:
+    """:math:`[J_e^T, -J_B^T]` of (S): ``(n, 6)``, or ``(N, n, 6)`` for a batch."""
+    return np.concatenate((np.swapaxes(J_e, -1, -2), -np.swapaxes(J_B, -1, -2)), axis=-1)
+
+
+def solve_audit(M: FloatArray, rhs: FloatArray) -> tuple[FloatArray, FloatArray | float]:
+    """Solve (S) for ``(w_e, s)`` by the SVD of ``M``, one configuration or a batch.
+
+    Least squares for more than six joints (the residual norm is returned);
+    the condition number comes from the same SVD.
+
+    Raises
+    ------
+    SingularConfigurationError
+        If ``M``'s condition number exceeds :data:`AUDIT_CONDITION_LIMIT`
+        (for a batch, the message names the first such row).
+    """
+    U, S, Vt = np.linalg.svd(M, full_matrices=False)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cond = S[..., 0] / S[..., -1]
+    bad = ~(np.isfinite(cond) & (cond <= AUDIT_CONDITION_LIMIT))
+    if np.any(bad):
+        row = int(np.flatnonzero(bad)[0]) if np.ndim(cond) else None
+        c = float(np.ravel(cond)[row or 0])
+        where = "" if row is None else f" (row {row})"
+        raise SingularConfigurationError(
+            f"[J_e^T, -J_B^T]{where}", c if np.isfinite(c) else float("inf"), AUDIT_CONDITION_LIMIT
+        )
+    coef = (np.swapaxes(U, -1, -2) @ rhs[..., None])[..., 0] / S
+    x: FloatArray = (np.swapaxes(Vt, -1, -2) @ coef[..., None])[..., 0]
+    resid = np.linalg.norm((M @ x[..., None])[..., 0] - rhs, axis=-1)
+    return x, resid if np.ndim(resid) else float(resid)
+
+
+def require_auditable(robot: DualArm, kin: Kinematics) -> None:
+    """Raise where the audit of ``kin`` would be singular, without computing it.
+
+    Raises
+    ------
+    SingularConfigurationError
+        If ``[J_e^T, -J_B^T]`` (or, for 3 + 3, one of its diagonal blocks) is
+        singular at this configuration.
+    """
+    if robot.n_task == 3 and robot.n_clamp == 3:
+        kin.blocks  # noqa: B018 - computed once per configuration, raises if singular
+        return
+    if kin.n < 6:
+        raise GeometryError(
+            "joints", f"the audit needs at least 6 joints to fix (w_e, s); this robot has {kin.n}"
+        )
+    cond = kin.__dict__.get("_audit_cond")
+    if cond is None:
+        S = np.linalg.svd(statics_matrix(kin.J_e, kin.J_B), compute_uv=False)
+        cond = kin.__dict__["_audit_cond"] = float(S[0] / S[-1]) if S[-1] > 0 else math.inf
+    if not cond <= AUDIT_CONDITION_LIMIT:
+        raise SingularConfigurationError("[J_e^T, -J_B^T]", cond, AUDIT_CONDITION_LIMIT)
 
 
 def clamp_wrench(kin: Kinematics, w_e: FloatArray, s: FloatArray, w_d: FloatArray) -> FloatArray:
