@@ -7,9 +7,8 @@ import math
 
 import numpy as np
 import pytest
-
-from dualarm_alloc.bench.report import shifted_geometric_mean
-from dualarm_alloc.bench.runner import COLUMNS, run_benchmark
+from benchmarks.report import shifted_geometric_mean
+from benchmarks.runner import COLUMNS, run_benchmark
 
 pytest.importorskip("cvxpy")
 pytest.importorskip("daqp")
@@ -82,3 +81,58 @@ def test_shifted_geometric_mean() -> None:
     v = [1.0, 100.0]
     expected = math.exp(np.mean(np.log(np.array(v) + 10.0))) - 10.0
     assert shifted_geometric_mean(v) == pytest.approx(expected)
+
+
+# -- python -m benchmarks ------------------------------------------------------
+
+
+def test_the_library_ships_no_benchmark_code() -> None:
+    import importlib.util
+
+    assert importlib.util.find_spec("dualarm_alloc.bench") is None
+    from dualarm_alloc.cli import build_parser
+
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["bench"])
+
+
+def test_without_out_the_committed_results_are_left_alone(tmp_path, monkeypatch) -> None:
+    """The default output is a fresh folder, never benchmarks/results/."""
+    import benchmarks.runner as runner
+    from benchmarks.__main__ import main
+
+    committed = tmp_path / "benchmarks" / "results"
+    committed.mkdir(parents=True)
+    (committed / "latest.csv").write_text("committed\n")
+    written = []
+
+    def fake_run_benchmark(quick, out, seed, log):
+        written.append(out)
+        (out / "latest.csv").write_text("new\n")
+        return []
+
+    monkeypatch.setattr(runner, "run_benchmark", fake_run_benchmark)
+    monkeypatch.chdir(tmp_path)
+    assert main(["--quick"]) == 0
+    assert main(["--quick"]) == 0
+    assert (committed / "latest.csv").read_text() == "committed\n"
+    assert len(written) == 2 and written[0] != written[1]
+    for out in written:
+        assert out.resolve().parent == tmp_path.resolve() and out.name.startswith("bench-")
+        assert (out / "latest.csv").read_text() == "new\n"
+
+
+@pytest.mark.parametrize("bad", ["/dev/null/x", "AFILE"])
+def test_out_is_checked_before_the_work(bad, tmp_path, monkeypatch, capsys) -> None:
+    import benchmarks.runner as runner
+    from benchmarks.__main__ import main
+
+    def must_not_run(**_kwargs):
+        raise AssertionError("the benchmark ran before --out was checked")
+
+    monkeypatch.setattr(runner, "run_benchmark", must_not_run)
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "AFILE").write_text("a file")
+    assert main(["--out", bad]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--out" in err[0]

@@ -31,8 +31,6 @@ MISTAKES = [
     (("reproduce", "--steps", "many"), "--steps"),
     (("reproduce", "--seeds", "-2"), "--seeds"),
     (("reproduce", "--backend", "nosuch"), "--backend"),
-    (("bench", "--out", "/dev/null/x"), "--out"),
-    (("bench", "--out", "AFILE"), "--out"),
     (("allocate", "--tau-max", "-5"), "--tau-max"),
     (("allocate", "--tau-max", "0"), "--tau-max"),
     (("allocate", "--size", "0"), "--size"),
@@ -72,39 +70,3 @@ def test_a_value_with_a_leading_minus_as_documented(capsys) -> None:
     assert main(["allocate", "--q=-1.1,-1.3,1.0,0.9708,-1.2,-0.9", "--tau-max", "20"]) == 0
     out = capsys.readouterr().out
     assert "method qp" in out and "-1.1000" in out
-
-
-def test_bench_without_out_leaves_the_committed_results_alone(tmp_path, monkeypatch) -> None:
-    """The default output is a fresh folder, never benchmarks/results/."""
-    import dualarm_alloc.bench.runner as runner
-
-    committed = tmp_path / "benchmarks" / "results"
-    committed.mkdir(parents=True)
-    (committed / "latest.csv").write_text("committed\n")
-    written = []
-
-    def fake_run_benchmark(quick, out, seed, log):
-        written.append(out)
-        (out / "latest.csv").write_text("new\n")
-        return []
-
-    monkeypatch.setattr(runner, "run_benchmark", fake_run_benchmark)
-    monkeypatch.chdir(tmp_path)
-    assert main(["bench", "--quick"]) == 0
-    assert main(["bench", "--quick"]) == 0
-    assert (committed / "latest.csv").read_text() == "committed\n"
-    assert len(written) == 2 and written[0] != written[1]
-    for out in written:
-        assert out.resolve().parent == tmp_path.resolve() and out.name.startswith("bench-")
-        assert (out / "latest.csv").read_text() == "new\n"
-
-
-def test_bench_checks_out_before_the_work(monkeypatch, capsys) -> None:
-    import dualarm_alloc.bench.runner as runner
-
-    def must_not_run(**_kwargs):
-        raise AssertionError("the benchmark ran before --out was checked")
-
-    monkeypatch.setattr(runner, "run_benchmark", must_not_run)
-    assert main(["bench", "--out", "/dev/null/x"]) == 2
-    assert "--out" in capsys.readouterr().err

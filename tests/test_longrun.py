@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dualarm_alloc.bench.longrun import long_run
+from benchmarks.longrun import long_run
 
 
 def test_long_run_neither_grows_nor_drifts() -> None:

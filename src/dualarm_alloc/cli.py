@@ -6,9 +6,9 @@
     Torques and audits of the closed forms (and the QP with ``--tau-max``)
     for one configuration; the defaults are the worked example of
     ``docs/design.md``.
-``bench``
-    The benchmark suite.
 
+The benchmark suite lives beside the library: ``python -m benchmarks`` from a
+checkout.
 A mistake in the arguments gets one line on stderr and exit code 2, never a
 traceback.
 """
@@ -175,30 +175,6 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
-def _fresh_bench_dir() -> Path:
-    from datetime import datetime
-
-    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
-    out, k = Path(f"bench-{stamp}"), 1
-    while out.exists():
-        out, k = Path(f"bench-{stamp}-{k}"), k + 1
-    return out
-
-
-def _cmd_bench(args: argparse.Namespace) -> int:
-    from .bench.runner import run_benchmark
-
-    out = _out_dir(str(_fresh_bench_dir()) if args.out is None else args.out)
-    rows = run_benchmark(
-        quick=args.quick,
-        out=out,
-        seed=args.seed,
-        log=lambda m: print(m, file=sys.stderr, flush=True),
-    )
-    print(f"wrote {len(rows)} rows to {out / 'latest.csv'} and {out / 'report.md'}")
-    return 0
-
-
 def _cmd_allocate(args: argparse.Namespace) -> int:
     robot = DualArm.paper().scaled(args.size)
     if args.backend is not None and args.tau_max is None:
@@ -263,22 +239,6 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--no-sweep", action="store_true", help="skip the size-factor sweep")
     r.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     r.set_defaults(func=_cmd_reproduce)
-    b = sub.add_parser(
-        "bench",
-        help="the benchmark suite: closed forms, QPs and peers",
-        description="Times every method on seeded scenario sets against a cvxpy + Clarabel "
-        "reference. Writes latest.csv, report.md and long_run.json into --out.",
-        formatter_class=fmt,
-    )
-    b.add_argument("--quick", action="store_true", help="a small smoke run")
-    b.add_argument(
-        "--out",
-        default=None,
-        help="output folder (default: a fresh bench-YYYYmmdd-HHMMSS in the current folder; "
-        "pass benchmarks/results to refresh the committed results)",
-    )
-    b.add_argument("--seed", type=int, default=0, help="seed of the benchmark sets")
-    b.set_defaults(func=_cmd_bench)
     a = sub.add_parser(
         "allocate",
         help="torques and audits for one configuration",

@@ -7,12 +7,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validate import FloatArray
-from ..allocate import allocate
-from ..exceptions import SingularConfigurationError
-from ..kinematics import Kinematics
-from ..limits import Limits, Thrusters
-from ..model import DualArm
+from dualarm_alloc._validate import FloatArray
+from dualarm_alloc.allocate import allocate
+from dualarm_alloc.exceptions import SingularConfigurationError
+from dualarm_alloc.kinematics import Kinematics
+from dualarm_alloc.limits import Limits, Thrusters
+from dualarm_alloc.model import DualArm
 
 __all__ = ["SETS", "Case", "build_sets"]
 
@@ -92,7 +92,7 @@ def _by_status(
 
 def build_sets(quick: bool = False, seed: int = 0) -> dict[str, list[Case]]:
     """Every scenario set; ``quick`` keeps a handful of cases per set."""
-    from ..scenario.run import ScenarioConfig, run_scenario
+    from dualarm_alloc.scenario.run import ScenarioConfig, run_scenario
 
     robot = DualArm.paper()
     rng = np.random.default_rng(seed)

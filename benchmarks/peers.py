@@ -20,8 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from .._validate import FloatArray
-from .sets import Case
+from benchmarks.sets import Case
+from dualarm_alloc._validate import FloatArray
 
 __all__ = ["PEERS", "Outcome"]
 

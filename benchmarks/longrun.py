@@ -36,8 +36,8 @@ print(h.hexdigest())
 
 def long_run(steps: int = 100_000, traj_steps: int = 201) -> dict[str, Any]:
     """Run ``steps`` allocations; returns memory, timing and the determinism check."""
-    from .. import Limits, allocate
-    from ..scenario import ScenarioConfig, run_scenario
+    from dualarm_alloc import Limits, allocate
+    from dualarm_alloc.scenario import ScenarioConfig, run_scenario
 
     res = run_scenario(ScenarioConfig(steps=traj_steps))
     robot, lim = res.robot, Limits(res.config.tau_max)

@@ -19,13 +19,13 @@ from typing import Any
 
 import numpy as np
 
-from .._validate import FloatArray
-from ..allocate import allocate
-from ..allocator import Allocator
-from ..backends import available_backends
-from ..statics import audit
-from .peers import PEERS, Outcome
-from .sets import Case, build_sets
+from benchmarks.peers import PEERS, Outcome
+from benchmarks.sets import Case, build_sets
+from dualarm_alloc._validate import FloatArray
+from dualarm_alloc.allocate import allocate
+from dualarm_alloc.allocator import Allocator
+from dualarm_alloc.backends import available_backends
+from dualarm_alloc.statics import audit
 
 __all__ = ["COLUMNS", "PROFILE", "Method", "run_benchmark"]
 
@@ -191,7 +191,7 @@ def _metrics(case: Case, statics: str, tau: FloatArray, u: FloatArray | None) ->
 def _paper_reference(case: Case) -> dict[str, float] | None:
     import cvxpy as cp
 
-    from .peers import CLARABEL
+    from benchmarks.peers import CLARABEL
 
     kin = case.kin
     tau = cp.Variable(kin.n)
@@ -225,7 +225,7 @@ def run_benchmark(
     quick: bool = False, out: Path | None = None, seed: int = 0, log: Callable[[str], None] = print
 ) -> list[dict[str, Any]]:
     """Run every set and method; write ``latest.csv`` and ``report.md`` into ``out``."""
-    from .report import batch_rows, write_report
+    from benchmarks.report import batch_rows, write_report
 
     sets = build_sets(quick=quick, seed=seed)
     meths = methods()
@@ -300,7 +300,7 @@ def run_benchmark(
                     }
                 )
     rows += batch_rows(quick, log)
-    from .longrun import long_run
+    from benchmarks.longrun import long_run
 
     lr = long_run(steps=2000 if quick else 100_000, traj_steps=41 if quick else 201)
     log(

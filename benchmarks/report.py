@@ -29,9 +29,9 @@ def shifted_geometric_mean(values: Sequence[float], shift: float = SGM_SHIFT_US)
 
 def batch_rows(quick: bool, log: Callable[[str], None]) -> list[dict[str, Any]]:
     """Time ``allocate_batch`` on the paper trajectory repeated to 10, 1e3 (and 1e5) rows."""
-    from ..batch import allocate_batch
-    from ..limits import Limits
-    from ..scenario.run import ScenarioConfig, run_scenario
+    from dualarm_alloc.batch import allocate_batch
+    from dualarm_alloc.limits import Limits
+    from dualarm_alloc.scenario.run import ScenarioConfig, run_scenario
 
     traj = run_scenario(ScenarioConfig(steps=101))
     sizes = (10, 1000) if quick else (10, 1000, 100_000)
@@ -100,12 +100,12 @@ def write_report(
     long: dict[str, Any] | None = None,
 ) -> None:
     """Generate ``report.md`` from the rows (and the pooled per-call timings)."""
-    from .runner import PROFILE
+    from benchmarks.runner import PROFILE
 
     lines = [
         "# Benchmark report",
         "",
-        f"Generated {_dt.datetime.now().strftime('%Y-%m-%d %H:%M')} by `dualarm-alloc bench"
+        f"Generated {_dt.datetime.now().strftime('%Y-%m-%d %H:%M')} by `python -m benchmarks"
         f"{' --quick' if quick else ''}`. CPU: {_cpu()}, {__import__('os').cpu_count()} cores. "
         f"Python {platform.python_version()}; {_versions()}.",
         "",
