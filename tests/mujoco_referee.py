@@ -26,7 +26,8 @@ mujoco = __import__("pytest").importorskip("mujoco")
 
 def build(robot, q):
     """MJCF of ``robot`` with its reference configuration at ``q``."""
-    order, sign, lengths = robot._layout
+    c = robot.chain
+    order, sign, lengths = np.array(c.order), np.array(c.sign), np.array(c.lengths)
     n, nc = robot.n_joints, robot.n_clamp
     phi = np.cumsum(sign * q[order])
     inertia = 'mass="1" diaginertia="0.01 0.01 0.01"'
@@ -82,7 +83,7 @@ def referee(robot, q, tau, w_platform):
     mujoco.mj_fullM(m, d, M)
     J = d.efc_J.reshape(d.nefc, nv).copy()
     qfrc = np.zeros(nv)
-    order = robot._layout[0]
+    order = np.array(robot.chain.order)
     for k in range(robot.n_joints):
         qfrc[m.jnt_dofadr[m.joint(f"j{k}").id]] = tau[order[k]]
     plat = m.body("platform").id

@@ -138,39 +138,35 @@ def test_scaled_multiplies_arm_lengths_only() -> None:
 
 
 @pytest.mark.parametrize("dependent", [None, (0, 3, 5), (1, 2, 4)])
-def test_unrolled_33_walk_equals_the_general_loop(dependent) -> None:
-    """The 3 + 3 fast path and the general loop give the same kinematics.
+def test_33_blocks_and_null_space_against_numpy(dependent) -> None:
+    """The 3 + 3 statics blocks, G_v's condition and Gamma against numpy on J_e and J_B.
 
-    Positions and Jacobians bit for bit (the same operations in the same
-    order); Gamma and J_b to rounding times the condition of G_v; the statics
-    blocks against numpy's inverse of the slices of J_e and J_B.
+    The inverses against ``np.linalg.inv`` of the slices of J_e and J_B, the
+    G_v test against ``np.linalg.cond``, and Gamma as a basis of null(J_e)
+    with the identity on the independent joints.
     """
-    from dualarm_alloc.kinematics import _kinematics_33, _kinematics_general
-
     r = DualArm.paper(dependent=dependent)
     rng = np.random.default_rng(40)
     done = 0
     for _ in range(300):
         q = rng.uniform(-np.pi, np.pi, 6)
         try:
-            a = _kinematics_general(r, q.copy(), 1e8)
-        except SingularConfigurationError:  # the fast path must say so too
-            with pytest.raises(SingularConfigurationError):
-                _kinematics_33(r, q.copy(), 1e8)
+            b = r.kinematics(q)
+        except SingularConfigurationError:
+            J = r.task_jacobian(q)
+            assert np.linalg.cond(J[:, list(r.dependent)]) > 1e8 / 3  # Frobenius bound
             continue
-        b = _kinematics_33(r, q.copy(), 1e8)
-        for name in ("joints", "x_e", "x_b", "J_e", "J_B", "G_u", "G_v"):
-            np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
-        c = np.linalg.cond(a.G_v)
-        for name in ("Gamma", "J_b"):
-            np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=0, atol=1e-14 * c)
+        c = np.linalg.cond(b.G_v)
+        np.testing.assert_allclose(b.J_e @ b.Gamma, 0.0, atol=1e-13 * c)
+        np.testing.assert_array_equal(b.Gamma[list(r.independent)], np.eye(3))
+        np.testing.assert_allclose(b.J_b, b.J_B @ b.Gamma, rtol=0, atol=1e-14 * c)
         At, Bt, cond, _ = b._statics_blocks
         if cond < 1e6:
             np.testing.assert_allclose(
-                At, np.linalg.inv(a.J_e[:, :3].T), rtol=0, atol=1e-13 * cond * np.abs(At).max()
+                At, np.linalg.inv(b.J_e[:, :3].T), rtol=0, atol=1e-13 * cond * np.abs(At).max()
             )
             np.testing.assert_allclose(
-                Bt, np.linalg.inv(a.J_B[:, 3:].T), rtol=0, atol=1e-13 * cond * np.abs(Bt).max()
+                Bt, np.linalg.inv(b.J_B[:, 3:].T), rtol=0, atol=1e-13 * cond * np.abs(Bt).max()
             )
         done += 1
     assert done > 200

@@ -23,7 +23,7 @@ from . import _validate as check
 from ._validate import FloatArray
 from .closed_form import exact_torque, paper_torque, task_torque
 from .exceptions import InputError, SingularConfigurationError
-from .kinematics import AUDIT_CONDITION_LIMIT, G_V_CONDITION_LIMIT
+from .kinematics import AUDIT_CONDITION_LIMIT, G_V_CONDITION_LIMIT, walk
 from .limits import Limits
 from .model import as_robot
 from .result import Status
@@ -94,7 +94,11 @@ def _raise_for_bad_row(field: str, value: Any) -> None:
 def batch_kinematics(
     robot: DualArm, Q: FloatArray, *, nullspace: bool = True
 ) -> dict[str, FloatArray]:
-    """Kinematics of every row of ``Q`` (N, n).
+    """Kinematics of every row of ``Q`` (N, n): the scalar walk, on columns.
+
+    :func:`~dualarm_alloc.kinematics.walk` runs once with each joint's (N,)
+    column of angles and numpy's ``cos``/``sin``: the same formulas as one
+    configuration, every step one streaming numpy operation.
 
     Returns ``x_e``, ``x_b`` (N, 3), ``J_e``, ``J_B`` (N, 3, n), ``Gamma``
     (N, n, n-3) and ``J_b`` (N, 3, n-3), as the scalar :class:`Kinematics`;
@@ -106,99 +110,29 @@ def batch_kinematics(
     SingularConfigurationError
         If ``G_v`` is singular in any row (the message gives the first).
     """
-    if robot._is_33:
-        return _batch_kinematics_33(robot, Q, nullspace)
-    order, sign, lengths = robot._layout
+    c = robot.chain
     N, n = Q.shape
-    nc = robot.n_clamp
-    phi = np.cumsum(Q[:, order] * sign, axis=1)
-    steps = lengths * np.stack((np.cos(phi), np.sin(phi)), axis=-1).transpose(2, 0, 1)
-    pts = np.empty((2, N, n + 1))
-    pts[0, :, 0], pts[1, :, 0] = 0.0, robot.clamp_hand
-    pts[:, :, 1:] = pts[:, :, :1] + np.cumsum(steps, axis=2)
-    e = pts[:, :, n]
-    b = pts[:, :, nc - 1] + robot.b_fraction * robot.platform * np.stack(
-        (np.cos(phi[:, nc - 1]), np.sin(phi[:, nc - 1]))
-    )
-    J_e = np.empty((N, 3, n))
-    de = e[:, :, None] - pts[:, :, :n]
-    J_e[:, 0, order] = -de[1] * sign
-    J_e[:, 1, order] = de[0] * sign
-    J_e[:, 2, order] = sign
-    J_B = np.zeros((N, 3, n))
-    db = b[:, :, None] - pts[:, :, :nc]
-    J_B[:, 0, order[:nc]] = -db[1] * sign[:nc]
-    J_B[:, 1, order[:nc]] = db[0] * sign[:nc]
-    J_B[:, 2, order[:nc]] = sign[:nc]
-    dep, ind = (list(t) for t in robot._indices)
-    G_v = J_e[:, :, dep]
-    G_v_inv = _inv(G_v, "G_v", G_V_CONDITION_LIMIT)
-    x_e = np.column_stack((e[0], e[1], phi[:, -1] + np.pi))
-    x_b = np.column_stack((b[0], b[1], phi[:, nc - 1]))
-    out = {"x_e": x_e, "x_b": x_b, "J_e": J_e, "J_B": J_B}
-    if nullspace:
-        Gamma = np.zeros((N, n, n - 3))
-        Gamma[:, ind, np.arange(n - 3)] = 1.0
-        # matmul, not einsum, for the stacked 3 x 3 products: twice as fast here.
-        Gamma[:, dep, :] = -(G_v_inv @ J_e[:, :, ind])
-        out["Gamma"] = Gamma
-        out["J_b"] = J_B @ Gamma
-    return out
-
-
-def _batch_kinematics_33(robot: DualArm, Q: FloatArray, nullspace: bool) -> dict[str, FloatArray]:
-    """:func:`batch_kinematics` of a 3 + 3 robot: the walk of ``prepare_33``, column-wise.
-
-    Each quantity is one contiguous (N,) array, so every step is one
-    streaming numpy operation; the Jacobians are assembled once at the end.
-    """
-    c1, c2, plat, t2, t1, hand, y0, fb = robot._walk_33
-    q0, q1, q2, q3, q4, q5 = np.ascontiguousarray(Q.T)
-    N = Q.shape[0]
-    a = q3
-    x1, y1 = c1 * np.cos(a), y0 + c1 * np.sin(a)
-    a = a + q4
-    x2, y2 = x1 + c2 * np.cos(a), y1 + c2 * np.sin(a)
-    pb = a = a + q5
-    ca, sa = np.cos(a), np.sin(a)
-    x3, y3 = x2 + plat * ca, y2 + plat * sa
-    bx, by = x2 + fb * ca, y2 + fb * sa
-    a = a - q2
-    x4, y4 = x3 + t2 * np.cos(a), y3 + t2 * np.sin(a)
-    a = a - q1
-    x5, y5 = x4 + t1 * np.cos(a), y4 + t1 * np.sin(a)
-    a = a - q0
-    ex, ey = x5 + hand * np.cos(a), y5 + hand * np.sin(a)
-    zero, one = np.zeros(N), np.ones(N)
-    # Columns sigma_k [-(y - y_k), x - x_k, 1] in paper order: task joints 0, 1, 2 sit at
-    # points 5, 4, 3 (sigma -1), clamp joints 3, 4, 5 at points 0, 1, 2 (sigma +1).
-    J_e = np.stack(
-        (
-            np.stack((ey - y5, ey - y4, ey - y3, y0 - ey, y1 - ey, y2 - ey), axis=1),
-            np.stack((x5 - ex, x4 - ex, x3 - ex, ex, ex - x1, ex - x2), axis=1),
-            np.stack((-one, -one, -one, one, one, one), axis=1),
-        ),
-        axis=1,
-    )
-    J_B = np.stack(
-        (
-            np.stack((zero, zero, zero, y0 - by, y1 - by, y2 - by), axis=1),
-            np.stack((zero, zero, zero, bx, bx - x1, bx - x2), axis=1),
-            np.stack((zero, zero, zero, one, one, one), axis=1),
-        ),
-        axis=1,
-    )
-    dep, ind = (list(t) for t in robot._indices)
+    _, _, x_e, x_b, JeT, JBT = walk(c, list(np.ascontiguousarray(Q.T)), np.cos, np.sin)
+    # Component-major, each (N,) column written contiguously; J_e is a view (N, 3, n) of it.
+    E = np.empty((3, n, N))
+    B = np.zeros((3, n, N))
+    for j in range(n):
+        for r in range(3):
+            E[r, j] = JeT[j][r]
+            B[r, j] = JBT[j][r]
+    J_e, J_B = E.transpose(2, 0, 1), B.transpose(2, 0, 1)
+    dep, ind = list(c.dependent), list(c.independent)
     G_v_inv = _inv(J_e[:, :, dep], "G_v", G_V_CONDITION_LIMIT)
     out = {
-        "x_e": np.column_stack((ex, ey, a + np.pi)),
-        "x_b": np.column_stack((bx, by, pb)),
+        "x_e": np.column_stack(np.broadcast_arrays(*x_e)),
+        "x_b": np.column_stack(np.broadcast_arrays(*x_b)),
         "J_e": J_e,
         "J_B": J_B,
     }
     if nullspace:
-        Gamma = np.zeros((N, 6, 3))
-        Gamma[:, ind, np.arange(3)] = 1.0
+        Gamma = np.zeros((N, n, n - 3))
+        Gamma[:, ind, np.arange(n - 3)] = 1.0
+        # matmul, not einsum, for the stacked 3 x 3 products: twice as fast here.
         Gamma[:, dep, :] = -(G_v_inv @ J_e[:, :, ind])
         out["Gamma"] = Gamma
         out["J_b"] = J_B @ Gamma

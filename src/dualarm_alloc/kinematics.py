@@ -14,24 +14,28 @@ task hand is :math:`\sum q_\text{clamp} - \sum q_\text{task}` and
 All Jacobians are analytic. For a planar revolute joint at :math:`p_k` with
 sign :math:`\sigma_k` the column for a point :math:`x` outboard of it is
 :math:`\sigma_k\,[-(x_y - p_{k,y}),\ x_x - p_{k,x},\ 1]^\top`.
+
+There is one forward-kinematics walk, :func:`walk`, for any joint count: it
+runs on floats for one configuration (:func:`compute_kinematics`, the default
+QP path's :func:`prepare_33`) and on (N,) columns for a batch
+(:func:`dualarm_alloc.batch.batch_kinematics`). It reads the robot's
+geometry as a :class:`Chain` of plain values, never the robot itself.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from functools import cached_property
-from typing import TYPE_CHECKING
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from ._small import Mat3, cond3, inv3_floats, readonly
-from ._validate import FloatArray, IntArray
+from ._validate import FloatArray
 from .exceptions import GeometryError, SingularConfigurationError
 
-if TYPE_CHECKING:
-    from .model import DualArm
-
-__all__ = ["Kinematics", "compute_kinematics", "wrap_angle"]
+__all__ = ["Chain", "Kinematics", "compute_kinematics", "make_chain", "walk", "wrap_angle"]
 
 #: Largest condition number of ``G_v`` accepted before the configuration is
 #: called singular (a typed :class:`SingularConfigurationError`, never a damped
@@ -252,47 +256,133 @@ class Kinematics:
         return At, Bt, max(c_a, c_b), (JeT_t, JeT_c, JBT_c)
 
 
-def chain_layout(robot: DualArm) -> tuple[IntArray, FloatArray, FloatArray]:
-    """Return ``(order, sign, lengths)`` of the chain walked from O.
+class Chain(NamedTuple):
+    """What the kinematics need of a robot's geometry, as plain values.
 
-    ``order[k]`` is the paper index of the k-th joint from O, ``sign[k]`` its
-    rotation sign and ``lengths[k]`` the length of the link outboard of it.
+    Built once per robot (:attr:`DualArm.chain`); the kinematics read this,
+    never the robot, so they do not depend on :mod:`dualarm_alloc.model`.
     """
-    nt, nc = robot.n_task, robot.n_clamp
-    order: IntArray = np.array([*range(nt, nt + nc), *range(nt - 1, -1, -1)], dtype=np.intp)
-    sign = np.array([1.0] * nc + [-1.0] * nt)
-    lengths = np.array(
-        [*robot.clamp_links, robot.platform, *reversed(robot.task_links), robot.task_hand]
+
+    order: tuple[int, ...]  # paper index of the k-th joint from O
+    sign: tuple[float, ...]  # its rotation sign: +1 clamp arm, -1 task arm
+    lengths: tuple[float, ...]  # the link outboard of it [m]
+    clamp_hand: float  # O to the first clamp joint, along +y [m]
+    b_offset: float  # B from the last clamp joint along the platform link [m]
+    n_clamp: int
+    n_task: int
+    dependent: tuple[int, ...]
+    independent: tuple[int, ...]
+    clamp_steps: tuple[tuple[int, float], ...]  # (joint, outboard length) from O
+    task_steps: tuple[tuple[int, float], ...]  # the same on, from the platform to E
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return len(self.order)
+
+    @property
+    def is_33(self) -> bool:
+        """Three task and three clamp joints: the paper's robot."""
+        return self.n_clamp == 3 and self.n_task == 3
+
+
+def make_chain(
+    clamp_hand: float,
+    clamp_links: tuple[float, ...],
+    platform: float,
+    task_links: tuple[float, ...],
+    task_hand: float,
+    b_fraction: float,
+    dependent: tuple[int, ...],
+) -> Chain:
+    """The :class:`Chain` of a planar dual arm, walked from O (paper joint order)."""
+    nc, nt = len(clamp_links) + 1, len(task_links) + 1
+    order = (*range(nt, nt + nc), *range(nt - 1, -1, -1))
+    dep = set(dependent)
+    lengths = (*clamp_links, platform, *reversed(task_links), task_hand)
+    steps = tuple(zip(order, lengths, strict=True))
+    return Chain(
+        order=order,
+        sign=(1.0,) * nc + (-1.0,) * nt,
+        lengths=lengths,
+        clamp_hand=clamp_hand,
+        b_offset=b_fraction * platform,
+        n_clamp=nc,
+        n_task=nt,
+        dependent=tuple(dependent),
+        independent=tuple(i for i in range(nc + nt) if i not in dep),
+        clamp_steps=steps[:nc],
+        task_steps=steps[nc:],
     )
-    return order, sign, lengths
 
 
-def chain_points(robot: DualArm, q: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Points ``P_0..P_n`` (joints from O, then E) and outboard link angles.
+#: What :func:`walk` returns: joint x and y from O, the pose of E, the pose of
+#: B, and for every joint in paper order its row of J_e^T and of J_B^T (zero
+#: for the task arm), each ``(d/dx, d/dy, d/dtheta)``.
+Walk = tuple[
+    list[Any], list[Any], tuple[Any, Any, Any], tuple[Any, Any, Any], list[Any], list[Any]
+]
+
+
+def walk(c: Chain, q: Sequence[Any], cos: Callable[[Any], Any], sin: Callable[[Any], Any]) -> Walk:
+    r"""The chain from O at ``q``: joints, the poses of E and B, and the Jacobian rows.
+
+    The one forward-kinematics walk of the planar model: ``q[j]`` is joint j
+    (paper order) as a float, with ``math.cos``/``math.sin``, or as an (N,)
+    array, with ``numpy.cos``/``numpy.sin``, for a batch. The row of joint
+    ``j`` in :math:`J_e^T` is :math:`\sigma_j (y_j - y_E,\ x_E - x_j,\ 1)`,
+    and likewise in :math:`J_B^T` about B for the clamp joints.
+    """
+    px, py, phi = 0.0, c.clamp_hand, 0.0
+    xs: list[Any] = []
+    ys: list[Any] = []
+    ca: Any = 1.0
+    sa: Any = 0.0
+    for j, length in c.clamp_steps:  # counter-clockwise: angles add
+        xs.append(px)
+        ys.append(py)
+        phi = phi + q[j]
+        ca, sa = cos(phi), sin(phi)
+        px = px + length * ca
+        py = py + length * sa
+    pb, bx, by = phi, xs[-1] + c.b_offset * ca, ys[-1] + c.b_offset * sa
+    for j, length in c.task_steps:  # the task arm turns the other way
+        xs.append(px)
+        ys.append(py)
+        phi = phi - q[j]
+        px = px + length * cos(phi)
+        py = py + length * sin(phi)
+    JeT: list[Any] = [None] * len(xs)
+    JBT: list[Any] = [(0.0, 0.0, 0.0)] * len(xs)
+    for (j, _), x, y in zip(c.clamp_steps, xs, ys, strict=False):  # the first nc points
+        JeT[j] = (y - py, px - x, 1.0)
+        JBT[j] = (y - by, bx - x, 1.0)
+    for (j, _), x, y in zip(c.task_steps, xs[c.n_clamp :], ys[c.n_clamp :], strict=True):
+        JeT[j] = (py - y, x - px, -1.0)
+    return xs, ys, (px, py, phi + math.pi), (bx, by, pb), JeT, JBT
+
+
+def chain_points(c: Chain, q: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Points ``P_0..P_n`` (joints from O, then E) and the poses of E and B.
 
     Returns
     -------
     points : (n+1, 2) ndarray
         ``points[k]`` is the k-th joint from O; ``points[n]`` is E [m].
-    phi : (n,) ndarray
-        Absolute angle of the link outboard of each joint [rad].
+    x_e, x_b : (3,) ndarray
+        Poses of E and B [m, m, rad].
     """
-    order, sign, lengths = robot._layout
-    phi = np.cumsum(sign * q[order])
-    steps = lengths[:, None] * np.column_stack((np.cos(phi), np.sin(phi)))
-    points = np.empty((q.shape[0] + 1, 2))
-    points[0] = (0.0, robot.clamp_hand)
-    np.cumsum(steps, axis=0, out=points[1:])
-    points[1:] += points[0]
-    return points, phi
+    xs, ys, x_e, x_b, _, _ = walk(c, q.tolist(), math.cos, math.sin)
+    points = np.column_stack(([*xs, x_e[0]], [*ys, x_e[1]]))
+    return points, np.array(x_e), np.array(x_b)
 
 
 def compute_kinematics(
-    robot: DualArm, q: FloatArray, *, condition_limit: float = G_V_CONDITION_LIMIT
+    c: Chain, q: list[float], *, condition_limit: float = G_V_CONDITION_LIMIT
 ) -> Kinematics:
-    """Compute :class:`Kinematics` at ``q`` (already validated).
+    """Compute :class:`Kinematics` at ``q`` (already validated, a list of floats).
 
-    Plain floats throughout, arrays built once at the end: for a chain of six
+    Plain floats throughout, arrays built when first read: for a chain of six
     to a dozen joints numpy's per-call overhead would dominate the arithmetic.
 
     Raises
@@ -300,63 +390,26 @@ def compute_kinematics(
     SingularConfigurationError
         If ``G_v`` is singular (condition number above ``condition_limit``).
     """
-    if robot._is_33:
-        return _kinematics_33(robot, q.tolist(), condition_limit)
-    return _kinematics_general(robot, q, condition_limit)
-
-
-def _kinematics_general(robot: DualArm, q: FloatArray, condition_limit: float) -> Kinematics:
-    """:func:`compute_kinematics` for any chain: the walk from O as a loop."""
-    order, sign, lengths = robot._layout_lists
-    n, nc = len(order), robot.n_clamp
-    ql = q.tolist()
-    cos, sin = math.cos, math.sin
-    # Walk the chain from O: joint positions, then the outboard link angles.
-    px, py, phi = 0.0, robot.clamp_hand, 0.0
-    xs, ys = [0.0] * n, [0.0] * n
-    pb = 0.0
-    for k in range(n):
-        xs[k] = px
-        ys[k] = py
-        phi += sign[k] * ql[order[k]]
-        if k == nc - 1:
-            pb = phi
-        px += lengths[k] * cos(phi)
-        py += lengths[k] * sin(phi)
-    ex, ey = px, py
-    fb = robot.b_fraction * robot.platform
-    bx = xs[nc - 1] + fb * cos(pb)
-    by = ys[nc - 1] + fb * sin(pb)
-    # Columns sigma_k [-(x_y - p_y), x_x - p_x, 1], placed in the paper's order.
-    J0, J1, J2 = [0.0] * n, [0.0] * n, [0.0] * n
-    B0, B1, B2 = [0.0] * n, [0.0] * n, [0.0] * n
-    for k in range(n):
-        j, sg = order[k], sign[k]
-        yk, xk = ys[k], xs[k]
-        J0[j] = (yk - ey) * sg
-        J1[j] = (ex - xk) * sg
-        J2[j] = sg
-        if k < nc:
-            B0[j] = (yk - by) * sg
-            B1[j] = (bx - xk) * sg
-            B2[j] = sg
-    Je, JB = [J0, J1, J2], [B0, B1, B2]
-    dep, ind = robot._indices
-    Gv = [[row[d] for d in dep] for row in Je]
-    Gv_inv, cond = inv3_floats(Gv)
+    if c.is_33:
+        return kinematics_from_33(c, q, prepare_33(c, q, condition_limit))
+    xs, ys, x_e, x_b, JeT, JBT = walk(c, q, math.cos, math.sin)
+    Je = [[r[0] for r in JeT], [r[1] for r in JeT], [r[2] for r in JeT]]
+    JB = [[r[0] for r in JBT], [r[1] for r in JBT], [r[2] for r in JBT]]
+    dep, ind = c.dependent, c.independent
+    Gv_inv, cond = inv3_floats([[row[d] for d in dep] for row in Je])
     if Gv_inv is None or cond > condition_limit:
         raise SingularConfigurationError("G_v", cond, condition_limit)
     return Kinematics(
         q,
         ind,
         dep,
-        chain=(order, xs, ys),
-        x_e=[ex, ey, phi + math.pi],
-        x_b=[bx, by, pb],
+        chain=(list(c.order), xs, ys),
+        x_e=list(x_e),
+        x_b=list(x_b),
         J_e=Je,
         J_B=JB,
         G_v_inv=Gv_inv,
-        n_task=robot.n_task,
+        n_task=c.n_task,
     )
 
 
@@ -377,58 +430,36 @@ Prepared33 = tuple[
 ]
 
 
-def prepare_33(robot: DualArm, ql: list[float], condition_limit: float) -> Prepared33:
-    """Walk a 3 + 3 chain on floats: joints, poses, the statics blocks and their inverses.
+def prepare_33(c: Chain, ql: list[float], condition_limit: float) -> Prepared33:
+    """The walk of a 3 + 3 chain on floats, with the statics blocks and their inverses.
 
-    The same walk as :func:`_kinematics_general` (tested equal to it),
-    unrolled on locals: this is the paper's robot, and a control step starts
-    here. :func:`kinematics_from_33` makes the :class:`Kinematics` of it.
+    :func:`walk` gives the joints, the poses and the rows of (S); here the
+    blocks of (S) are inverted and ``G_v``'s condition is checked, and
+    :func:`kinematics_from_33` makes the :class:`Kinematics` of it only if a
+    caller needs it.
 
     Raises
     ------
     SingularConfigurationError
         If ``G_v`` is singular (condition above ``condition_limit``).
     """
-    q0, q1, q2, q3, q4, q5 = ql
-    c1, c2, plat, t2, t1, hand, y0, fb = robot._walk_33
-    cos, sin = math.cos, math.sin
-    # From O: clamp joints 3, 4, 5 (counter-clockwise), then task joints 2, 1, 0.
-    x0 = 0.0
-    a = q3
-    x1, y1 = x0 + c1 * cos(a), y0 + c1 * sin(a)
-    a += q4
-    x2, y2 = x1 + c2 * cos(a), y1 + c2 * sin(a)
-    a += q5
-    pb = a
-    ca, sa = cos(a), sin(a)
-    x3, y3 = x2 + plat * ca, y2 + plat * sa
-    bx, by = x2 + fb * ca, y2 + fb * sa
-    a -= q2
-    x4, y4 = x3 + t2 * cos(a), y3 + t2 * sin(a)
-    a -= q1
-    x5, y5 = x4 + t1 * cos(a), y4 + t1 * sin(a)
-    a -= q0
-    ex, ey = x5 + hand * cos(a), y5 + hand * sin(a)
-    # Rows of J_e^T and J_B^T, sigma_k [-(y - y_k), x - x_k, 1] (task joints sigma = -1).
-    JeT_t = ((ey - y5, x5 - ex, -1.0), (ey - y4, x4 - ex, -1.0), (ey - y3, x3 - ex, -1.0))
-    JeT_c = ((y0 - ey, ex - x0, 1.0), (y1 - ey, ex - x1, 1.0), (y2 - ey, ex - x2, 1.0))
-    JBT_c = ((y0 - by, bx - x0, 1.0), (y1 - by, bx - x1, 1.0), (y2 - by, bx - x2, 1.0))
+    xs, ys, x_e, x_b, JeT, JBT = walk(c, ql, math.cos, math.sin)
+    JeT_t, JeT_c, JBT_c = (JeT[0], JeT[1], JeT[2]), (JeT[3], JeT[4], JeT[5]), tuple(JBT[3:])
     # G_v's inverse is made when Gamma is first read; its condition is checked now.
-    dep = robot._indices[0]
+    dep = c.dependent
     if dep == (3, 4, 5):  # G_v = J_{e,c}
         cond = cond3(JeT_c)
     else:
-        Je = _je_rows_33(JeT_t, JeT_c)
-        cond = cond3([[row[d] for d in dep] for row in Je])
+        cond = cond3([[JeT[d][r] for d in dep] for r in (0, 1, 2)])
     if cond > condition_limit:
         raise SingularConfigurationError("G_v", cond, condition_limit)
     At, c_a = inv3_floats(JeT_t)
     Bt, c_b = inv3_floats(JBT_c)
     return (
-        (x0, x1, x2, x3, x4, x5),
-        (y0, y1, y2, y3, y4, y5),
-        [ex, ey, a + math.pi],
-        [bx, by, pb],
+        tuple(xs),
+        tuple(ys),
+        list(x_e),
+        list(x_b),
         JeT_t,
         JeT_c,
         JBT_c,
@@ -447,7 +478,7 @@ def _je_rows_33(JeT_t: Mat3, JeT_c: Mat3) -> list[list[float]]:
     ]
 
 
-def kinematics_from_33(robot: DualArm, ql: list[float], prep: Prepared33) -> Kinematics:
+def kinematics_from_33(c: Chain, ql: list[float], prep: Prepared33) -> Kinematics:
     """The :class:`Kinematics` of a walk made by :func:`prepare_33`."""
     xs, ys, x_e, x_b, JeT_t, JeT_c, JBT_c, At, Bt, cond = prep
     m0, m1, m2 = JBT_c
@@ -456,11 +487,10 @@ def kinematics_from_33(robot: DualArm, ql: list[float], prep: Prepared33) -> Kin
         [0.0, 0.0, 0.0, m0[1], m1[1], m2[1]],
         [0.0, 0.0, 0.0, 1.0, 1.0, 1.0],
     ]
-    dep, ind = robot._indices
     kin = Kinematics(
         ql,
-        ind,
-        dep,
+        c.independent,
+        c.dependent,
         chain=([3, 4, 5, 2, 1, 0], list(xs), list(ys)),
         x_e=x_e,
         x_b=x_b,
@@ -471,8 +501,3 @@ def kinematics_from_33(robot: DualArm, ql: list[float], prep: Prepared33) -> Kin
     )
     kin.__dict__["_statics"] = (At, Bt, cond, (JeT_t, JeT_c, JBT_c))
     return kin
-
-
-def _kinematics_33(robot: DualArm, ql: list[float], condition_limit: float) -> Kinematics:
-    """:func:`compute_kinematics` for three task and three clamp joints."""
-    return kinematics_from_33(robot, ql, prepare_33(robot, ql, condition_limit))

@@ -7,6 +7,7 @@ the kinematics (:meth:`DualArm.kinematics`) and to loop closure
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from functools import cached_property
@@ -16,15 +17,16 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _validate as check
-from ._validate import FloatArray, IntArray
+from ._validate import FloatArray
 from .exceptions import ConvergenceError, GeometryError, InputError, UnreachablePoseError
 from .kinematics import (
     G_V_CONDITION_LIMIT,
+    Chain,
     Kinematics,
-    _kinematics_33,
-    chain_layout,
     chain_points,
     compute_kinematics,
+    make_chain,
+    walk,
     wrap_angle,
 )
 
@@ -109,7 +111,7 @@ class DualArm:
     dependent: Sequence[int] | None = None
     _n: int = field(init=False, repr=False, compare=False)
     _is_33: bool = field(init=False, repr=False, compare=False)
-    _walk_33: tuple[float, ...] = field(init=False, repr=False, compare=False)
+    chain: Chain = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -141,22 +143,19 @@ class DualArm:
         # Read by every allocation: kept as plain attributes, not recomputed.
         set_(self, "_n", n)
         set_(self, "_is_33", self.n_task == 3 and self.n_clamp == 3)
-        if self._is_33:  # the constants of the unrolled 3 + 3 walk
-            (c1, c2), (t1, t2) = self.clamp_links, self.task_links
-            set_(
-                self,
-                "_walk_33",
-                (
-                    c1,
-                    c2,
-                    self.platform,
-                    t2,
-                    t1,
-                    self.task_hand,
-                    self.clamp_hand,
-                    frac * self.platform,
-                ),
-            )
+        set_(
+            self,
+            "chain",
+            make_chain(
+                self.clamp_hand,
+                self.clamp_links,  # type: ignore[arg-type]
+                self.platform,
+                self.task_links,  # type: ignore[arg-type]
+                self.task_hand,
+                frac,
+                self.dependent,  # type: ignore[arg-type]
+            ),
+        )
 
     def _default_dependent(self) -> tuple[int, ...]:
         nt, nc = self.n_task, self.n_clamp
@@ -217,20 +216,6 @@ class DualArm:
         dep = set(self.dependent or ())
         return tuple(i for i in range(self.n_joints) if i not in dep)
 
-    @cached_property
-    def _indices(self) -> tuple[tuple[int, ...], tuple[int, ...]]:
-        """``(dependent, independent)`` as plain tuples, for the kinematics."""
-        return tuple(self.dependent or ()), self.independent
-
-    @cached_property
-    def _layout(self) -> tuple[IntArray, FloatArray, FloatArray]:
-        return chain_layout(self)
-
-    @cached_property
-    def _layout_lists(self) -> tuple[list[int], list[float], list[float]]:
-        order, sign, lengths = self._layout
-        return order.tolist(), sign.tolist(), lengths.tolist()
-
     # -- kinematics ----------------------------------------------------------
 
     def kinematics(
@@ -253,24 +238,18 @@ class DualArm:
             If ``G_v`` is singular at ``q``.
         """
         ql = check.floats("q", q, self.n_joints)
-        if self._is_33:
-            return _kinematics_33(self, ql, condition_limit)
-        return compute_kinematics(self, np.array(ql), condition_limit=condition_limit)
+        return compute_kinematics(self.chain, ql, condition_limit=condition_limit)
 
     def task_pose(self, q: ArrayLike) -> FloatArray:
         """Task-hand pose ``(x_E, y_E, theta_e)`` at ``q`` [m, m, rad]."""
         qv = check.vector("q", q, self.n_joints)
-        points, phi = chain_points(self, qv)
-        return np.array([points[-1, 0], points[-1, 1], phi[-1] + np.pi])
+        return chain_points(self.chain, qv)[1]
 
     def task_jacobian(self, q: ArrayLike) -> FloatArray:
         """``J_e`` alone, without the closed-loop quantities (3 x n)."""
         qv = check.vector("q", q, self.n_joints)
-        order, sign, _ = self._layout
-        points, _ = chain_points(self, qv)
-        diff = points[-1][None, :] - points[:-1]
-        J = np.empty((3, self.n_joints))
-        J[:, order] = np.vstack((-diff[:, 1] * sign, diff[:, 0] * sign, sign))
+        JeT = walk(self.chain, qv.tolist(), math.cos, math.sin)[4]
+        J: FloatArray = np.array(JeT).T
         return J
 
     def loop_residual(self, q: ArrayLike, x_e: ArrayLike) -> FloatArray:
@@ -294,10 +273,10 @@ class DualArm:
         """
         qv = check.vector("q", q, self.n_joints)
         xe = check.vector("x_e", x_e, 3)
-        order, sign, lengths = self._layout
+        order, sign, lengths = self.chain.order, self.chain.sign, self.chain.lengths
         pos = {int(j): k for k, j in enumerate(order)}
-        k1, k2, k3 = sorted(pos[d] for d in self._indices[0])
-        points, _ = chain_points(self, qv)
+        k1, k2, k3 = sorted(pos[d] for d in self.chain.dependent)
+        points = chain_points(self.chain, qv)[0]
         p1 = points[k1]
         # Walk inward from E to the last dependent joint.
         ang = xe[2] - np.pi
@@ -307,9 +286,11 @@ class DualArm:
             if k > k3:
                 ang = ang - sign[k] * qv[order[k]]
 
+        sign_a, order_a, lengths_a = np.array(sign), np.array(order), np.array(lengths)
+
         def span(a: int, b: int) -> float:
-            rel = np.cumsum(np.concatenate(([0.0], sign[a + 1 : b] * qv[order[a + 1 : b]])))
-            v = lengths[a:b, None] * np.column_stack((np.cos(rel), np.sin(rel)))
+            rel = np.cumsum(np.concatenate(([0.0], sign_a[a + 1 : b] * qv[order_a[a + 1 : b]])))
+            v = lengths_a[a:b, None] * np.column_stack((np.cos(rel), np.sin(rel)))
             return float(np.linalg.norm(v.sum(axis=0)))
 
         a, b = span(k1, k2), span(k2, k3)

@@ -142,9 +142,9 @@ def _step_33(
                 check.floats("w_d", w_d, 3),
             )
         ql, f, d = lists
-        prep = prepare_33(robot, ql, G_V_CONDITION_LIMIT)
+        prep = prepare_33(robot.chain, ql, G_V_CONDITION_LIMIT)
         _, _, x_e, x_b, JeT_t, JeT_c, JBT_c, At, Bt, cond = prep
-        kin = partial(kinematics_from_33, robot, ql, prep)
+        kin = partial(kinematics_from_33, robot.chain, ql, prep)
     if cond > BOXLS_CONDITION_LIMIT:
         return kin if isinstance(kin, Kinematics) else kin()
     t_start = perf_counter()

@@ -211,13 +211,10 @@ def free_body_audit(robot: DualArm, q: ArrayLike, tau: ArrayLike, w_d: ArrayLike
     qv = check.vector("q", q, n)
     t = check.vector("tau", tau, n)
     wd = check.vector("w_d", w_d, 3)
-    order, sign, _ = robot._layout
-    points, phi = chain_points(robot, qv)
+    order, sign = robot.chain.order, robot.chain.sign
+    points, _, x_b = chain_points(robot.chain, qv)
     nc = robot.n_clamp
-    plat = points[nc - 1]
-    b = plat + robot.b_fraction * robot.platform * np.array(
-        [np.cos(phi[nc - 1]), np.sin(phi[nc - 1])]
-    )
+    b = x_b[:2]
     e = points[n]
     n_body, n_unk = n + 1, 2 * n + 9
     A = np.zeros((3 * n_body, n_unk))

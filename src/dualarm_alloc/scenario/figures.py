@@ -38,7 +38,7 @@ def _save(fig: Any, path: Path, dpi: int = DPI, layout: bool = True) -> None:
 def _chain(res: ScenarioResult, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     robot = res.robot
     kin = robot.kinematics(q)
-    order = robot._layout[0]
+    order = list(robot.chain.order)
     pts = np.vstack(([0.0, 0.0], kin.joints[order], kin.x_e[None, :2]))
     return pts, kin.x_b
 
