@@ -16,8 +16,19 @@ __all__ = ["batch_rows", "shifted_geometric_mean", "write_report"]
 
 #: Shift of the shifted geometric mean [us] (qpbenchmark's convention, in our unit).
 SGM_SHIFT_US = 10.0
-#: The latency goals the benchmark report checks [us].
-TARGETS = {"trajectory_median": 15.0, "binding_median": 35.0, "p99": 60.0, "step_median": 40.0}
+#: The latency goals the benchmark report checks [us] (per configuration for the batch).
+TARGETS = {
+    "trajectory_median": 15.0,
+    "binding_median": 35.0,
+    "p99": 60.0,
+    "step_median": 35.0,
+    "thrusters_step": 30.0,
+    "robot45_step": 40.0,
+    "exact_median": 10.0,
+    "paper_median": 15.0,
+    "batch_closed_form": 1.0,
+    "batch_qp": 10.0,
+}
 BINDING = ("bind_compensation", "bind_task")
 
 
@@ -45,7 +56,7 @@ def batch_rows(quick: bool, log: Callable[[str], None]) -> list[dict[str, Any]]:
             lim = Limits(traj.config.tau_max) if method == "qp" else None
             allocate_batch(traj.robot, Q[:10], F[:10], D[:10], method=method, limits=lim)
             best = math.inf
-            for _ in range(3 if size < 100_000 else 1):
+            for _ in range(3):  # the best of three: the first run at 1e5 also pays page faults
                 res = allocate_batch(traj.robot, Q, F, D, method=method, limits=lim)
                 best = min(best, res.per_config_us)
             rows.append(
@@ -153,8 +164,8 @@ def write_report(
                 f"{sgm[lab] / best:.2f} | {bnd:.2e} |"
             )
         lines.append("")
-    lines += _goals(medians, success, pooled)
     brows = [r for r in rows if r["scenario"] == "batch"]
+    lines += _goals(medians, success, pooled, brows)
     if brows:
         lines += [
             "## Batch API (`allocate_batch`), per configuration",
@@ -167,7 +178,12 @@ def write_report(
         for m in dict.fromkeys(r["method"] for r in brows):
             vals = [f"{r['runtime_us']:.2f} us" for r in brows if r["method"] == m]
             lines.append(f"| {m} | " + " | ".join(vals) + " |")
-        lines += ["", "Targets: closed forms <= 2 us, QP <= 10 us per configuration.", ""]
+        lines += [
+            "",
+            f"Targets: closed forms <= {TARGETS['batch_closed_form']:g} us, QP <= "
+            f"{TARGETS['batch_qp']:g} us per configuration at the largest size (Goals above).",
+            "",
+        ]
     if long:
         lines += [
             "## Long run",
@@ -193,6 +209,7 @@ def _goals(
     medians: dict[tuple[str, str], float],
     success: dict[tuple[str, str], float],
     pooled: dict[tuple[str, str, str, str], list[float]],
+    batch: Sequence[dict[str, Any]] = (),
 ) -> list[str]:
     out = ["## Goals", "", "| goal | target | measured | verdict |", "|---|---|---|---|"]
     d = "qp / default / loop"
@@ -226,6 +243,41 @@ def _goals(
             ("complete step from q, limits binding, median", "step_median", _pct(step, 50)),
         )
         out += [row(f"{api}: {g}", k, v) for g, k, v in goals if v is not None]
+    others = (
+        ("thrusters set: complete step from q, median", "thrusters_step", "thrusters", "qp_step"),
+        (
+            "4 + 5 robot, limits binding: step from q, median",
+            "robot45_step",
+            "robot_45",
+            "qp_step",
+        ),
+    )
+    for goal, key, set_name, method in others:
+        v = _pct(pooled_of((set_name,), method), 50)
+        if v is not None:
+            out.append(row(goal, key, v))
+    for method, statics, key in (
+        ("exact", "loop", "exact_median"),
+        ("paper", "paper", "paper_median"),
+    ):
+        v = medians.get(("paper_trajectory", f"{method} / - / {statics}"))
+        if v is not None:
+            out.append(
+                row(f"`{method}` from prepared kinematics, paper trajectory, median", key, v)
+            )
+    if batch:
+        size = max(r["case"] for r in batch)
+        for b in batch:
+            if b["case"] == size:
+                m = b["method"].removeprefix("batch_")
+                key = "batch_qp" if m == "qp" else "batch_closed_form"
+                out.append(
+                    row(
+                        f"`allocate_batch` {m}, {size} configurations, per configuration",
+                        key,
+                        float(b["runtime_us"]),
+                    )
+                )
     comparisons = (
         ("default QP", d, "cvxpy_cascade / cvxpy / loop", 100.0),
         ("default QP", d, "daqp_raw_cascade / daqp / loop", 1.0),
@@ -235,18 +287,22 @@ def _goals(
             "daqp_raw_cascade / daqp / loop",
             1.0,
         ),
+        ("thrusters set: default QP", d, "daqp_raw_cascade / daqp / loop", 2.0),
     )
     for label, ours, peer, factor in comparisons:
         ratios = []
-        for s in BINDING:
+        for s in ("thrusters",) if label.startswith("thrusters") else BINDING:
             mine, theirs = medians.get((s, ours)), medians.get((s, peer))
             if mine and theirs and success.get((s, ours), 0) >= success.get((s, peer), 0):
                 ratios.append(theirs / mine)
         if ratios:
             r = min(ratios)
             name = peer.split(" / ")[0]
+            where = (
+                "thrusters set" if label.startswith("thrusters") else "limits binding, worst set"
+            )
             out.append(
-                f"| {label} vs {name} (limits binding, equal or better success, worst set) | "
+                f"| {label} vs {name} ({where}, equal or better success) | "
                 f">= {factor:g}x faster | {r:.1f}x | {verdict(r >= factor, factor / r)} |"
             )
     out.append("")

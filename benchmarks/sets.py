@@ -13,6 +13,7 @@ from dualarm_alloc.exceptions import SingularConfigurationError
 from dualarm_alloc.kinematics import Kinematics
 from dualarm_alloc.limits import Limits, Thrusters
 from dualarm_alloc.model import DualArm
+from dualarm_alloc.statics import require_auditable
 
 __all__ = ["SETS", "Case", "build_sets"]
 
@@ -23,6 +24,7 @@ SETS = (
     "bind_task",
     "near_singular",
     "thrusters",
+    "robot_45",
 )
 
 
@@ -42,12 +44,15 @@ class Case:
 
 def _random_kin(robot: DualArm, rng: np.random.Generator, q5: float | None = None) -> Kinematics:
     while True:
-        q = rng.uniform(-np.pi, np.pi, 6)
+        q = rng.uniform(-np.pi, np.pi, robot.n_joints)
         if q5 is not None:
             q[4] = q5
         try:
             kin = robot.kinematics(q)
-            _ = kin.blocks
+            if robot._is_33:
+                _ = kin.blocks
+            else:
+                require_auditable(robot, kin)
         except SingularConfigurationError:
             continue
         if q5 is not None or np.linalg.cond(kin.G_v) < 1e3:
@@ -142,4 +147,15 @@ def build_sets(quick: bool = False, seed: int = 0) -> dict[str, list[Case]]:
         )
         for k in range(n)
     ]
+    # Another shape: a 4-joint task arm and a 5-joint clamping arm, limits binding.
+    robot_45 = DualArm(
+        clamp_hand=0.1,
+        clamp_links=(0.30, 0.25, 0.20, 0.15),
+        platform=0.25,
+        task_links=(0.30, 0.20, 0.15),
+        task_hand=0.1,
+    )
+    sets["robot_45"] = _by_status(
+        robot_45, rng, n, "compensation_partial", (0.5, 0.95), "robot_45"
+    )
     return sets
