@@ -24,7 +24,7 @@ from benchmarks.sets import Case, build_sets
 from dualarm_alloc._validate import FloatArray
 from dualarm_alloc.allocate import allocate
 from dualarm_alloc.allocator import Allocator
-from dualarm_alloc.backends import available_backends
+from dualarm_alloc.allocators.backends import available_backends
 from dualarm_alloc.statics import audit
 
 __all__ = ["COLUMNS", "PROFILE", "Method", "run_benchmark"]

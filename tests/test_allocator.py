@@ -16,7 +16,7 @@ from dualarm_alloc import (
     allocate,
     free_body_audit,
 )
-from dualarm_alloc.backends import available_backends
+from dualarm_alloc.allocators.backends import available_backends
 
 ROBOT = DualArm.paper()
 pytestmark = pytest.mark.skipif(not available_backends(), reason="no QP backend installed")

@@ -103,7 +103,7 @@ def test_readme_opens_with_the_two_commands() -> None:
     assert "-m pytest" in ci and 'install --quiet -e ".[all]"' in ci
 
 
-@pytest.mark.parametrize("module", ["model", "limits", "allocator", "backends"])
+@pytest.mark.parametrize("module", ["model", "limits", "allocator", "allocators.backends"])
 def test_docstring_examples(module: str) -> None:
     """The ``>>>`` examples in the public docstrings run and print what they say."""
     import doctest

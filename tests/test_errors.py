@@ -278,7 +278,7 @@ def test_batch_names_the_bad_row_and_the_short_argument() -> None:
 
 def test_the_box_solver_raises_only_typed_errors() -> None:
     from dualarm_alloc import SolverError
-    from dualarm_alloc.hierarchy.boxls import box3, box3_ls
+    from dualarm_alloc.allocators.hierarchy.boxls import box3, box3_ls
 
     singular = [[1.0, 1.0, 0.0], [1.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
     zero = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]

@@ -9,7 +9,7 @@ import pytest
 
 from conftest import EXAMPLE_F_E, EXAMPLE_Q, EXAMPLE_W_D
 from dualarm_alloc import Allocator, DualArm, InputError, Limits, Thrusters, allocate
-from dualarm_alloc.options import DEFAULT_ORDER, QPOptions
+from dualarm_alloc.allocators.options import DEFAULT_ORDER, QPOptions
 
 R = DualArm.paper()
 

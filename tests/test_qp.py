@@ -15,7 +15,7 @@ from dualarm_alloc import (
     allocate,
     free_body_audit,
 )
-from dualarm_alloc.backends import available_backends, get_backend
+from dualarm_alloc.allocators.backends import available_backends, get_backend
 
 BACKENDS = available_backends()
 
@@ -231,7 +231,7 @@ def test_thrusters_take_the_remainder_under_tight_limits(backend) -> None:
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_degenerate_levels_give_the_lexicographic_optimum(backend) -> None:
     """Duplicate rows, contradictory targets and rank-deficient levels."""
-    from dualarm_alloc.hierarchy import Level, PrioritisedProblem, solve_strict
+    from dualarm_alloc.allocators.hierarchy import Level, PrioritisedProblem, solve_strict
     from reference import reference_generic
 
     A1 = np.array([[1.0, 0, 0, 0], [1.0, 0, 0, 0], [2.0, 0, 0, 0]])  # duplicates
@@ -400,7 +400,7 @@ def test_box_solver_against_bvls() -> None:
     """The pure-Python box least squares against scipy's BVLS, on random problems."""
     from scipy.optimize import lsq_linear
 
-    from dualarm_alloc.hierarchy.boxls import box3
+    from dualarm_alloc.allocators.hierarchy.boxls import box3
 
     rng = np.random.default_rng(35)
     for _ in range(500):
@@ -419,7 +419,7 @@ def test_box_solver_on_hard_boxes() -> None:
     the box, satisfies the KKT conditions, and its objective is no worse than
     the best of all 27 active sets (``_enumerate``, a second algorithm).
     """
-    from dualarm_alloc.hierarchy.boxls import _enumerate, box3_ls
+    from dualarm_alloc.allocators.hierarchy.boxls import _enumerate, box3_ls
 
     rng = np.random.default_rng(36)
     for k in range(2000):
@@ -451,7 +451,7 @@ def test_box_solver_single_active_bound_with_several_violated() -> None:
     is for, and the guess must also be rejected when another bound is the
     active one.
     """
-    from dualarm_alloc.hierarchy.boxls import box3_ls
+    from dualarm_alloc.allocators.hierarchy.boxls import box3_ls
 
     rng = np.random.default_rng(37)
     checked = 0

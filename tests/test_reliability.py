@@ -20,7 +20,7 @@ from dualarm_alloc import (
     get_backend,
     register_backend,
 )
-from dualarm_alloc.backends import Backend, QPSolution, QPStatus
+from dualarm_alloc.allocators.backends import Backend, QPSolution, QPStatus
 
 R = DualArm.paper()
 pytestmark = pytest.mark.skipif("daqp" not in available_backends(), reason="needs daqp")
@@ -110,7 +110,7 @@ def test_registered_backends_are_found_by_name() -> None:
 
 
 def test_a_backend_that_is_not_installed(monkeypatch) -> None:
-    import dualarm_alloc.backends as reg
+    import dualarm_alloc.allocators.backends as reg
 
     monkeypatch.setattr(reg, "_installed", lambda module: module != "osqp")
     monkeypatch.setattr(reg, "_INSTANCES", {})
@@ -122,7 +122,7 @@ def test_a_backend_that_is_not_installed(monkeypatch) -> None:
 
 
 def test_no_backend_at_all(monkeypatch) -> None:
-    import dualarm_alloc.backends as reg
+    import dualarm_alloc.allocators.backends as reg
 
     monkeypatch.setattr(reg, "_installed", lambda module: False)
     monkeypatch.setattr(reg, "_INSTANCES", {})
@@ -235,7 +235,7 @@ def test_rate_box_that_misses_the_torque_box() -> None:
 
 
 def test_auto_fallback_only_replaces_the_default_backend(monkeypatch) -> None:
-    import dualarm_alloc.backends as reg
+    import dualarm_alloc.allocators.backends as reg
 
     broken = Broken("max_iter")
     monkeypatch.setitem(reg._INSTANCES, reg._DEFAULT, broken)

@@ -8,7 +8,7 @@ options fixed); :func:`audit` says what any torque really delivers.
 
 from .allocate import allocate
 from .allocator import Allocator
-from .backends import (
+from .allocators.backends import (
     QP,
     Backend,
     QPSolution,
@@ -17,6 +17,7 @@ from .backends import (
     get_backend,
     register_backend,
 )
+from .allocators.options import QPOptions
 from .batch import BatchResult, allocate_batch
 from .exceptions import (
     AllocationError,
@@ -56,6 +57,7 @@ __all__ = [
     "LevelResidual",
     "Limits",
     "LoopClosureError",
+    "QPOptions",
     "QPSolution",
     "QPStatus",
     "Residuals",

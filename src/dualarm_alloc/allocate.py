@@ -8,12 +8,12 @@ from typing import TYPE_CHECKING, Any
 from numpy.typing import ArrayLike
 
 from . import _validate as check
-from .closed_form import exact_torque, paper_torque, task_torque
+from .allocators.closed_form import exact_torque, paper_torque, task_torque
+from .allocators.options import QPOptions
+from .allocators.qp import allocate_qp
 from .exceptions import InputError
 from .kinematics import Kinematics
 from .model import as_robot
-from .options import QPOptions
-from .qp import allocate_qp
 from .result import AllocationResult, Status, residuals
 from .statics import audit as _audit
 from .statics import require_auditable
@@ -55,8 +55,8 @@ def allocate(
         ``"exact"``: :math:`\tau^* = J_e^T f_e - J_B^T w_d`. ``"none"``: the
         task torque :math:`J_e^T f_e` without compensation (Eq. 3 with
         :math:`\tau_0 = 0`; its audit shows :math:`s = -w_d`). ``"paper"``:
-        Eq. (10) (see :mod:`dualarm_alloc.closed_form`). ``"qp"``: the
-        prioritised QP with hard limits (see :mod:`dualarm_alloc.qp`).
+        Eq. (10) (see :mod:`dualarm_alloc.allocators.closed_form`). ``"qp"``: the
+        prioritised QP with hard limits (see :mod:`dualarm_alloc.allocators.qp`).
     weight : (n, n) array_like, optional
         SPD torque metric for the generalised inverse of ``"paper"``
         (``M^{-1}`` for the inertia-weighted inverse), or the effort weight of

@@ -9,13 +9,13 @@ from numpy.typing import ArrayLike
 
 from . import _validate as check
 from .allocate import METHODS, allocate
-from .backends import get_backend
+from .allocators.backends import get_backend
+from .allocators.options import QPOptions
+from .allocators.qp import allocate_qp
 from .exceptions import InputError
 from .kinematics import Kinematics
 from .limits import Limits
 from .model import as_robot
-from .options import QPOptions
-from .qp import allocate_qp
 from .result import AllocationResult
 
 if TYPE_CHECKING:
@@ -30,7 +30,7 @@ class Allocator:
     ``Allocator(robot, method, **options)(q, f_e, w_d)`` returns what
     ``allocate(robot, q, f_e, w_d, method, **options)`` returns, for a
     controller that calls it every step: the options are checked once, here,
-    into one :class:`~dualarm_alloc.options.QPOptions` (a missing backend
+    into one :class:`~dualarm_alloc.allocators.options.QPOptions` (a missing backend
     raises now, not at the first binding step), and every call hands them to
     the same allocator as :func:`~dualarm_alloc.allocate`.
 

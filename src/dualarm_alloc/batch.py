@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike
 
 from . import _validate as check
 from ._validate import FloatArray
-from .closed_form import exact_torque, paper_torque, task_torque
+from .allocators.closed_form import exact_torque, paper_torque, task_torque
 from .exceptions import InputError, SingularConfigurationError
 from .kinematics import AUDIT_CONDITION_LIMIT, G_V_CONDITION_LIMIT, walk
 from .limits import Limits
@@ -240,7 +240,7 @@ def box_lsq_batch(
         best[ok] = cand[ok]
         done |= ok
     if not done.all():  # pragma: no cover - numerical corner: solve those rows one by one
-        from .hierarchy.boxls import box3
+        from .allocators.hierarchy.boxls import box3
 
         for j in np.flatnonzero(~done):
             best[j] = box3(H[j].tolist(), c[j].tolist(), lw[j].tolist(), up[j].tolist())

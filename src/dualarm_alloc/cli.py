@@ -97,7 +97,7 @@ def _out_dir(path: str, flag: str = "--out") -> Path:
 def _backend(name: str | None) -> str | None:
     if name is None:
         return None
-    from .backends import available_backends, get_backend
+    from .allocators.backends import available_backends, get_backend
 
     try:
         get_backend(name)

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validate import FloatArray
+from ..._validate import FloatArray
 from ..backends.base import violation
 
 __all__ = ["Level", "PrioritisedProblem"]

@@ -36,7 +36,7 @@ class QpsolversBackend(Backend):
                 None,
             )
         if solver is None or solver not in qpsolvers.available_solvers:
-            from ..exceptions import BackendNotFound
+            from ...exceptions import BackendNotFound
 
             raise BackendNotFound(
                 f"qpsolvers has no solver {solver!r}; installed: {qpsolvers.available_solvers}"

@@ -15,16 +15,16 @@ from typing import TYPE_CHECKING, Any
 
 from numpy.typing import ArrayLike
 
-from . import _validate as check
-from ._small import ata3, mv3
-from ._small import readonly as _ro
+from .. import _validate as check
+from .._small import ata3, mv3
+from .._small import readonly as _ro
+from ..kinematics import G_V_CONDITION_LIMIT, Kinematics, kinematics_from_33, prepare_33
+from ..result import AllocationResult, Audit, LevelResidual, Residuals, Status
 from .hierarchy.boxls import box3_ls
-from .kinematics import G_V_CONDITION_LIMIT, Kinematics, kinematics_from_33, prepare_33
-from .result import AllocationResult, Audit, LevelResidual, Residuals, Status
 
 if TYPE_CHECKING:
-    from .limits import Limits
-    from .model import DualArm
+    from ..limits import Limits
+    from ..model import DualArm
 
 __all__ = ["BOXLS_CONDITION_LIMIT", "STATUS_TOL", "default_step"]
 
@@ -61,7 +61,7 @@ def default_step(
     """The one entry point of the specialised default path.
 
     For the problem the default options pose (a torque box and nothing else,
-    see :attr:`~dualarm_alloc.options.QPOptions.default_path`). Returns the
+    see :attr:`~dualarm_alloc.allocators.options.QPOptions.default_path`). Returns the
     result where this module knows the robot's shape (three task and three
     clamp joints); otherwise ``q`` (or its :class:`Kinematics`) unchanged, for
     the general cascade to take.
@@ -97,7 +97,7 @@ def _step_33(
     optimum is inside its box costs two matrix-vector products.
 
     ``q`` is an array or a :class:`Kinematics`. From an array the chain is
-    walked on floats (:func:`~.kinematics.prepare_33`) and the
+    walked on floats (:func:`~dualarm_alloc.kinematics.prepare_33`) and the
     :class:`Kinematics` object is made only if a part of the result needs it.
 
     Parameters

@@ -21,9 +21,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validate import FloatArray
+from ..._validate import FloatArray
+from ...exceptions import InfeasibleError, SolverError
 from ..backends.base import QP, Backend, QPStatus
-from ..exceptions import InfeasibleError, SolverError
 from .problem import Level, PrioritisedProblem
 
 __all__ = ["HierarchySolution", "solve_strict"]

@@ -16,7 +16,7 @@ point kept. A singular Hessian or an empty answer raises
 ``ZeroDivisionError``.
 
 It serves the decoupled strict problem of the paper's 3 + 3 robot (see
-:mod:`dualarm_alloc.qp_default`): there the task level touches only the task-arm
+:mod:`dualarm_alloc.allocators.default_path`): there the task level touches only the task-arm
 torques and, once the task wrench is fixed, the compensation level only the
 clamping-arm torques, each a strictly convex least squares in a box.
 """
@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from ..exceptions import SolverError
+from ...exceptions import SolverError
 
 __all__ = ["box3", "box3_ls", "solve_small"]
 

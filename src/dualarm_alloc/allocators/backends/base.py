@@ -19,7 +19,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from .._validate import FloatArray
+from ..._validate import FloatArray
 
 __all__ = ["QP", "Backend", "QPSolution", "QPStatus", "violation"]
 

@@ -16,11 +16,11 @@ from typing import Any
 
 import numpy as np
 
-from . import _validate as check
-from ._validate import FloatArray
+from .. import _validate as check
+from .._validate import FloatArray
+from ..exceptions import InputError
+from ..limits import Limits, Thrusters, WrenchLimits
 from .backends.base import Backend
-from .exceptions import InputError
-from .limits import Limits, Thrusters, WrenchLimits
 
 __all__ = ["DEFAULT_ORDER", "DEFAULT_PRIORITY_WEIGHTS", "QPOptions"]
 
@@ -44,7 +44,7 @@ class QPOptions:
     default_path : bool
         True when only a torque box is given and every other option is at its
         default: the problem the specialised default path solves exactly
-        (:mod:`dualarm_alloc.qp_default`), where the robot's shape allows it.
+        (:mod:`dualarm_alloc.allocators.default_path`), where the robot's shape allows it.
 
     Raises
     ------

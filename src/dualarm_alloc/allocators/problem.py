@@ -1,6 +1,6 @@
 """Building the backend-free prioritised problem of one QP allocation.
 
-See :mod:`dualarm_alloc.qp` for the formulation (loop and paper statics).
+See :mod:`dualarm_alloc.allocators.qp` for the formulation (loop and paper statics).
 """
 
 from __future__ import annotations
@@ -11,11 +11,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _validate as check
-from ._validate import FloatArray
-from .exceptions import InputError
+from .. import _validate as check
+from .._validate import FloatArray
+from ..exceptions import InputError
+from ..kinematics import Kinematics
 from .hierarchy import Level, PrioritisedProblem
-from .kinematics import Kinematics
 from .options import DEFAULT_ORDER, QPOptions
 
 __all__ = ["DEFAULT_ORDER", "QPLayout", "build_problem"]

@@ -1,6 +1,6 @@
 """The registry of QP backends, filled by guarded imports.
 
->>> from dualarm_alloc.backends import available_backends
+>>> from dualarm_alloc.allocators.backends import available_backends
 >>> "daqp" in available_backends()  # doctest: +SKIP
 True
 
@@ -14,7 +14,7 @@ import importlib
 import importlib.util
 from collections.abc import Callable
 
-from ..exceptions import BackendNotFound
+from ...exceptions import BackendNotFound
 from .base import QP, Backend, QPSolution, QPStatus
 
 __all__ = [

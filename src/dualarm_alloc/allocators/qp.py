@@ -35,23 +35,23 @@ from typing import TYPE_CHECKING, cast
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _validate as check
-from ._validate import FloatArray
+from .. import _validate as check
+from .._validate import FloatArray
+from ..exceptions import InputError, SolverError
+from ..kinematics import Kinematics
+from ..limits import Limits, Thrusters
+from ..result import AllocationResult, LevelResidual, Status, residuals
+from ..statics import audit as _audit
 from .backends import available_backends, get_backend
 from .backends.base import Backend
 from .closed_form import paper_torque
-from .exceptions import InputError, SolverError
+from .default_path import STATUS_TOL, default_step
 from .hierarchy import HierarchySolution, solve_strict, solve_weighted
-from .kinematics import Kinematics
-from .limits import Limits, Thrusters
 from .options import DEFAULT_ORDER, DEFAULT_PRIORITY_WEIGHTS, QPOptions
-from .qp_default import STATUS_TOL, default_step
-from .qp_problem import build_problem
-from .result import AllocationResult, LevelResidual, Status, residuals
-from .statics import audit as _audit
+from .problem import build_problem
 
 if TYPE_CHECKING:
-    from .model import DualArm
+    from ..model import DualArm
 
 __all__ = ["STATUS_TOL", "allocate_qp", "build_problem"]
 
@@ -116,7 +116,7 @@ def allocate_qp(
     See :func:`dualarm_alloc.allocate` for the parameters; ``options`` holds
     every QP option. ``q`` is a joint vector or its :class:`Kinematics`.
     Where the options pose the default problem (``options.default_path``)
-    the specialised path of :mod:`dualarm_alloc.qp_default` takes it, for the
+    the specialised path of :mod:`dualarm_alloc.allocators.default_path` takes it, for the
     robots whose shape it knows; everything else, and whatever it hands back,
     goes through the general strict cascade.
     """
