@@ -20,6 +20,7 @@ from hypothesis import strategies as st  # noqa: E402
 
 from dualarm_alloc import (  # noqa: E402
     DualArm,
+    InfeasibleError,
     Limits,
     SingularConfigurationError,
     Thrusters,
@@ -165,6 +166,86 @@ def test_closed_forms_and_qp_agree_without_active_limits(case) -> None:
             backend="daqp",
         )
         np.testing.assert_allclose(res.tau, ref, atol=1e-6 * max(1.0, float(np.abs(ref).max())))
+
+
+#: Examples of the properties checked against the cvxpy + Clarabel cascade (slow: a few ms each).
+REF_EXAMPLES = 3000 if os.environ.get("HYPOTHESIS_PROFILE") == "stress" else 150
+#: How much worse than the reference a level may be (relative): the reference is good to ~1e-8.
+LEVEL_RTOL = 1e-8
+SHAPES = [(3, 3), (4, 5), (3, 4), (5, 3), (4, 4)]
+
+
+@st.composite
+def general_cases(draw):
+    """Thrusters (any layout), asymmetric boxes, rate bounds, 3 + 3, 4 + 5 and other arms."""
+    n_t, n_c = draw(st.sampled_from(SHAPES))
+    robot = DualArm(
+        clamp_hand=0.1,
+        clamp_links=[draw(st.floats(0.15, 0.35)) for _ in range(n_c - 1)],
+        platform=0.25,
+        task_links=[draw(st.floats(0.15, 0.35)) for _ in range(n_t - 1)],
+        task_hand=0.1,
+    )
+    n = robot.n_joints
+    q = np.array([draw(st.floats(-np.pi, np.pi)) for _ in range(n)])
+    try:
+        kin = robot.kinematics(q)
+        cond = np.linalg.cond(np.hstack((kin.J_e.T, -kin.J_B.T)))
+    except SingularConfigurationError:
+        assume(False)
+    assume(cond < 1e4 and np.linalg.cond(kin.G_v) < 1e4)
+    f_e = np.array([draw(st.floats(-50, 50)) for _ in range(3)])
+    w_d = np.array([draw(st.floats(-200, 200)) for _ in range(3)])
+    scale = max(1.0, float(np.max(np.abs(kin.J_e.T @ f_e - kin.J_B.T @ w_d))))
+    hi = scale * np.array([draw(st.floats(0.05, 1.2)) for _ in range(n)])
+    lo = -scale * np.array([draw(st.floats(0.05, 1.2)) for _ in range(n)])  # asymmetric
+    rate = prev = None
+    if draw(st.booleans()):
+        prev = lo + (hi - lo) * np.array([draw(st.floats(0.0, 1.0)) for _ in range(n)])
+        rate = scale * draw(st.floats(0.05, 1.0))
+    thr = None
+    if draw(st.booleans()):
+        m = draw(st.integers(3, 5))
+        angles = [draw(st.floats(-np.pi, np.pi)) for _ in range(m)]
+        arms = [draw(st.floats(-0.4, 0.4)) for _ in range(m)]
+        B_u = np.array([[np.cos(a) for a in angles], [np.sin(a) for a in angles], arms])
+        assume(np.linalg.matrix_rank(B_u) == 3)
+        cap = draw(st.floats(10.0, 300.0))
+        thr = Thrusters(B_u, -cap, cap, cost=draw(st.sampled_from([1e-2, 1.0, 1e2])))
+    return robot, kin, f_e, w_d, Limits(tau_max=hi, tau_min=lo, rate=rate), prev, thr
+
+
+@settings(max_examples=REF_EXAMPLES)
+@given(general_cases())
+def test_every_level_matches_the_reference_cascade(case) -> None:
+    """The strict QP, level by level, against an independent cvxpy + Clarabel cascade."""
+    pytest.importorskip("cvxpy")
+    from reference import reference_loop
+
+    robot, kin, f_e, w_d, lim, prev, thr = case
+    TRIED["reference cascade"] += 1
+    try:
+        res = allocate(
+            robot, np.array(kin.q), f_e, w_d, "qp", limits=lim, thrusters=thr, tau_prev=prev
+        )
+    except InfeasibleError:  # more joints than 6: the box can miss the torques (S) allows
+        assume(False)
+    lo, hi = lim.bounds(kin.n, prev)
+    assert np.all(res.tau <= hi + 1e-9) and np.all(res.tau >= lo - 1e-9)
+    if thr is not None:
+        assert np.all(res.u <= thr.u_max + 1e-9) and np.all(res.u >= thr.u_min - 1e-9)
+    try:
+        ref, _ = reference_loop(kin, f_e, w_d, lo, hi, thrusters=thr)
+    except Exception:  # the reference itself failed (Clarabel); nothing to compare
+        assume(False)
+    # Lexicographic: a level better than the reference's (its solver leaves ~1e-8 of slack)
+    # frees the levels below it; one worse by more than LEVEL_RTOL fails.
+    for level in res.levels:
+        want = ref[level.name]
+        tol = LEVEL_RTOL * max(1.0, want)
+        assert level.norm <= want + tol, (level.name, level.norm, want, res.solver)
+        if level.norm < want - tol:
+            break
 
 
 def test_report_how_many_cases_were_tried() -> None:

@@ -472,3 +472,29 @@ def test_box_solver_single_active_bound_with_several_violated() -> None:
         np.testing.assert_allclose(x, x_star, rtol=0, atol=1e-9 * (1 + np.abs(xs).max()))
         checked += 1
     assert checked > 300
+
+
+def test_structured_cascade_takes_thrusters_and_falls_back_when_it_cannot_prove(
+    monkeypatch,
+) -> None:
+    """The default QP with thrusters goes through the polished cascade; where a level cannot
+    be certified, the general strict driver answers the same problem."""
+    pytest.importorskip("cvxpy")
+    import dualarm_alloc.allocators.cascade as cascade
+    from dualarm_alloc.allocators.qp import CASCADE_SOLVER
+    from reference import reference_loop
+
+    thr = Thrusters.planar(300.0, 60.0, cost=1e2)
+    kin = ROBOT.kinematics(EXAMPLE_Q)
+    lim = Limits(20.0)
+    fast = allocate(ROBOT, kin, EXAMPLE_F_E, EXAMPLE_W_D, "qp", limits=lim, thrusters=thr)
+    assert fast.solver == CASCADE_SOLVER
+    monkeypatch.setattr(cascade, "_level", lambda *args: None)
+    slow = allocate(ROBOT, kin, EXAMPLE_F_E, EXAMPLE_W_D, "qp", limits=lim, thrusters=thr)
+    assert slow.solver == "daqp"
+    for a, b in zip(fast.levels, slow.levels, strict=True):
+        assert abs(a.norm - b.norm) <= 1e-8 * max(1.0, b.norm)
+    np.testing.assert_allclose(fast.tau, slow.tau, atol=1e-7)
+    norms, _ = reference_loop(kin, EXAMPLE_F_E, EXAMPLE_W_D, *lim.bounds(6), thrusters=thr)
+    for level in fast.levels:
+        assert level.norm <= norms[level.name] + 1e-8 * max(1.0, norms[level.name])

@@ -25,11 +25,12 @@ except (ImportError, AttributeError):  # pragma: no cover - a numpy without it
     _solve1 = np.linalg.solve
 
 
-def spd_solve(G: FloatArray, b: FloatArray) -> FloatArray:
-    """``G x = b`` for one small, non-singular ``G`` (a Gram matrix ``J A J^T`` here).
+def lu_solve(G: FloatArray, b: FloatArray) -> FloatArray:
+    """``G x = b`` for one small, non-singular ``G`` (a Gram matrix, a KKT matrix).
 
-    The same LAPACK solve as :func:`numpy.linalg.solve`; a singular ``G``
-    gives non-finite entries, which the caller checks, instead of an error.
+    The same LAPACK LU solve as :func:`numpy.linalg.solve`, without its
+    per-call Python checks; a singular ``G`` gives non-finite entries, which
+    the caller checks, instead of an error.
     """
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         x: FloatArray = _solve1(G, b)

@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-from .._small import spd_solve
+from .._small import lu_solve
 from .._validate import FloatArray
 from ..exceptions import SingularConfigurationError
 from ..kinematics import G_V_CONDITION_LIMIT
@@ -96,7 +96,7 @@ def paper_torque(
     G = JA @ np.swapaxes(J_e, -1, -2)  # J_e A J_e^T, SPD
     b = _mv(JA, v)
     if b.ndim == 1:
-        y = spd_solve(G, b)
+        y = lu_solve(G, b)
         if not math.isfinite(float(y.sum())):  # J_e lost rank: the kinematics should not pass it
             raise SingularConfigurationError("J_e A J_e^T", math.inf, G_V_CONDITION_LIMIT)
     else:

@@ -44,6 +44,8 @@ from ..result import AllocationResult, LevelResidual, Status, residuals
 from ..statics import audit as _audit
 from .backends import available_backends, get_backend
 from .backends.base import Backend
+from .backends.daqp_ import DaqpBackend
+from .cascade import solve_loop_cascade
 from .closed_form import paper_torque
 from .default_path import STATUS_TOL, default_step
 from .hierarchy import HierarchySolution, solve_strict, solve_weighted
@@ -57,6 +59,8 @@ __all__ = ["STATUS_TOL", "allocate_qp", "build_problem"]
 
 #: Hard constraints this close (relative) to a bound are reported active.
 ACTIVE_TOL = 1e-7
+#: ``AllocationResult.solver`` of the structured cascade (:mod:`.cascade`).
+CASCADE_SOLVER = "daqp+kkt"
 #: Torques past their bound by at most this (relative) are projected back;
 #: beyond it the backend's answer is rejected.
 CLIP_TOL = 1e-6
@@ -172,6 +176,41 @@ def allocate_qp(
                 order,
             )
 
+    if (
+        simple
+        and statics == "loop"
+        and bounds is not None
+        and options.backend is None
+        and isinstance(get_backend(None), DaqpBackend)
+    ):
+        # The structured cascade on the default DAQP: exact where it can prove its answer,
+        # else the general driver below.
+        cascade = solve_loop_cascade(kin, fe, wd, thrusters, W, bounds)
+        if cascade is not None:
+            tau, u = cascade
+            tau = np.clip(tau, *bounds)
+            if u is not None and thrusters is not None:
+                u = np.clip(u, thrusters.u_min, thrusters.u_max)
+            active = _box_active("tau", tau, *bounds)
+            if u is not None and thrusters is not None:
+                active += _box_active("u", u, thrusters.u_min, thrusters.u_max)
+            return _result(
+                robot,
+                kin,
+                tau,
+                u,
+                fe,
+                wd,
+                thrusters,
+                statics,
+                W,
+                None,
+                perf_counter() - t_start,
+                CASCADE_SOLVER,
+                active,
+                order,
+            )
+
     problem, layout = build_problem(kin, fe, wd, options, weight=W, tau_prev=tau_prev)
 
     # Resolved only now: an allocation that needs no QP needs no backend.
@@ -241,6 +280,14 @@ def allocate_qp(
         order,
         options.task_band,
     )
+
+
+def _box_active(name: str, v: FloatArray, lo: FloatArray, hi: FloatArray) -> tuple[str, ...]:
+    """``name[i]:upper`` / ``name[i]:lower`` where ``v`` is within ``ACTIVE_TOL`` of a bound."""
+    scale = ACTIVE_TOL * np.maximum(1.0, np.abs(v))
+    up = [f"{name}[{i}]:upper" for i in np.flatnonzero((lo < hi) & (np.abs(v - hi) <= scale))]
+    down = [f"{name}[{i}]:lower" for i in np.flatnonzero((lo < hi) & (np.abs(v - lo) <= scale))]
+    return tuple(up + down)
 
 
 def _norm(v: FloatArray) -> float:
