@@ -170,3 +170,22 @@ def test_33_blocks_and_null_space_against_numpy(dependent) -> None:
             )
         done += 1
     assert done > 200
+
+
+def test_the_adjugate_inverse_against_numpy() -> None:
+    """One 3 x 3 formula for floats and for batch columns, against numpy's inverse and cond."""
+    from dualarm_alloc._small import cond3, inv3_floats
+    from dualarm_alloc.batch import _inv3
+
+    rng = np.random.default_rng(90)
+    M = rng.normal(size=(200, 3, 3))
+    inv_b, cond_b = _inv3(M)
+    ref = np.linalg.inv(M)
+    np.testing.assert_allclose(inv_b, ref, rtol=1e-9, atol=1e-12)
+    for k in range(20):
+        inv, cond = inv3_floats(M[k].tolist())
+        np.testing.assert_allclose(np.array(inv), ref[k], rtol=1e-9, atol=1e-12)
+        c2 = np.linalg.cond(M[k])
+        assert c2 <= cond <= 3 * c2 + 1e-9 and cond == pytest.approx(cond_b[k], rel=1e-12)
+        assert cond3(M[k].tolist()) == pytest.approx(cond, rel=1e-12)
+    assert inv3_floats([[1.0, 2.0, 3.0], [2.0, 4.0, 6.0], [0.0, 0.0, 1.0]]) == (None, float("inf"))

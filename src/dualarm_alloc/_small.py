@@ -37,58 +37,56 @@ def lu_solve(G: FloatArray, b: FloatArray) -> FloatArray:
     return x
 
 
-def inv3_floats(a: Sequence[Sequence[float]]) -> tuple[Mat3 | None, float]:
-    r"""Inverse of a 3 x 3 matrix by its adjugate, and a condition estimate.
+def adjugate3(a: Sequence[Sequence[Any]]) -> tuple[tuple[Any, ...], Any, Any, Any]:
+    r"""The adjugate of a 3 x 3 matrix, its determinant and two squared Frobenius norms.
 
-    Returns
-    -------
-    inverse : tuple of 3 tuples of 3 floats, or None
-        ``None`` when the determinant is exactly zero.
-    condition : float
-        :math:`\|A\|_F \|A^{-1}\|_F`, which bounds the 2-norm condition
-        number from above within a factor of 3; ``inf`` when singular.
+    Written once for floats and for (N,) arrays of entries (a batch). Returns
+    the adjugate's entries row by row (``inverse = adjugate / det``),
+    :math:`\det A`, :math:`\|A\|_F^2` and :math:`\|\mathrm{adj} A\|_F^2`; the
+    condition estimate is :math:`\|A\|_F \|\mathrm{adj} A\|_F / |\det A|`,
+    which bounds the 2-norm condition number from above within a factor of 3.
     """
     (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a
     c00 = a11 * a22 - a12 * a21
     c01 = a12 * a20 - a10 * a22
     c02 = a10 * a21 - a11 * a20
-    det = a00 * c00 + a01 * c01 + a02 * c02
-    if det == 0.0 or not math.isfinite(det):
-        return None, math.inf
     c10 = a02 * a21 - a01 * a22
     c11 = a00 * a22 - a02 * a20
     c12 = a01 * a20 - a00 * a21
     c20 = a01 * a12 - a02 * a11
     c21 = a02 * a10 - a00 * a12
     c22 = a00 * a11 - a01 * a10
-    r = 1.0 / det
-    i00, i01, i02 = c00 * r, c10 * r, c20 * r
-    i10, i11, i12 = c01 * r, c11 * r, c21 * r
-    i20, i21, i22 = c02 * r, c12 * r, c22 * r
-    inv = ((i00, i01, i02), (i10, i11, i12), (i20, i21, i22))
+    det = a00 * c00 + a01 * c01 + a02 * c02
+    # Row by row: the adjugate is the transposed cofactor matrix.
+    adj = (c00, c10, c20, c01, c11, c21, c02, c12, c22)
     fa = (
-        a00 * a00
-        + a01 * a01
-        + a02 * a02
-        + a10 * a10
-        + a11 * a11
-        + a12 * a12
-        + a20 * a20
-        + a21 * a21
-        + a22 * a22
-    )
-    fi = (
-        i00 * i00
-        + i01 * i01
-        + i02 * i02
-        + i10 * i10
-        + i11 * i11
-        + i12 * i12
-        + i20 * i20
-        + i21 * i21
-        + i22 * i22
-    )
-    return inv, math.sqrt(fa) * math.sqrt(fi)
+        a00 * a00 + a01 * a01 + a02 * a02 + a10 * a10 + a11 * a11
+        + a12 * a12 + a20 * a20 + a21 * a21 + a22 * a22
+    )  # fmt: skip
+    fc = (
+        c00 * c00 + c01 * c01 + c02 * c02 + c10 * c10 + c11 * c11
+        + c12 * c12 + c20 * c20 + c21 * c21 + c22 * c22
+    )  # fmt: skip
+    return adj, det, fa, fc
+
+
+def inv3_floats(a: Sequence[Sequence[float]]) -> tuple[Mat3 | None, float]:
+    r"""Inverse of a 3 x 3 matrix of floats by :func:`adjugate3`, and a condition estimate.
+
+    Returns
+    -------
+    inverse : tuple of 3 tuples of 3 floats, or None
+        ``None`` when the determinant is exactly zero.
+    condition : float
+        :math:`\|A\|_F \|A^{-1}\|_F`; ``inf`` when singular.
+    """
+    adj, det, fa, fc = adjugate3(a)
+    if det == 0.0 or not math.isfinite(det):
+        return None, math.inf
+    r = 1.0 / det
+    i00, i01, i02, i10, i11, i12, i20, i21, i22 = adj
+    inv = ((i00 * r, i01 * r, i02 * r), (i10 * r, i11 * r, i12 * r), (i20 * r, i21 * r, i22 * r))
+    return inv, float(math.sqrt(fa) * math.sqrt(fc) / abs(det))
 
 
 def mv3(M: Mat3, x: list[float]) -> list[float]:
@@ -112,46 +110,11 @@ def ata3(G: Mat3) -> Mat3:
 
 
 def cond3(a: Sequence[Sequence[float]]) -> float:
-    r"""The condition estimate of :func:`inv3_floats` without the inverse.
-
-    :math:`\|A\|_F \|\mathrm{adj} A\|_F / |\det A|`; ``inf`` when singular.
-    """
-    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a
-    c00 = a11 * a22 - a12 * a21
-    c01 = a12 * a20 - a10 * a22
-    c02 = a10 * a21 - a11 * a20
-    det = a00 * c00 + a01 * c01 + a02 * c02
+    """The condition estimate of :func:`inv3_floats` without the inverse; ``inf`` when singular."""
+    _, det, fa, fc = adjugate3(a)
     if det == 0.0 or not math.isfinite(det):
         return math.inf
-    c10 = a02 * a21 - a01 * a22
-    c11 = a00 * a22 - a02 * a20
-    c12 = a01 * a20 - a00 * a21
-    c20 = a01 * a12 - a02 * a11
-    c21 = a02 * a10 - a00 * a12
-    c22 = a00 * a11 - a01 * a10
-    fa = (
-        a00 * a00
-        + a01 * a01
-        + a02 * a02
-        + a10 * a10
-        + a11 * a11
-        + a12 * a12
-        + a20 * a20
-        + a21 * a21
-        + a22 * a22
-    )
-    fc = (
-        c00 * c00
-        + c01 * c01
-        + c02 * c02
-        + c10 * c10
-        + c11 * c11
-        + c12 * c12
-        + c20 * c20
-        + c21 * c21
-        + c22 * c22
-    )
-    return math.sqrt(fa) * math.sqrt(fc) / abs(det)
+    return float(math.sqrt(fa) * math.sqrt(fc) / abs(det))
 
 
 #: Packers of short float vectors: ``np.frombuffer`` over packed bytes gives a

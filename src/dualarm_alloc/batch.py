@@ -14,12 +14,13 @@ from __future__ import annotations
 import itertools
 from dataclasses import dataclass
 from time import perf_counter
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _validate as check
+from ._small import adjugate3
 from ._validate import FloatArray
 from .allocators.closed_form import exact_torque, paper_torque, task_torque
 from .exceptions import InputError, SingularConfigurationError
@@ -122,7 +123,8 @@ def batch_kinematics(
             B[r, j] = JBT[j][r]
     J_e, J_B = E.transpose(2, 0, 1), B.transpose(2, 0, 1)
     dep, ind = list(c.dependent), list(c.independent)
-    G_v_inv = _inv(J_e[:, :, dep], "G_v", G_V_CONDITION_LIMIT)
+    if not nullspace:  # G_v's inverse is needed for Gamma only; its condition always
+        _check_cond(J_e[:, :, dep], "G_v", G_V_CONDITION_LIMIT)
     out = {
         "x_e": np.column_stack(np.broadcast_arrays(*x_e)),
         "x_b": np.column_stack(np.broadcast_arrays(*x_b)),
@@ -130,6 +132,7 @@ def batch_kinematics(
         "J_B": J_B,
     }
     if nullspace:
+        G_v_inv = _inv(J_e[:, :, dep], "G_v", G_V_CONDITION_LIMIT)
         Gamma = np.zeros((N, n, n - 3))
         Gamma[:, ind, np.arange(n - 3)] = 1.0
         # matmul, not einsum, for the stacked 3 x 3 products: twice as fast here.
@@ -139,39 +142,30 @@ def batch_kinematics(
     return out
 
 
-def _inv3(M: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Batched 3 x 3 inverses by the adjugate, and their Frobenius condition numbers.
+def _inv3(M: FloatArray, inverse: bool = True) -> tuple[FloatArray | None, FloatArray]:
+    """Batched 3 x 3 inverses by :func:`~dualarm_alloc._small.adjugate3`, and their conditions.
 
-    Elementwise over the batch (about 40 array operations): a tenth of the
-    time of ``np.linalg.inv``, which calls LAPACK once per matrix. Singular
-    rows give non-finite entries and an infinite or NaN condition.
+    Elementwise over the batch, the formula of one matrix on (N,) columns: a
+    tenth of the time of ``np.linalg.inv``, which calls LAPACK once per
+    matrix. Singular rows give non-finite entries and an infinite or NaN
+    condition. ``inverse=False`` returns the conditions alone.
     """
-    N = M.shape[0]
-    # One contiguous row per entry: the elementwise products then stream.
-    a00, a01, a02, a10, a11, a12, a20, a21, a22 = np.ascontiguousarray(M.reshape(N, 9).T)
-    c00 = a11 * a22 - a12 * a21
-    c01 = a12 * a20 - a10 * a22
-    c02 = a10 * a21 - a11 * a20
-    det = a00 * c00 + a01 * c01 + a02 * c02
+    entries = [[M[:, i, j] for j in range(3)] for i in range(3)]
     with np.errstate(all="ignore"):
+        adj, det, fa, fc = adjugate3(entries)
+        cond = np.sqrt(fa) * np.sqrt(fc) / np.abs(det)
+        if not inverse:
+            return None, cond
+        out = np.empty((M.shape[0], 3, 3))
         r = 1.0 / det
-        rows = (
-            c00 * r,
-            (a02 * a21 - a01 * a22) * r,
-            (a01 * a12 - a02 * a11) * r,
-            c01 * r,
-            (a00 * a22 - a02 * a20) * r,
-            (a02 * a10 - a00 * a12) * r,
-            c02 * r,
-            (a01 * a20 - a00 * a21) * r,
-            (a00 * a11 - a01 * a10) * r,
-        )
-        fa = a00 * a00 + a01 * a01 + a02 * a02 + a10 * a10 + a11 * a11
-        fa += a12 * a12 + a20 * a20 + a21 * a21 + a22 * a22
-        fi = sum(v * v for v in rows)
-        cond = np.sqrt(fa) * np.sqrt(fi)
-    inv: FloatArray = np.stack(rows, axis=1).reshape(N, 3, 3)
-    return inv, cond
+        for k, v in enumerate(adj):
+            out[:, k // 3, k % 3] = v * r
+    return out, cond
+
+
+def _check_cond(M: FloatArray, name: str, limit: float) -> None:
+    """The condition test of :func:`_inv` without the inverses."""
+    _raise_if_bad(_inv3(M, inverse=False)[1], name, limit)
 
 
 def _inv(M: FloatArray, name: str, limit: float) -> FloatArray:
@@ -184,12 +178,16 @@ def _inv(M: FloatArray, name: str, limit: float) -> FloatArray:
         message names the first such row).
     """
     inv, cond = _inv3(M)
+    _raise_if_bad(cond, name, limit)
+    return cast(FloatArray, inv)  # asked for, so made
+
+
+def _raise_if_bad(cond: FloatArray, name: str, limit: float) -> None:
     bad_rows = ~(np.isfinite(cond) & (cond <= limit))
     if bad_rows.any():
         bad = int(np.flatnonzero(bad_rows)[0])
         c = float(cond[bad]) if np.isfinite(cond[bad]) else float("inf")
         raise SingularConfigurationError(f"{name} (row {bad})", c, limit)
-    return inv
 
 
 def _mv(M: FloatArray, v: FloatArray) -> FloatArray:
