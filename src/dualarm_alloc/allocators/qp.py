@@ -189,10 +189,9 @@ def allocate_qp(
         if cascade is not None:
             tau, u = cascade
             tau = np.clip(tau, *bounds)
-            if u is not None and thrusters is not None:
-                u = np.clip(u, thrusters.u_min, thrusters.u_max)
             active = _box_active("tau", tau, *bounds)
             if u is not None and thrusters is not None:
+                u = np.clip(u, thrusters.u_min, thrusters.u_max)
                 active += _box_active("u", u, thrusters.u_min, thrusters.u_max)
             return _result(
                 robot,
