@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .exceptions import GeometryError, InputError
+from .exceptions import GeometryError, InputError, SingularConfigurationError
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
@@ -210,3 +210,20 @@ def scalar(field: str, value: Any, *, positive: bool = False) -> float:
     if positive and x <= 0.0:
         raise InputError(field, f"must be positive, got {x}")
     return x
+
+
+def well_conditioned(cond: Any, name: str, limit: float) -> None:
+    """Raise :class:`SingularConfigurationError` where a condition number exceeds ``limit``.
+
+    ``cond`` is one number or one per row of a batch; for a batch the message
+    names the first bad row (``G_v (row 17)``). NaN and inf count as singular.
+    """
+    c = np.asarray(cond, dtype=float)
+    bad = ~(np.isfinite(c) & (c <= limit))
+    if np.any(bad):
+        row = int(np.flatnonzero(bad)[0]) if c.ndim else None
+        value = float(c.ravel()[row or 0])
+        where = "" if row is None else f" (row {row})"
+        raise SingularConfigurationError(
+            f"{name}{where}", value if math.isfinite(value) else math.inf, limit
+        )

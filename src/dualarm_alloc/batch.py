@@ -23,7 +23,7 @@ from . import _validate as check
 from ._small import adjugate3
 from ._validate import FloatArray
 from .allocators.closed_form import exact_torque, paper_torque, task_torque
-from .exceptions import InputError, SingularConfigurationError
+from .exceptions import InputError
 from .kinematics import AUDIT_CONDITION_LIMIT, G_V_CONDITION_LIMIT, walk
 from .limits import Limits
 from .model import as_robot
@@ -165,7 +165,7 @@ def _inv3(M: FloatArray, inverse: bool = True) -> tuple[FloatArray | None, Float
 
 def _check_cond(M: FloatArray, name: str, limit: float) -> None:
     """The condition test of :func:`_inv` without the inverses."""
-    _raise_if_bad(_inv3(M, inverse=False)[1], name, limit)
+    check.well_conditioned(_inv3(M, inverse=False)[1], name, limit)
 
 
 def _inv(M: FloatArray, name: str, limit: float) -> FloatArray:
@@ -178,16 +178,8 @@ def _inv(M: FloatArray, name: str, limit: float) -> FloatArray:
         message names the first such row).
     """
     inv, cond = _inv3(M)
-    _raise_if_bad(cond, name, limit)
+    check.well_conditioned(cond, name, limit)
     return cast(FloatArray, inv)  # asked for, so made
-
-
-def _raise_if_bad(cond: FloatArray, name: str, limit: float) -> None:
-    bad_rows = ~(np.isfinite(cond) & (cond <= limit))
-    if bad_rows.any():
-        bad = int(np.flatnonzero(bad_rows)[0])
-        c = float(cond[bad]) if np.isfinite(cond[bad]) else float("inf")
-        raise SingularConfigurationError(f"{name} (row {bad})", c, limit)
 
 
 def _mv(M: FloatArray, v: FloatArray) -> FloatArray:

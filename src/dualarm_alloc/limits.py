@@ -16,7 +16,7 @@ from . import _validate as check
 from ._validate import FloatArray
 from .exceptions import InputError
 
-__all__ = ["Limits", "Thrusters", "WrenchLimits"]
+__all__ = ["Limits", "Thrusters", "WrenchLimits", "torque_bounds"]
 
 
 def _per_joint(field: str, value: Any, n: int) -> FloatArray:
@@ -147,13 +147,31 @@ class Limits:
                 )
         else:
             if tau_prev is not None:
-                raise InputError(
-                    "tau_prev", "given without Limits(rate=...): there is no rate bound to apply"
-                )
+                raise InputError("tau_prev", _NO_RATE)
             lo.setflags(write=False)
             hi.setflags(write=False)
             object.__setattr__(self, "_cache", (n, lo, hi))
         return lo, hi
+
+
+_NO_RATE = "given without Limits(rate=...): there is no rate bound to apply"
+
+
+def torque_bounds(
+    limits: Limits | None, n: int, tau_prev: ArrayLike | None = None
+) -> tuple[FloatArray, FloatArray] | None:
+    """The effective torque box of ``limits`` for ``n`` joints [N·m]; ``None`` without limits.
+
+    Raises
+    ------
+    InputError
+        As :meth:`Limits.bounds`, and for a ``tau_prev`` without a rate bound.
+    """
+    if limits is None:
+        if tau_prev is not None:
+            raise InputError("tau_prev", _NO_RATE)
+        return None
+    return limits.bounds(n, tau_prev)
 
 
 @dataclass(frozen=True, eq=False)

@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike
 
 from . import _validate as check
 from ._validate import FloatArray
-from .exceptions import GeometryError, SingularConfigurationError
+from .exceptions import GeometryError
 from .kinematics import AUDIT_CONDITION_LIMIT, Kinematics, chain_points
 from .model import as_robot
 from .result import Audit
@@ -130,14 +130,7 @@ def solve_audit(M: FloatArray, rhs: FloatArray) -> tuple[FloatArray, FloatArray 
     U, S, Vt = np.linalg.svd(M, full_matrices=False)
     with np.errstate(divide="ignore", invalid="ignore"):
         cond = S[..., 0] / S[..., -1]
-    bad = ~(np.isfinite(cond) & (cond <= AUDIT_CONDITION_LIMIT))
-    if np.any(bad):
-        row = int(np.flatnonzero(bad)[0]) if np.ndim(cond) else None
-        c = float(np.ravel(cond)[row or 0])
-        where = "" if row is None else f" (row {row})"
-        raise SingularConfigurationError(
-            f"[J_e^T, -J_B^T]{where}", c if np.isfinite(c) else float("inf"), AUDIT_CONDITION_LIMIT
-        )
+    check.well_conditioned(cond, "[J_e^T, -J_B^T]", AUDIT_CONDITION_LIMIT)
     coef = (np.swapaxes(U, -1, -2) @ rhs[..., None])[..., 0] / S
     x: FloatArray = (np.swapaxes(Vt, -1, -2) @ coef[..., None])[..., 0]
     resid = np.linalg.norm((M @ x[..., None])[..., 0] - rhs, axis=-1)
@@ -164,8 +157,7 @@ def require_auditable(robot: DualArm, kin: Kinematics) -> None:
     if cond is None:
         S = np.linalg.svd(statics_matrix(kin.J_e, kin.J_B), compute_uv=False)
         cond = kin.__dict__["_audit_cond"] = float(S[0] / S[-1]) if S[-1] > 0 else math.inf
-    if not cond <= AUDIT_CONDITION_LIMIT:
-        raise SingularConfigurationError("[J_e^T, -J_B^T]", cond, AUDIT_CONDITION_LIMIT)
+    check.well_conditioned(cond, "[J_e^T, -J_B^T]", AUDIT_CONDITION_LIMIT)
 
 
 def clamp_wrench(kin: Kinematics, w_e: FloatArray, s: FloatArray, w_d: FloatArray) -> FloatArray:

@@ -30,23 +30,19 @@ are not handled here (the general driver takes them).
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from .._validate import FloatArray
 from ..kinematics import Kinematics
 from ..limits import Thrusters
+from .backends.daqp_ import DAQP_INF, DaqpBackend
 
 __all__ = ["solve_loop_cascade"]
 
-#: DAQP treats bounds at or beyond this magnitude as absent.
-_INF = 1e30
 #: A polished point may pass a bound by this much, relative to the bound's scale.
 FEAS_TOL = 1e-9
 #: A multiplier of the wrong sign up to this much (relative) counts as zero.
 DUAL_TOL = 1e-9
-_SETTINGS = {"primal_tol": 1e-10, "iter_limit": 1000, "eta_prox": 1e-14}
 
 
 def _level(
@@ -55,15 +51,15 @@ def _level(
     A: FloatArray,
     lo: FloatArray,
     hi: FloatArray,
-    daqp: Any,
+    backend: DaqpBackend,
 ) -> FloatArray | None:
     """``min 1/2 x^T H x + f^T x`` s.t. ``lo <= [I_b; A] x <= hi`` (bounds on the first vars).
 
     ``lo`` and ``hi`` hold the simple bounds of the first ``len(lo) - A.shape[0]``
     variables, then the rows of ``A``. Returns the polished optimum, or ``None``.
     """
-    x, _, flag, info = daqp.solve(
-        H, f, A, hi, lo, np.zeros(hi.shape[0], dtype=np.int32), **_SETTINGS
+    x, _, flag, info = backend._daqp.solve(
+        H, f, A, hi, lo, np.zeros(hi.shape[0], dtype=np.int32), **backend.settings
     )
     if int(flag) not in (1, 2):
         return None
@@ -110,6 +106,7 @@ def solve_loop_cascade(
     thrusters: Thrusters | None,
     weight: FloatArray | None,
     bounds: tuple[FloatArray, FloatArray],
+    backend: DaqpBackend,
 ) -> tuple[FloatArray, FloatArray | None] | None:
     """The strict loop-statics optimum ``(tau, u)``, exactly; ``None``: use the general driver.
 
@@ -125,19 +122,17 @@ def solve_loop_cascade(
         SPD effort weight of the torques.
     bounds : ((n,) ndarray, (n,) ndarray)
         The torque box (with the rate bound) [N·m].
+    backend : DaqpBackend
+        The DAQP backend whose solver and settings each level uses.
     """
-    try:
-        import daqp
-    except ImportError:  # pragma: no cover - the general driver then names what is missing
-        return None
     JeT, JBT = kin.J_e.T, kin.J_B.T
     d = JeT.shape[1]
     lo_t, hi_t = bounds[0] + JBT @ w_d, bounds[1] + JBT @ w_d  # the rows of T x, x = (u, w_e, s_r)
     G = np.zeros((JeT.shape[0], 0)) if thrusters is None else JBT @ thrusters.B_u
     m = G.shape[1]
-    u_lo = np.zeros(0) if thrusters is None else np.maximum(thrusters.u_min, -_INF)
-    u_hi = np.zeros(0) if thrusters is None else np.minimum(thrusters.u_max, _INF)
-    free = np.full(2 * d, _INF)
+    u_lo = np.zeros(0) if thrusters is None else np.maximum(thrusters.u_min, -DAQP_INF)
+    u_hi = np.zeros(0) if thrusters is None else np.minimum(thrusters.u_max, DAQP_INF)
+    free = np.full(2 * d, DAQP_INF)
 
     # Task level over (u, w_e, s_r): only w_e in the objective.
     T1 = np.hstack((-G, JeT, -JBT))
@@ -146,7 +141,12 @@ def solve_loop_cascade(
     f1 = np.zeros(m + 2 * d)
     f1[m : m + d] = -f_e
     x1 = _level(
-        H1, f1, T1, np.concatenate((u_lo, -free, lo_t)), np.concatenate((u_hi, free, hi_t)), daqp
+        H1,
+        f1,
+        T1,
+        np.concatenate((u_lo, -free, lo_t)),
+        np.concatenate((u_hi, free, hi_t)),
+        backend,
     )
     if x1 is None:
         return None
@@ -163,7 +163,7 @@ def solve_loop_cascade(
         T2,
         np.concatenate((u_lo, -free[:d], lo_t - c2)),
         np.concatenate((u_hi, free[:d], hi_t - c2)),
-        daqp,
+        backend,
     )
     if x2 is None:
         return None
@@ -178,7 +178,7 @@ def solve_loop_cascade(
     H3 = G.T @ WG + thrusters.cost
     f3 = -(WG.T @ t3)
     x3 = _level(
-        H3, f3, -G, np.concatenate((u_lo, lo_t - c3)), np.concatenate((u_hi, hi_t - c3)), daqp
+        H3, f3, -G, np.concatenate((u_lo, lo_t - c3)), np.concatenate((u_hi, hi_t - c3)), backend
     )
     if x3 is None:
         return None

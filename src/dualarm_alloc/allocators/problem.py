@@ -15,6 +15,7 @@ from .. import _validate as check
 from .._validate import FloatArray
 from ..exceptions import InputError
 from ..kinematics import Kinematics
+from ..limits import torque_bounds
 from .hierarchy import Level, PrioritisedProblem
 from .options import DEFAULT_ORDER, QPOptions
 
@@ -57,7 +58,7 @@ def build_problem(
     options: QPOptions,
     *,
     weight: FloatArray | None = None,
-    tau_prev: FloatArray | None = None,
+    tau_prev: ArrayLike | None = None,
 ) -> tuple[PrioritisedProblem, QPLayout]:
     """Build the backend-free prioritised problem of one allocation.
 
@@ -86,9 +87,8 @@ def build_problem(
     clamp_limits, contact_limits = options.clamp_limits, options.contact_limits
     band = options.task_band
     L = np.eye(n) if weight is None else np.linalg.cholesky(weight)
-    tau_lo, tau_hi = (None, None) if limits is None else limits.bounds(n, tau_prev)
-    if limits is None and tau_prev is not None:
-        raise InputError("tau_prev", "given without Limits(rate=...): there is no rate bound")
+    box = torque_bounds(limits, n, tau_prev)
+    tau_lo, tau_hi = (None, None) if box is None else box
 
     if statics == "paper":
         J = kin.J_e

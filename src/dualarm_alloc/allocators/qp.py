@@ -37,16 +37,16 @@ from numpy.typing import ArrayLike
 
 from .. import _validate as check
 from .._validate import FloatArray
-from ..exceptions import InputError, SolverError
+from ..exceptions import SolverError
 from ..kinematics import Kinematics
-from ..limits import Limits, Thrusters
+from ..limits import Limits, Thrusters, torque_bounds
 from ..result import AllocationResult, LevelResidual, Status, residuals
 from ..statics import audit as _audit
 from .backends import available_backends, get_backend
 from .backends.base import Backend
 from .backends.daqp_ import DaqpBackend
 from .cascade import solve_loop_cascade
-from .closed_form import paper_torque
+from .closed_form import exact_torque, paper_torque
 from .default_path import STATUS_TOL, default_step
 from .hierarchy import HierarchySolution, solve_strict, solve_weighted
 from .options import DEFAULT_ORDER, DEFAULT_PRIORITY_WEIGHTS, QPOptions
@@ -77,7 +77,7 @@ def _unconstrained(
     """The lexicographic optimum without hard limits: ``(tau, u)``."""
     if statics == "paper":
         return paper_torque(kin.J_e, kin.J_B, f_e, w_d), None
-    tau0: FloatArray = kin.J_e.T @ f_e - kin.J_B.T @ w_d
+    tau0 = exact_torque(kin.J_e, kin.J_B, f_e, w_d)
     if thrusters is None:
         return tau0, None
     # u minimises |tau0 - J_B^T B_u u|_W^2 + u^T C u.
@@ -137,11 +137,7 @@ def allocate_qp(
     W = None if weight is None else check.spd("weight", weight, n)
     limits, thrusters, statics = options.limits, options.thrusters, options.statics
     order = options.order
-    if tau_prev is not None:
-        if limits is None:
-            raise InputError("tau_prev", "given without Limits(rate=...): there is no rate bound")
-        tau_prev = check.vector("tau_prev", tau_prev, n)
-    bounds = None if limits is None else limits.bounds(n, tau_prev)
+    bounds = torque_bounds(limits, n, tau_prev)
     simple = (
         options.task_band is None
         and options.clamp_limits is None
@@ -176,16 +172,11 @@ def allocate_qp(
                 order,
             )
 
-    if (
-        simple
-        and statics == "loop"
-        and bounds is not None
-        and options.backend is None
-        and isinstance(get_backend(None), DaqpBackend)
-    ):
+    default = get_backend(None) if options.backend is None else None
+    if simple and statics == "loop" and bounds is not None and isinstance(default, DaqpBackend):
         # The structured cascade on the default DAQP: exact where it can prove its answer,
         # else the general driver below.
-        cascade = solve_loop_cascade(kin, fe, wd, thrusters, W, bounds)
+        cascade = solve_loop_cascade(kin, fe, wd, thrusters, W, bounds, default)
         if cascade is not None:
             tau, u = cascade
             tau = np.clip(tau, *bounds)
