@@ -11,6 +11,7 @@ from dualarm_alloc import (
     InfeasibleError,
     Limits,
     Thrusters,
+    SolverError,
     WrenchLimits,
     allocate,
     free_body_audit,
@@ -23,9 +24,9 @@ BACKENDS = available_backends()
 #: (active set, interior point) reach the optimum to rounding; OSQP is a
 #: first-order method that stops at eps_abs = eps_rel = 1e-10 and polishes,
 #: which lands within ~1e-7 here.
-AGREE = {"daqp": 1e-8, "qpsolvers": 1e-8, "cvxpy": 1e-8, "osqp": 1e-6}
+AGREE = {"native": 1e-9, "daqp": 1e-8, "qpsolvers": 1e-8, "cvxpy": 1e-8, "osqp": 1e-6}
 #: Level residual norms against the cvxpy + Clarabel reference cascade.
-LEVEL = {"daqp": 1e-6, "qpsolvers": 1e-6, "cvxpy": 1e-6, "osqp": 1e-5}
+LEVEL = {"native": 1e-8, "daqp": 1e-6, "qpsolvers": 1e-6, "cvxpy": 1e-6, "osqp": 1e-5}
 #: Largest excursion of a torque past its bound (the allocator projects
 #: anything within CLIP_TOL back onto the box, so this holds for every backend).
 BOUND = 1e-9
@@ -474,27 +475,36 @@ def test_box_solver_single_active_bound_with_several_violated() -> None:
     assert checked > 300
 
 
-def test_structured_cascade_takes_thrusters_and_falls_back_when_it_cannot_prove(
-    monkeypatch,
-) -> None:
-    """The default QP with thrusters goes through the polished cascade; where a level cannot
-    be certified, the general strict driver answers the same problem."""
+def test_native_solver_takes_thrusters_and_falls_back_when_it_cannot_prove(monkeypatch) -> None:
+    """The default QP with thrusters goes through the native solver in one call; where the
+    kernel stops without a proof, the fallback chain answers the same problem."""
     pytest.importorskip("cvxpy")
-    import dualarm_alloc.allocators.cascade as cascade
-    from dualarm_alloc.allocators.qp import CASCADE_SOLVER
+    pytest.importorskip("daqp")
+    import dualarm_alloc.allocators.hierarchy._kernels as kernels
+    import dualarm_alloc.allocators.qp as qp
     from reference import reference_loop
 
     thr = Thrusters.planar(300.0, 60.0, cost=1e2)
     kin = ROBOT.kinematics(EXAMPLE_Q)
     lim = Limits(20.0)
     fast = allocate(ROBOT, kin, EXAMPLE_F_E, EXAMPLE_W_D, "qp", limits=lim, thrusters=thr)
-    assert fast.solver == CASCADE_SOLVER
-    monkeypatch.setattr(cascade, "_level", lambda *args: None)
+    assert fast.solver == "native"
+
+    def stuck(*args):
+        n = args[0].shape[1]
+        return kernels.ITERATION_LIMIT, np.zeros(n), np.zeros(args[0].shape[0]), 0
+
+    monkeypatch.setattr(qp, "solve_loop", lambda *a: (kernels.ITERATION_LIMIT, None, a[5] * 0))
+    monkeypatch.setattr(kernels, "solve_packed", stuck)
     slow = allocate(ROBOT, kin, EXAMPLE_F_E, EXAMPLE_W_D, "qp", limits=lim, thrusters=thr)
-    assert slow.solver == "daqp"
+    assert slow.solver.startswith("daqp (fallback: native failed: the native solver reached")
     for a, b in zip(fast.levels, slow.levels, strict=True):
         assert abs(a.norm - b.norm) <= 1e-8 * max(1.0, b.norm)
     np.testing.assert_allclose(fast.tau, slow.tau, atol=1e-7)
     norms, _ = reference_loop(kin, EXAMPLE_F_E, EXAMPLE_W_D, *lim.bounds(6), thrusters=thr)
     for level in fast.levels:
         assert level.norm <= norms[level.name] + 1e-8 * max(1.0, norms[level.name])
+    with pytest.raises(SolverError, match="iteration limit"):
+        allocate(
+            ROBOT, kin, EXAMPLE_F_E, EXAMPLE_W_D, "qp", limits=lim, thrusters=thr, fallback=None
+        )

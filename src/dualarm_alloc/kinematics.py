@@ -184,6 +184,16 @@ class Kinematics:
         return _array(self._JB)
 
     @cached_property
+    def _JeT(self) -> FloatArray:
+        """``J_e^T`` as a C-contiguous array, for the compiled kernels."""
+        return np.ascontiguousarray(np.array(self._Je, dtype=float).T)
+
+    @cached_property
+    def _JBT(self) -> FloatArray:
+        """``J_B^T`` as a C-contiguous array, for the compiled kernels."""
+        return np.ascontiguousarray(np.array(self._JB, dtype=float).T)
+
+    @cached_property
     def G_u(self) -> FloatArray:  # noqa: D102
         return _array([[row[i] for i in self.independent] for row in self._Je])
 

@@ -6,6 +6,7 @@ of the thruster matrix (commonly N).
 
 from __future__ import annotations
 
+from functools import cached_property
 from dataclasses import dataclass
 from typing import Any
 
@@ -221,6 +222,12 @@ class Thrusters:
     def m(self) -> int:
         """Number of thrusters."""
         return int(self.B_u.shape[1])
+
+    @cached_property
+    def _cost_LT(self) -> FloatArray:
+        """``L^T`` of the cost's Cholesky factor ``C = L L^T`` (C-contiguous)."""
+        out: FloatArray = np.ascontiguousarray(np.linalg.cholesky(self.cost).T)
+        return out
 
     @classmethod
     def planar(cls, f_max: float, m_max: float, cost: float = 1.0) -> Thrusters:

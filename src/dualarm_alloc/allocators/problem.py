@@ -17,6 +17,7 @@ from ..exceptions import InputError
 from ..kinematics import Kinematics
 from ..limits import torque_bounds
 from .hierarchy import Level, PrioritisedProblem
+from .loop_statics import loop_matrices
 from .options import DEFAULT_ORDER, QPOptions
 
 __all__ = ["DEFAULT_ORDER", "QPLayout", "build_problem"]
@@ -33,11 +34,24 @@ class QPLayout:
     statics: str
     T: FloatArray
     t0: FloatArray
+    d: int = 3
 
     def tau(self, x: FloatArray) -> FloatArray:
         """Torque of the variables ``x`` [N·m]."""
         out: FloatArray = self.T @ x + self.t0
         return out
+
+    def thrust(self, x: FloatArray) -> FloatArray:
+        """Thrust commands of the variables ``x`` (empty in paper statics)."""
+        out: FloatArray = x[2 * self.d :] if self.statics == "loop" else x[:0]
+        return out
+
+    def start(self, f_e: FloatArray, w_d: FloatArray) -> FloatArray:
+        """A first guess of the variables: ``tau = 0`` (loop: ``s_r = -w_d``, no thrust)."""
+        x = np.zeros(self.T.shape[1])
+        if self.statics == "loop":
+            x[self.d : 2 * self.d] = -w_d
+        return x
 
 
 def _row_weights(row_weights: Mapping[str, ArrayLike] | None, name: str, k: int) -> FloatArray:
@@ -102,28 +116,25 @@ def build_problem(
         ub = np.full(n, np.inf) if tau_hi is None else tau_hi
         C, cl, cu = np.zeros((0, n)), np.zeros(0), np.zeros(0)
         names = tuple(f"tau[{i}]" for i in range(n))
-        layout = QPLayout("paper", np.eye(n), np.zeros(n))
+        layout = QPLayout("paper", np.eye(n), np.zeros(n), kin.J_e.shape[0])
     else:
+        d = kin.J_e.shape[0]
         m = 0 if thrusters is None else thrusters.m
-        N = 6 + m
-        JeT, JBT = kin.J_e.T, kin.J_B.T
-        T = np.hstack((JeT, -JBT) if thrusters is None else (JeT, -JBT, -JBT @ thrusters.B_u))
-        t0 = -(JBT @ w_d)
+        N = 2 * d + m
+        Bu = np.zeros((d, 0)) if thrusters is None else thrusters.B_u
+        LcT = np.zeros((0, 0)) if thrusters is None else np.linalg.cholesky(thrusters.cost).T
+        T, t0, effort_A, effort_b = loop_matrices(
+            np.ascontiguousarray(kin.J_e.T), np.ascontiguousarray(kin.J_B.T), Bu, w_d, L.T.copy(), LcT
+        )
         sel = np.eye(N)
-        effort_A = L.T @ T
-        effort_b = -(L.T @ t0)
-        if thrusters is not None:
-            Lc = np.linalg.cholesky(thrusters.cost)
-            effort_A = np.vstack((effort_A, Lc.T @ sel[6:]))
-            effort_b = np.concatenate((effort_b, np.zeros(m)))
         rows = {
-            "task": (sel[:3], f_e),
-            "compensation": (sel[3:6], np.zeros(3)),
+            "task": (sel[:d], f_e),
+            "compensation": (sel[d : 2 * d], np.zeros(d)),
             "effort": (effort_A, effort_b),
         }
         lb, ub = np.full(N, -np.inf), np.full(N, np.inf)
         if thrusters is not None:
-            lb[6:], ub[6:] = thrusters.u_min, thrusters.u_max
+            lb[2 * d :], ub[2 * d :] = thrusters.u_min, thrusters.u_max
         C_rows: list[FloatArray] = []
         cl_rows: list[FloatArray] = []
         cu_rows: list[FloatArray] = []
@@ -145,7 +156,7 @@ def build_problem(
             name_rows += [f"w_O[{i}]" for i in range(k)]
         if contact_limits is not None:
             k = contact_limits.G.shape[0]
-            C_rows.append(contact_limits.G @ sel[:3])
+            C_rows.append(contact_limits.G @ sel[:d])
             cl_rows.append(np.full(k, -np.inf))
             cu_rows.append(contact_limits.h)
             name_rows += [f"w_e[{i}]" for i in range(k)]
@@ -154,7 +165,7 @@ def build_problem(
         cu = np.concatenate(cu_rows) if cu_rows else np.zeros(0)
         var_names = ["w_e[0]", "w_e[1]", "w_e[2]", "s_r[0]", "s_r[1]", "s_r[2]"]
         names = tuple(name_rows + var_names + [f"u[{i}]" for i in range(m)])
-        layout = QPLayout("loop", T, t0)
+        layout = QPLayout("loop", T, t0, d)
 
     levels = []
     for name in options.order:

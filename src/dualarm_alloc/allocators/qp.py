@@ -44,11 +44,13 @@ from ..result import AllocationResult, LevelResidual, Status, residuals
 from ..statics import audit as _audit
 from .backends import available_backends, get_backend
 from .backends.base import Backend
-from .backends.daqp_ import DaqpBackend
-from .cascade import solve_loop_cascade
+from .backends.native_ import NativeBackend
 from .closed_form import exact_torque, paper_torque
 from .default_path import STATUS_TOL, default_step
 from .hierarchy import HierarchySolution, solve_strict, solve_weighted
+from .hierarchy._kernels import OPTIMAL
+from .hierarchy.native import ITERATIONS_PER_SIZE, NATIVE_SOLVER, solve_native
+from .loop_statics import solve_loop
 from .options import DEFAULT_ORDER, DEFAULT_PRIORITY_WEIGHTS, QPOptions
 from .problem import build_problem
 
@@ -59,8 +61,6 @@ __all__ = ["STATUS_TOL", "allocate_qp", "build_problem"]
 
 #: Hard constraints this close (relative) to a bound are reported active.
 ACTIVE_TOL = 1e-7
-#: ``AllocationResult.solver`` of the structured cascade (:mod:`.cascade`).
-CASCADE_SOLVER = "daqp+kkt"
 #: Torques past their bound by at most this (relative) are projected back;
 #: beyond it the backend's answer is rejected.
 CLIP_TOL = 1e-6
@@ -89,9 +89,9 @@ def _unconstrained(
 
 
 #: Backends tried, in order, when the default backend fails and ``fallback="auto"``:
-#: an interior-point method does not mind the degenerate vertices that trip an
-#: active-set solver.
-AUTO_FALLBACKS = ("cvxpy", "osqp")
+#: DAQP's dual active set, then an interior-point method, which does not mind
+#: the degenerate vertices that trip an active-set solver.
+AUTO_FALLBACKS = ("daqp", "cvxpy", "osqp")
 
 
 def _fallbacks(fallback: str | Backend, primary: Backend, default: bool) -> list[Backend]:
@@ -172,15 +172,18 @@ def allocate_qp(
                 order,
             )
 
-    default = get_backend(None) if options.backend is None else None
-    if simple and statics == "loop" and bounds is not None and isinstance(default, DaqpBackend):
-        # The structured cascade on the default DAQP: exact where it can prove its answer,
-        # else the general driver below.
-        cascade = solve_loop_cascade(kin, fe, wd, thrusters, W, bounds, default)
-        if cascade is not None:
-            tau, u = cascade
-            tau = np.clip(tau, *bounds)
-            active = _box_active("tau", tau, *bounds)
+    backend = options.backend
+    be = backend if isinstance(backend, Backend) else get_backend(backend)
+    native = isinstance(be, NativeBackend)
+    if native and simple and statics == "loop":
+        # One compiled call: the packed default-order problem of any shape.
+        out = _loop_native(kin, fe, wd, thrusters, W, bounds)
+        if out is not None:
+            tau, u = out
+            active: tuple[str, ...] = ()
+            if bounds is not None:
+                tau = np.clip(tau, *bounds)
+                active = _box_active("tau", tau, *bounds)
             if u is not None and thrusters is not None:
                 u = np.clip(u, thrusters.u_min, thrusters.u_max)
                 active += _box_active("u", u, thrusters.u_min, thrusters.u_max)
@@ -196,19 +199,17 @@ def allocate_qp(
                 W,
                 None,
                 perf_counter() - t_start,
-                CASCADE_SOLVER,
+                NATIVE_SOLVER,
                 active,
                 order,
             )
 
     problem, layout = build_problem(kin, fe, wd, options, weight=W, tau_prev=tau_prev)
 
-    # Resolved only now: an allocation that needs no QP needs no backend.
-    backend = options.backend
-    be = backend if isinstance(backend, Backend) else get_backend(backend)
-
     def solve(b: Backend) -> HierarchySolution:
         if options.priority == "strict":
+            if isinstance(b, NativeBackend):
+                return solve_native(problem, layout.start(fe, wd))
             return solve_strict(problem, b)
         pw = {**DEFAULT_PRIORITY_WEIGHTS, **(options.priority_weights or {})}
         return solve_weighted(problem, b, [float(pw[name]) for name in order])
@@ -251,7 +252,7 @@ def allocate_qp(
                 raw=x,
             )
         tau = np.clip(tau, lo, hi)
-    u = None if thrusters is None else np.clip(x[6:], thrusters.u_min, thrusters.u_max)
+    u = None if thrusters is None else np.clip(layout.thrust(x), thrusters.u_min, thrusters.u_max)
     active = problem.active(x, ACTIVE_TOL)
     return _result(
         robot,
@@ -270,6 +271,46 @@ def allocate_qp(
         order,
         options.task_band,
     )
+
+
+def _loop_native(
+    kin: Kinematics,
+    f_e: FloatArray,
+    w_d: FloatArray,
+    thrusters: Thrusters | None,
+    weight: FloatArray | None,
+    bounds: tuple[FloatArray, FloatArray] | None,
+) -> tuple[FloatArray, FloatArray | None] | None:
+    """The default-order strict loop-statics optimum ``(tau, u)`` in one compiled call.
+
+    ``None`` where the kernel cannot prove an answer (the general driver and
+    its fallbacks then take the problem, and report why).
+    """
+    n, d = kin.n, kin.J_e.shape[0]
+    if bounds is None:
+        bounds = (np.full(n, -np.inf), np.full(n, np.inf))
+    if thrusters is None:
+        Bu, u_lo, u_hi, LcT = np.zeros((d, 0)), np.zeros(0), np.zeros(0), np.zeros((0, 0))
+    else:
+        Bu, u_lo, u_hi, LcT = thrusters.B_u, thrusters.u_min, thrusters.u_max, thrusters._cost_LT
+    LwT = np.eye(n) if weight is None else np.linalg.cholesky(weight).T.copy()
+    status, x, tau = solve_loop(
+        kin._JeT,
+        kin._JBT,
+        Bu,
+        f_e,
+        w_d,
+        bounds[0],
+        bounds[1],
+        u_lo,
+        u_hi,
+        LwT,
+        LcT,
+        ITERATIONS_PER_SIZE * (2 * n + 3 * d) + 20,
+    )
+    if status != OPTIMAL or not np.all(np.isfinite(tau)):
+        return None
+    return tau, (None if thrusters is None else x[2 * d :])
 
 
 def _box_active(name: str, v: FloatArray, lo: FloatArray, hi: FloatArray) -> tuple[str, ...]:

@@ -30,6 +30,7 @@ __all__ = [
 
 # name -> (module providing it, the import it needs, the pip extra)
 _KNOWN: dict[str, tuple[str, str, str]] = {
+    "native": ("native_", "numpy", "fast"),
     "daqp": ("daqp_", "daqp", "daqp"),
     "osqp": ("osqp_", "osqp", "osqp"),
     "qpsolvers": ("qpsolvers_", "qpsolvers", "qpsolvers"),
@@ -39,8 +40,9 @@ _CUSTOM: dict[str, Callable[..., Backend]] = {}
 _INSTANCES: dict[str, Backend] = {}
 _DEFAULT = "\0default"
 
-#: The default backend is the first available of these: exact and fast first.
-DEFAULT_PREFERENCE = ("daqp", "qpsolvers", "cvxpy", "osqp")
+#: The default backend is the first available of these: exact and fast first. The
+#: library's own solver (``native``) is always there; the others are extras.
+DEFAULT_PREFERENCE = ("native", "daqp", "qpsolvers", "cvxpy", "osqp")
 
 
 def register_backend(name: str, factory: Callable[..., Backend]) -> None:

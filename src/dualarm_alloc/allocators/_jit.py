@@ -1,0 +1,33 @@
+"""numba's ``njit`` where the optional extra ``fast`` is installed, the plain function otherwise.
+
+The compiled kernels of the library are written once, in the subset of Python
+and numpy that numba compiles; without numba the interpreter runs the same
+code (the same numbers, slower). Compiled code is cached on disk by numba, so
+only the first run on a machine pays for the compilation.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+__all__ = ["COMPILED", "jit"]
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+try:
+    from numba import njit as _njit
+except ImportError:  # pragma: no cover - exercised only without the extra
+    COMPILED = False
+
+    def jit(fn: F) -> F:
+        """The function itself (numba is not installed)."""
+        return fn
+
+else:
+    COMPILED = True
+
+    def jit(fn: F) -> F:
+        """``fn`` compiled in nopython mode, cached on disk."""
+        out: F = _njit(cache=True, nogil=True)(fn)
+        return out

@@ -1,0 +1,46 @@
+"""The library's own active-set solver as a QP backend: exact, and always installed.
+
+Each QP is one least-squares level of the native kernels
+(:mod:`dualarm_alloc.allocators.hierarchy.native`); a strict hierarchy on
+this backend is solved in one compiled call instead of level by level (see
+:func:`~dualarm_alloc.allocators.hierarchy.native.solve_native`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .base import QP, Backend, QPSolution, QPStatus
+
+
+class NativeBackend(Backend):
+    """The primal active-set least-squares kernel; compiled with the extra ``fast``."""
+
+    name = "native"
+    exact = True
+
+    def solve(self, qp: QP) -> QPSolution:
+        """Bounds become rows; the objective is the one level ``R x = r``."""
+        from ..hierarchy import _kernels as k
+        from ..hierarchy.native import ITERATIONS_PER_SIZE
+
+        n = qp.n
+        finite = np.isfinite(qp.lb) | np.isfinite(qp.ub)
+        C = np.ascontiguousarray(np.vstack((qp.C, np.eye(n)[finite])))
+        lo = np.concatenate((qp.cl, qp.lb[finite])).astype(float)
+        hi = np.concatenate((qp.cu, qp.ub[finite])).astype(float)
+        breaks = np.array([0, qp.R.shape[0]], dtype=np.int64)
+        max_iter = ITERATIONS_PER_SIZE * (C.shape[0] + n) + 20
+        status, x, slack, iters = k.solve_packed(
+            C, lo, hi, np.ascontiguousarray(qp.R, dtype=float), qp.r.astype(float), breaks,
+            np.zeros(n), max_iter,
+        )
+        out = {
+            k.OPTIMAL: QPStatus.OPTIMAL,
+            k.INFEASIBLE: QPStatus.INFEASIBLE,
+            k.ITERATION_LIMIT: QPStatus.MAX_ITER,
+        }.get(int(status), QPStatus.ERROR)
+        return QPSolution(np.asarray(x, dtype=float), out, int(iters), raw=(status, slack))
+
+
+BACKEND = NativeBackend

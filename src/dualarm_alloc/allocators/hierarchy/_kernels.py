@@ -1,0 +1,549 @@
+r"""The compiled kernels of the native strict-hierarchy solver (:mod:`.native`).
+
+Plain loops over small dense float64 arrays, compiled by numba when it is
+installed (``pip install 'dualarm_alloc[fast]'``) and run by the interpreter
+otherwise: the same code, the same numbers, only slower.
+
+The problem (*packed*): variables :math:`x \in \mathbb{R}^n`; hard rows
+:math:`lo \le C x \le hi` (infinite sides allowed, :math:`lo = hi` an
+equality); levels of equality rows :math:`A_k x = b_k`, rows
+``breaks[k]:breaks[k+1]`` of ``A``, in priority order. Strict priority
+minimises :math:`\|A_1 x - b_1\|` over the hard rows, then
+:math:`\|A_2 x - b_2\|` over the minimisers of the first level, and so on.
+
+The optimal image :math:`A_k x^*` of a convex least-squares level is unique,
+so after level :math:`k` the solver keeps it by restricting the variables to
+:math:`x = x_k + Z_k y` with :math:`Z_k` an orthonormal basis of
+:math:`\mathrm{null}(A_k Z_{k-1})`, and each level is a primal active-set
+method on :math:`y` from a feasible point: the equality-constrained
+least-squares step on the working set (minimum norm, by two Householder
+QRs), a ratio test that adds the blocking row, and the multipliers of the
+working set, from the same factorisation, that drop a row of the wrong sign
+or prove the level optimal. The working set carries over to the next level.
+A start that violates a hard row is first made feasible by the same method
+on slacks of the violated rows (phase 1), which also proves infeasibility.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .._jit import COMPILED, jit as _jit
+
+__all__ = ["COMPILED", "solve_packed"]
+
+#: Status codes of :func:`solve_packed`.
+OPTIMAL, INFEASIBLE, ITERATION_LIMIT, NUMERICAL = 0, 1, 2, 3
+
+#: Diagonal entries of a QR below this fraction of the largest count as zero
+#: (rank decisions: dependent rows of a level, dependent working-set rows).
+RANK_TOL = 1e-9
+#: A step shorter than this (relative to the point) counts as zero.
+STEP_TOL = 1e-13
+#: A multiplier of the wrong sign up to this much (relative) counts as zero.
+DUAL_TOL = 1e-11
+#: A hard row violated by at most this (relative to max(1, |bound|)) holds.
+FEAS_TOL = 1e-11
+#: Phase 1 declares the hard rows contradictory above this slack (relative).
+INFEAS_TOL = 1e-9
+
+
+@_jit
+def _mm(A: Any, B: Any) -> Any:
+    """``A @ B`` by loops (small matrices: no BLAS call overhead)."""
+    m, k = A.shape
+    n = B.shape[1]
+    out = np.zeros((m, n))
+    for i in range(m):
+        for j in range(k):
+            a = A[i, j]
+            if a != 0.0:
+                for c in range(n):
+                    out[i, c] += a * B[j, c]
+    return out
+
+
+@_jit
+def _mv(A: Any, x: Any) -> Any:
+    """``A @ x`` by loops."""
+    m, k = A.shape
+    out = np.zeros(m)
+    for i in range(m):
+        s = 0.0
+        for j in range(k):
+            s += A[i, j] * x[j]
+        out[i] = s
+    return out
+
+
+@_jit
+def _mtv(A: Any, x: Any) -> Any:
+    """``A.T @ x`` by loops."""
+    m, k = A.shape
+    out = np.zeros(k)
+    for i in range(m):
+        xi = x[i]
+        if xi != 0.0:
+            for j in range(k):
+                out[j] += A[i, j] * xi
+    return out
+
+
+@_jit
+def _qr(A: Any, pivot: bool) -> Any:
+    """Householder QR ``A[:, perm] = Q R``, with column pivoting when ``pivot``.
+
+    Returns ``(R, V, beta, perm, rank)``: ``R`` upper trapezoidal, reflector
+    ``j`` is ``I - beta[j] v v^T`` with ``v = V[:, j]``; ``rank`` counts the
+    diagonal entries above :data:`RANK_TOL` of the first one (without
+    pivoting, the columns before the first small one).
+    """
+    m, n = A.shape
+    R = A.copy()
+    k = min(m, n)
+    V = np.zeros((m, k))
+    beta = np.zeros(k)
+    perm = np.arange(n)
+    rank = 0
+    first = 0.0
+    for j in range(k):
+        if pivot:
+            best, best_norm = j, -1.0
+            for c in range(j, n):
+                s = 0.0
+                for i in range(j, m):
+                    s += R[i, c] * R[i, c]
+                if s > best_norm:
+                    best, best_norm = c, s
+            if best != j:
+                for i in range(m):
+                    R[i, j], R[i, best] = R[i, best], R[i, j]
+                perm[j], perm[best] = perm[best], perm[j]
+        s = 0.0
+        for i in range(j, m):
+            s += R[i, j] * R[i, j]
+        alpha = math.sqrt(s)
+        if j == 0:
+            first = alpha
+        if alpha == 0.0 or alpha <= RANK_TOL * first:
+            break
+        x0 = R[j, j]
+        v0 = x0 + alpha if x0 >= 0.0 else x0 - alpha
+        V[j, j] = 1.0
+        vv = 1.0
+        for i in range(j + 1, m):
+            V[i, j] = R[i, j] / v0
+            vv += V[i, j] * V[i, j]
+        b = 2.0 / vv
+        beta[j] = b
+        for c in range(j, n):
+            d = 0.0
+            for i in range(j, m):
+                d += V[i, j] * R[i, c]
+            d *= b
+            for i in range(j, m):
+                R[i, c] -= d * V[i, j]
+        for i in range(j + 1, m):
+            R[i, j] = 0.0
+        rank = j + 1
+    return R, V, beta, perm, rank
+
+
+@_jit
+def _apply_qt(V: Any, beta: Any, k: int, b: Any) -> None:
+    """``b <- Q^T b`` in place, with the first ``k`` reflectors."""
+    m = b.shape[0]
+    for j in range(k):
+        d = 0.0
+        for i in range(j, m):
+            d += V[i, j] * b[i]
+        d *= beta[j]
+        for i in range(j, m):
+            b[i] -= d * V[i, j]
+
+
+@_jit
+def _form_q(V: Any, beta: Any, k: int) -> Any:
+    """The full orthogonal ``Q`` (m x m) of the first ``k`` reflectors."""
+    m = V.shape[0]
+    Q = np.eye(m)
+    for j in range(k - 1, -1, -1):
+        for c in range(m):
+            d = 0.0
+            for i in range(j, m):
+                d += V[i, j] * Q[i, c]
+            d *= beta[j]
+            for i in range(j, m):
+                Q[i, c] -= d * V[i, j]
+    return Q
+
+
+@_jit
+def _lstsq(B: Any, rhs: Any) -> Any:
+    """The minimum-norm least-squares solution of ``B v = rhs`` (complete orthogonal).
+
+    A pivoted QR of ``B^T`` gives ``B = P L Q_1^T`` with ``L`` lower
+    trapezoidal of full column rank; the solution is ``v = Q_1 w`` with
+    ``w`` the least-squares solution of ``L w = P^T rhs`` (a second QR).
+    """
+    r, c = B.shape
+    v = np.zeros(c)
+    if r == 0 or c == 0:
+        return v
+    R, V, beta, perm, rk = _qr(B.T.copy(), True)
+    if rk == 0:
+        return v
+    # L = R[:rk, :]^T (r x rk), rows in the order perm; rhs permuted alike.
+    L = np.empty((r, rk))
+    for i in range(r):
+        for j in range(rk):
+            L[i, j] = R[j, i]
+    t = np.empty(r)
+    for i in range(r):
+        t[i] = rhs[perm[i]]
+    if rk < r:
+        R2, V2, beta2, _, rk2 = _qr(L, False)
+        _apply_qt(V2, beta2, rk2, t)
+        U = R2
+        n_back = rk2
+    else:
+        U = L
+        n_back = rk
+    w = np.zeros(rk)
+    if rk < r:
+        for i in range(n_back - 1, -1, -1):  # U upper triangular
+            s = t[i]
+            for j in range(i + 1, n_back):
+                s -= U[i, j] * w[j]
+            w[i] = s / U[i, i]
+    else:
+        for i in range(rk):  # L lower triangular (square)
+            s = t[i]
+            for j in range(i):
+                s -= U[i, j] * w[j]
+            w[i] = s / U[i, i]
+    # v = Q_1 w: apply the reflectors of B^T's QR to (w, 0).
+    v[:rk] = w
+    for j in range(rk - 1, -1, -1):
+        d = 0.0
+        for i in range(j, c):
+            d += V[i, j] * v[i]
+        d *= beta[j]
+        for i in range(j, c):
+            v[i] -= d * V[i, j]
+    return v
+
+
+@_jit
+def _nullspace(M: Any) -> Any:
+    """An orthonormal basis (columns) of ``null(M)``, by a pivoted QR of ``M^T``."""
+    k, nz = M.shape
+    if k == 0:
+        return np.eye(nz)
+    R, V, beta, perm, rk = _qr(M.T.copy(), True)
+    Q = _form_q(V, beta, rk)
+    return Q[:, rk:].copy()
+
+
+@_jit
+def _level(
+    Cz: Any,
+    cval: Any,
+    lo: Any,
+    hi: Any,
+    Rz: Any,
+    res0: Any,
+    W: Any,
+    side: Any,
+    nW: int,
+    max_iter: int,
+) -> Any:
+    """One level: ``min |Rz y - res0|`` over ``lo <= cval + Cz y <= hi``, from ``y = 0``.
+
+    ``y = 0`` must be feasible. ``W[:nW]`` (row indices) and ``side``
+    (+1 upper, -1 lower, 0 equality) are the working set, independent rows
+    active at ``y = 0``; they are updated in place. Returns
+    ``(status, y, nW, iterations)``.
+    """
+    p, nz = Cz.shape
+    y = np.zeros(nz)
+    val = cval.copy()  # cval + Cz y, kept up to date
+    inW = np.zeros(p, dtype=np.bool_)
+    for i in range(nW):
+        inW[W[i]] = True
+    norms = np.zeros(p)
+    for j in range(p):
+        s = 0.0
+        for c in range(nz):
+            s += Cz[j, c] * Cz[j, c]
+        norms[j] = math.sqrt(s)
+    it = 0
+    while it < max_iter:
+        it += 1
+        # Null space N of the working set: QR of M^T = Q [Rm; 0].
+        M = np.empty((nW, nz))
+        for i in range(nW):
+            M[i, :] = Cz[W[i], :]
+        if nW:
+            Rm, Vm, bm, _, rkm = _qr(M.T.copy(), False)
+            if rkm < nW:
+                return NUMERICAL, y, nW, it
+            Q = _form_q(Vm, bm, nW)
+            N = Q[:, nW:].copy()
+        else:
+            Rm = np.zeros((nz, 0))
+            Vm = np.zeros((nz, 0))
+            bm = np.zeros(0)
+            N = np.eye(nz)
+        # The least-squares step on the working set.
+        res = res0 - _mv(Rz, y)
+        step = np.zeros(nz)
+        if N.shape[1]:
+            step = _mv(N, _lstsq(_mm(Rz, N), res))
+        ymax = 1.0
+        pmax = 0.0
+        for c in range(nz):
+            ymax = max(ymax, abs(y[c]))
+            pmax = max(pmax, abs(step[c]))
+        if pmax <= STEP_TOL * ymax:
+            # Multipliers: M^T lam = -g, g = Rz^T (Rz y - res0) = -Rz^T res.
+            g = _mtv(Rz, res)  # minus the gradient
+            gmax = 1e-300
+            for c in range(nz):
+                gmax = max(gmax, abs(g[c]))
+            if nW == 0:
+                return OPTIMAL, y, nW, it
+            t = g.copy()
+            _apply_qt(Vm, bm, nW, t)
+            lam = np.zeros(nW)
+            for i in range(nW - 1, -1, -1):
+                s = t[i]
+                for j in range(i + 1, nW):
+                    s -= Rm[i, j] * lam[j]
+                lam[i] = s / Rm[i, i]
+            worst, worst_v = -1, DUAL_TOL * gmax
+            for i in range(nW):
+                v = -side[i] * lam[i]  # upper rows need lam >= 0, lower rows lam <= 0
+                if side[i] != 0 and v > worst_v:
+                    worst, worst_v = i, v
+            if worst < 0:
+                return OPTIMAL, y, nW, it
+            inW[W[worst]] = False
+            for i in range(worst, nW - 1):
+                W[i] = W[i + 1]
+                side[i] = side[i + 1]
+            nW -= 1
+            continue
+        # Ratio test over the rows outside the working set.
+        alpha, block, bside = 1.0, -1, 0
+        snorm = 0.0
+        for c in range(nz):
+            snorm += step[c] * step[c]
+        snorm = math.sqrt(snorm)
+        for j in range(p):
+            if inW[j]:
+                continue
+            cp = 0.0
+            for c in range(nz):
+                cp += Cz[j, c] * step[c]
+            if abs(cp) <= 1e-12 * norms[j] * snorm:
+                continue
+            if cp > 0.0 and hi[j] < np.inf:
+                a = max(0.0, (hi[j] - val[j]) / cp)
+                sd = 1
+            elif cp < 0.0 and lo[j] > -np.inf:
+                a = max(0.0, (lo[j] - val[j]) / cp)
+                sd = -1
+            else:
+                continue
+            if a < alpha:
+                alpha, block, bside = a, j, sd
+        for c in range(nz):
+            y[c] += alpha * step[c]
+        for j in range(p):
+            s = 0.0
+            for c in range(nz):
+                s += Cz[j, c] * step[c]
+            val[j] += alpha * s
+        if block >= 0:
+            val[block] = hi[block] if bside > 0 else lo[block]
+            if lo[block] == hi[block]:
+                bside = 0
+            W[nW] = block
+            side[nW] = bside
+            inW[block] = True
+            nW += 1
+    return ITERATION_LIMIT, y, nW, it
+
+
+@_jit
+def _keep_independent(Cz: Any, W: Any, side: Any, nW: int) -> int:
+    """Drop working-set rows dependent on the earlier ones (in ``y``); the new count."""
+    nz = Cz.shape[1]
+    basis = np.zeros((nz, nz))
+    nb = 0
+    out = 0
+    for i in range(nW):
+        v = Cz[W[i], :].copy()
+        norm0 = 0.0
+        for c in range(nz):
+            norm0 += v[c] * v[c]
+        norm0 = math.sqrt(norm0)
+        for _ in range(2):  # Gram-Schmidt, twice
+            for b in range(nb):
+                d = 0.0
+                for c in range(nz):
+                    d += basis[b, c] * v[c]
+                for c in range(nz):
+                    v[c] -= d * basis[b, c]
+        s = 0.0
+        for c in range(nz):
+            s += v[c] * v[c]
+        s = math.sqrt(s)
+        if nb < nz and norm0 > 0.0 and s > RANK_TOL * max(1.0, norm0):
+            for c in range(nz):
+                basis[nb, c] = v[c] / s
+            nb += 1
+            W[out] = W[i]
+            side[out] = side[i]
+            out += 1
+    return out
+
+
+@_jit
+def _violations(C: Any, lo: Any, hi: Any, x: Any) -> Any:
+    """How far each hard row is past its bounds at ``x`` (0 where it holds), relative."""
+    v = _mv(C, x)
+    out = np.zeros(v.shape[0])
+    for j in range(v.shape[0]):
+        if v[j] > hi[j]:
+            out[j] = (v[j] - hi[j]) / max(1.0, abs(hi[j]))
+        elif v[j] < lo[j]:
+            out[j] = (lo[j] - v[j]) / max(1.0, abs(lo[j]))
+    return out
+
+
+@_jit
+def _phase1(C: Any, lo: Any, hi: Any, x0: Any, max_iter: int) -> Any:
+    """A point that satisfies the hard rows, from ``x0``: ``(status, x, slack)``.
+
+    Every row violated at ``x0`` gets a free slack, ``lo <= C x - s <= hi``,
+    and ``|s|`` is minimised from the feasible ``(x0, s0)``. A minimum above
+    :data:`INFEAS_TOL` proves the rows contradictory; ``slack`` holds the
+    minimal slack of every hard row (zero for the rows never violated).
+    """
+    p, n = C.shape
+    viol = _violations(C, lo, hi, x0)
+    idx = np.flatnonzero(viol > FEAS_TOL)
+    k = idx.shape[0]
+    Ca = np.zeros((p, n + k))
+    Ca[:, :n] = C
+    cval = _mv(C, x0)
+    for i in range(k):
+        j = idx[i]
+        Ca[j, n + i] = -1.0
+        cval[j] = min(max(cval[j], lo[j]), hi[j])  # the slack takes the violation
+    Ra = np.zeros((k, n + k))
+    for i in range(k):
+        Ra[i, n + i] = 1.0
+    s0 = np.zeros(k)
+    for i in range(k):
+        j = idx[i]
+        v = 0.0
+        for c in range(n):
+            v += C[j, c] * x0[c]
+        s0[i] = v - cval[j]
+    # y = (dx, ds) from (x0, s0): the objective |s0 + ds|.
+    W = np.zeros(n + k + 1, dtype=np.int64)
+    side = np.zeros(n + k + 1, dtype=np.int64)
+    status, y, _, _ = _level(Ca, cval, lo, hi, Ra, -s0, W, side, 0, max_iter)
+    x = x0 + y[:n]
+    slack = np.zeros(p)
+    worst = 0.0
+    for i in range(k):
+        j = idx[i]
+        slack[j] = s0[i] + y[n + i]
+        bound = hi[j] if slack[j] > 0 else lo[j]
+        worst = max(worst, abs(slack[j]) / max(1.0, abs(bound)))
+    if status != OPTIMAL:
+        return status, x, slack
+    if worst > INFEAS_TOL:
+        return INFEASIBLE, x, slack
+    return OPTIMAL, x, slack
+
+
+@_jit
+def solve_packed(
+    C: Any,
+    lo: Any,
+    hi: Any,
+    A: Any,
+    b: Any,
+    breaks: Any,
+    x0: Any,
+    max_iter: int,
+) -> Any:
+    """The strict lexicographic optimum of the packed problem (module docstring).
+
+    Returns ``(status, x, slack, iterations)``; ``slack`` is phase 1's
+    minimal slack per hard row (non-zero rows conflict when ``status`` is
+    :data:`INFEASIBLE`).
+    """
+    p, n = C.shape
+    # Unit rows: the tolerances and multipliers then compare across rows.
+    Cn = C.copy()
+    lon = lo.copy()
+    hin = hi.copy()
+    for j in range(p):
+        s = 0.0
+        for c in range(n):
+            s += C[j, c] * C[j, c]
+        s = math.sqrt(s)
+        if s > 0.0:
+            for c in range(n):
+                Cn[j, c] = C[j, c] / s
+            lon[j] = lo[j] / s
+            hin[j] = hi[j] / s
+    slack = np.zeros(p)
+    x = x0.copy()
+    iters = 0
+    if p and np.max(_violations(Cn, lon, hin, x)) > FEAS_TOL:
+        status, x, slack = _phase1(Cn, lon, hin, x, max_iter)
+        if status != OPTIMAL:
+            return status, x, slack, iters
+    W = np.zeros(n + 1, dtype=np.int64)
+    side = np.zeros(n + 1, dtype=np.int64)
+    nW = 0
+    for j in range(p):  # equality rows first: always in the working set
+        if lon[j] == hin[j]:
+            W[nW] = j
+            side[nW] = 0
+            nW += 1
+            if nW > n:
+                break
+    Z = np.eye(n)
+    Cz = Cn.copy()
+    nW = _keep_independent(Cz, W, side, nW)
+    for k in range(breaks.shape[0] - 1):
+        nz = Z.shape[1]
+        if nz == 0:
+            break
+        R = A[breaks[k] : breaks[k + 1], :]
+        if R.shape[0] == 0:
+            continue
+        Rz = _mm(R, Z)
+        res0 = b[breaks[k] : breaks[k + 1]] - _mv(R, x)
+        cval = _mv(Cn, x)
+        status, y, nW, it = _level(Cz, cval, lon, hin, Rz, res0, W, side, nW, max_iter)
+        iters += it
+        if status != OPTIMAL:
+            return status, x, slack, iters
+        x = x + _mv(Z, y)
+        if k < breaks.shape[0] - 2:
+            Z = _mm(Z, _nullspace(Rz))
+            Cz = _mm(Cn, Z)
+            nW = _keep_independent(Cz, W, side, nW)
+    return OPTIMAL, x, slack, iters

@@ -1,0 +1,132 @@
+r"""The loop-statics rows of the prioritised problem, compiled, and its one-call solve.
+
+With the contact wrench :math:`w_e`, the platform remainder :math:`s_r` and
+the thrust commands :math:`u` as variables :math:`x = (w_e, s_r, u)`,
+(S) defines the torque,
+
+.. math::
+
+    \tau(x) = T x + t_0, \qquad T = [\,J_e^T,\ -J_B^T,\ -J_B^T B_u\,],
+    \qquad t_0 = -J_B^T w_d,
+
+and the effort level asks :math:`\tau^T W \tau + u^T C u` small, i.e. the
+rows :math:`[L_W^T T;\ 0\ 0\ L_C^T]\, x = [-L_W^T t_0;\ 0]` with
+:math:`W = L_W L_W^T`, :math:`C = L_C L_C^T`. :func:`loop_matrices` writes
+these rows once, for :func:`~dualarm_alloc.allocators.problem.build_problem`
+and for :func:`solve_loop`, which packs the default-order strict problem
+(torque box, thrust box, task, compensation, effort) and solves it with
+the native kernels in one compiled call, for any joint count and wrench
+dimension.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ._jit import jit
+from .hierarchy._kernels import solve_packed
+
+__all__ = ["loop_matrices", "solve_loop"]
+
+
+@jit
+def loop_matrices(JeT: Any, JBT: Any, Bu: Any, w_d: Any, LwT: Any, LcT: Any) -> Any:
+    r"""``(T, t0, E, e)``: the torque map and the effort rows of the module docstring.
+
+    ``JeT``, ``JBT`` are (n, d), ``Bu`` (d, m) (m = 0 without thrusters),
+    ``LwT`` (n, n) and ``LcT`` (m, m) the transposed Cholesky factors of the
+    effort weights.
+    """
+    n, d = JeT.shape
+    m = Bu.shape[1]
+    N = 2 * d + m
+    T = np.zeros((n, N))
+    t0 = np.zeros(n)
+    for i in range(n):
+        for j in range(d):
+            T[i, j] = JeT[i, j]
+            T[i, d + j] = -JBT[i, j]
+            t0[i] -= JBT[i, j] * w_d[j]
+        for k in range(m):
+            s = 0.0
+            for j in range(d):
+                s += JBT[i, j] * Bu[j, k]
+            T[i, 2 * d + k] = -s
+    E = np.zeros((n + m, N))
+    e = np.zeros(n + m)
+    for i in range(n):
+        for j in range(n):
+            w = LwT[i, j]
+            if w != 0.0:
+                for c in range(N):
+                    E[i, c] += w * T[j, c]
+                e[i] -= w * t0[j]
+    for i in range(m):
+        for k in range(m):
+            E[n + i, 2 * d + k] = LcT[i, k]
+    return T, t0, E, e
+
+
+@jit
+def solve_loop(
+    JeT: Any,
+    JBT: Any,
+    Bu: Any,
+    f_e: Any,
+    w_d: Any,
+    tau_lo: Any,
+    tau_hi: Any,
+    u_lo: Any,
+    u_hi: Any,
+    LwT: Any,
+    LcT: Any,
+    max_iter: int,
+) -> Any:
+    """The strict default-order loop-statics optimum: ``(status, x, tau)``.
+
+    Hard rows: ``tau_lo <= tau(x) <= tau_hi`` and ``u_lo <= u <= u_hi``;
+    levels: ``w_e = f_e``, ``s_r = 0``, the effort rows. The start
+    ``x0 = (0, -w_d - B_u u0, u0)``, ``u0`` the thrust in its box nearest
+    0, has ``tau = 0``: it is feasible whenever the torque box holds 0, and
+    phase 1 finds a feasible point otherwise.
+    """
+    n, d = JeT.shape
+    m = Bu.shape[1]
+    N = 2 * d + m
+    T, t0, E, e = loop_matrices(JeT, JBT, Bu, w_d, LwT, LcT)
+    C = np.zeros((n + m, N))
+    lo = np.empty(n + m)
+    hi = np.empty(n + m)
+    for i in range(n):
+        C[i, :] = T[i, :]
+        lo[i] = tau_lo[i] - t0[i]
+        hi[i] = tau_hi[i] - t0[i]
+    for k in range(m):
+        C[n + k, 2 * d + k] = 1.0
+        lo[n + k] = u_lo[k]
+        hi[n + k] = u_hi[k]
+    A = np.zeros((2 * d + n + m, N))
+    b = np.zeros(2 * d + n + m)
+    for j in range(2 * d):
+        A[j, j] = 1.0
+    for j in range(d):
+        b[j] = f_e[j]
+    A[2 * d :, :] = E
+    b[2 * d :] = e
+    breaks = np.array([0, d, 2 * d, 2 * d + n + m], dtype=np.int64)
+    x0 = np.zeros(N)
+    for k in range(m):
+        x0[2 * d + k] = min(max(0.0, u_lo[k]), u_hi[k])
+    for j in range(d):
+        s = 0.0
+        for k in range(m):
+            s += Bu[j, k] * x0[2 * d + k]
+        x0[d + j] = -w_d[j] - s
+    status, x, _, _ = solve_packed(C, lo, hi, A, b, breaks, x0, max_iter)
+    tau = t0.copy()
+    for i in range(n):
+        for c in range(N):
+            tau[i] += T[i, c] * x[c]
+    return status, x, tau
