@@ -321,14 +321,15 @@ class AllocationResult:
         status: Status,
         solve_time: float,
         solver: str | None,
+        u: FloatArray | None = None,
     ) -> AllocationResult:
-        """A result whose parts but ``tau`` are built when first read, by ``make(raw, name)``.
+        """A result whose parts but ``tau`` and ``u`` are built when first read, by ``make``.
 
-        ``make`` is called at most once for each of ``"audit"``,
-        ``"residuals"``, ``"s_r"``, ``"levels"`` and ``"active"``; ``u`` is
-        ``None``. This keeps the default QP path's cost to what the caller
-        reads.
+        ``make(raw, name)`` is called at most once for each of ``"audit"``,
+        ``"residuals"``, ``"s_r"``, ``"levels"`` and ``"active"``. This keeps
+        a QP allocation's cost to what the caller reads.
         """
+        _freeze(u)
         self = object.__new__(cls)
         self._tau = tau
         self._audit = self._residuals = self._s_r = self._levels = self._active = _UNSET
@@ -338,7 +339,7 @@ class AllocationResult:
             solve_time,
             solver,
         )
-        self._u, self._make, self._raw = None, make, raw
+        self._u, self._make, self._raw = u, make, raw
         return self
 
     @property

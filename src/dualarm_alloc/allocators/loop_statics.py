@@ -84,13 +84,14 @@ def solve_loop(
     LcT: Any,
     max_iter: int,
 ) -> Any:
-    """The strict default-order loop-statics optimum: ``(status, x, tau)``.
+    """The strict default-order loop-statics optimum: ``(status, x, tau, bound)``.
 
     Hard rows: ``tau_lo <= tau(x) <= tau_hi`` and ``u_lo <= u <= u_hi``;
     levels: ``w_e = f_e``, ``s_r = 0``, the effort rows. The start
     ``x0 = (0, -w_d - B_u u0, u0)``, ``u0`` the thrust in its box nearest
     0, has ``tau = 0``: it is feasible whenever the torque box holds 0, and
-    phase 1 finds a feasible point otherwise.
+    phase 1 finds a feasible point otherwise. ``bound`` is False when no
+    limit was needed (see :func:`~.hierarchy._kernels.solve_packed`).
     """
     n, d = JeT.shape
     m = Bu.shape[1]
@@ -124,9 +125,9 @@ def solve_loop(
         for k in range(m):
             s += Bu[j, k] * x0[2 * d + k]
         x0[d + j] = -w_d[j] - s
-    status, x, _, _ = solve_packed(C, lo, hi, A, b, breaks, x0, max_iter)
+    status, x, _, _, bound = solve_packed(C, lo, hi, A, b, breaks, x0, max_iter)
     tau = t0.copy()
     for i in range(n):
         for c in range(N):
             tau[i] += T[i, c] * x[c]
-    return status, x, tau
+    return status, x, tau, bound

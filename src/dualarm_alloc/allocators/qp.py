@@ -30,7 +30,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from time import perf_counter
-from typing import TYPE_CHECKING, cast
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -40,8 +40,9 @@ from .._validate import FloatArray
 from ..exceptions import SolverError
 from ..kinematics import Kinematics
 from ..limits import Limits, Thrusters, torque_bounds
-from ..result import AllocationResult, LevelResidual, Status, residuals
+from ..result import AllocationResult, Audit, LevelResidual, Residuals, Status, residuals
 from ..statics import audit as _audit
+from ..statics import require_auditable
 from .backends import available_backends, get_backend
 from .backends.base import Backend
 from .backends.native_ import NativeBackend
@@ -130,6 +131,8 @@ def allocate_qp(
             return out
         q = out
     kin = q if isinstance(q, Kinematics) else robot.kinematics(q)
+    # The result's wrenches are what the audit finds: refuse where it is singular.
+    require_auditable(robot, kin)
     t_start = perf_counter()
     n = kin.n
     fe = check.vector("f_e", f_e, 3)
@@ -146,6 +149,38 @@ def allocate_qp(
         and not options.row_weights
         and options.priority == "strict"
     )
+    backend = options.backend
+    be = backend if isinstance(backend, Backend) else get_backend(backend)
+    if isinstance(be, NativeBackend) and simple and statics == "loop":
+        # One compiled call: the packed default-order problem of any shape. It finds
+        # for itself whether the unconstrained optimum is within the limits.
+        out = _loop_native(kin, fe, wd, thrusters, W, bounds)
+        if out is not None:
+            tau, u, x, bound = out
+            if bounds is not None:
+                tau = np.clip(tau, *bounds)
+            if u is not None and thrusters is not None:
+                u = np.clip(u, thrusters.u_min, thrusters.u_max)
+            d = fe.shape[0]
+            needed = bound or not options.skip_unconstrained
+            return _result(
+                robot,
+                kin,
+                tau,
+                u,
+                fe,
+                wd,
+                thrusters,
+                statics,
+                W,
+                None,
+                perf_counter() - t_start,
+                NATIVE_SOLVER if needed else None,
+                ("tau", *bounds) if bounds is not None and needed else (),
+                order,
+                levels=(x[:d] - fe, x[d : 2 * d]),
+            )
+
     if options.skip_unconstrained and simple:
         tau, u = _unconstrained(kin, fe, wd, statics, thrusters, W)
         ok = True
@@ -169,38 +204,6 @@ def allocate_qp(
                 elapsed,
                 None,
                 (),
-                order,
-            )
-
-    backend = options.backend
-    be = backend if isinstance(backend, Backend) else get_backend(backend)
-    native = isinstance(be, NativeBackend)
-    if native and simple and statics == "loop":
-        # One compiled call: the packed default-order problem of any shape.
-        out = _loop_native(kin, fe, wd, thrusters, W, bounds)
-        if out is not None:
-            tau, u = out
-            active: tuple[str, ...] = ()
-            if bounds is not None:
-                tau = np.clip(tau, *bounds)
-                active = _box_active("tau", tau, *bounds)
-            if u is not None and thrusters is not None:
-                u = np.clip(u, thrusters.u_min, thrusters.u_max)
-                active += _box_active("u", u, thrusters.u_min, thrusters.u_max)
-            return _result(
-                robot,
-                kin,
-                tau,
-                u,
-                fe,
-                wd,
-                thrusters,
-                statics,
-                W,
-                None,
-                perf_counter() - t_start,
-                NATIVE_SOLVER,
-                active,
                 order,
             )
 
@@ -280,8 +283,10 @@ def _loop_native(
     thrusters: Thrusters | None,
     weight: FloatArray | None,
     bounds: tuple[FloatArray, FloatArray] | None,
-) -> tuple[FloatArray, FloatArray | None] | None:
-    """The default-order strict loop-statics optimum ``(tau, u)`` in one compiled call.
+) -> tuple[FloatArray, FloatArray | None, FloatArray, bool] | None:
+    """The default-order strict loop-statics optimum ``(tau, u, x, bound)`` in one call.
+
+    ``x = (w_e, s_r, u)``; ``bound`` is False when no limit was needed.
 
     ``None`` where the kernel cannot prove an answer (the general driver and
     its fallbacks then take the problem, and report why).
@@ -294,7 +299,7 @@ def _loop_native(
     else:
         Bu, u_lo, u_hi, LcT = thrusters.B_u, thrusters.u_min, thrusters.u_max, thrusters._cost_LT
     LwT = np.eye(n) if weight is None else np.linalg.cholesky(weight).T.copy()
-    status, x, tau = solve_loop(
+    status, x, tau, bound = solve_loop(
         kin._JeT,
         kin._JBT,
         Bu,
@@ -310,7 +315,7 @@ def _loop_native(
     )
     if status != OPTIMAL or not np.all(np.isfinite(tau)):
         return None
-    return tau, (None if thrusters is None else x[2 * d :])
+    return tau, (None if thrusters is None else x[2 * d :]), x, bool(bound)
 
 
 def _box_active(name: str, v: FloatArray, lo: FloatArray, hi: FloatArray) -> tuple[str, ...]:
@@ -338,28 +343,21 @@ def _result(
     status: Status | None,
     elapsed: float,
     solver: str | None,
-    active: tuple[str, ...],
+    active: tuple[str, ...] | tuple[str, FloatArray, FloatArray],
     order: Sequence[str],
     task_band: ArrayLike | None = None,
+    levels: tuple[FloatArray, FloatArray] | None = None,
 ) -> AllocationResult:
-    aud = _audit(robot, kin, tau, w_d)
-    thrust = None if thrusters is None or u is None else thrusters.B_u @ u
-    resid = residuals(kin, tau, f_e, w_d, aud, thrust)
-    s_r = resid.compensation
-    # Level residuals in the bookkeeping the problem was solved in.
-    if statics == "paper":
-        task_vec, comp_vec = resid.task_paper, resid.compensation_paper
-    else:
-        task_vec, comp_vec = resid.task, s_r
-    if task_band is not None:
-        band = np.asarray(task_band, dtype=float)
-        task_vec = task_vec - np.clip(task_vec, -band, band)
-    effort = tau if weight is None else np.linalg.cholesky(weight).T @ tau
-    if thrusters is not None and u is not None:
-        effort = np.concatenate((effort, np.linalg.cholesky(thrusters.cost).T @ u))
-    vecs = {"task": task_vec, "compensation": comp_vec, "effort": effort}
-    levels = tuple(LevelResidual(name, vecs[name]) for name in order)
+    """The QP's result; the audit, residuals, levels and ``active`` are built when first read.
+
+    ``status`` is found from ``levels`` (the task and compensation residuals
+    the solver's own variables give) where they are passed, else from the
+    audit. ``active`` is the names, or ``(prefix, lo, hi)`` to name the
+    torque and thrust bounds met later.
+    """
+    raw = [robot, kin, tau, u, f_e, w_d, thrusters, statics, weight, active, order, task_band]
     if status is None:
+        task_vec, comp_vec = levels if levels is not None else _level_vectors(raw)[:2]
         tol_t = STATUS_TOL * max(1.0, *map(abs, f_e.tolist()))
         tol_c = STATUS_TOL * max(1.0, *map(abs, w_d.tolist()))
         if _norm(task_vec) > tol_t:
@@ -368,16 +366,56 @@ def _result(
             status = Status.COMPENSATION_PARTIAL
         else:
             status = Status.OPTIMAL
-    return AllocationResult(
-        tau=tau,
-        audit=aud,
-        residuals=resid,
-        method="qp",
-        status=status,
-        solve_time=elapsed,
-        solver=solver,
-        u=u,
-        s_r=s_r,
-        levels=levels,
-        active=active,
+    return AllocationResult._deferred(tau, _part, raw, "qp", status, elapsed, solver, u)
+
+
+def _audit_parts(raw: list[Any]) -> tuple[Audit, Residuals]:
+    """The audit and residuals of a result's torque, computed once per result."""
+    if len(raw) == 12:
+        robot, kin, tau, u, f_e, w_d, thrusters = raw[:7]
+        aud = _audit(robot, kin, tau, w_d)
+        thrust = None if thrusters is None or u is None else thrusters.B_u @ u
+        raw += [aud, residuals(kin, tau, f_e, w_d, aud, thrust)]
+    return raw[12], raw[13]
+
+
+def _level_vectors(raw: list[Any]) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Task, compensation and effort vectors in the bookkeeping the problem was solved in."""
+    tau, u, statics, weight, thrusters, task_band = (
+        raw[2], raw[3], raw[7], raw[8], raw[6], raw[11]
     )
+    _, resid = _audit_parts(raw)
+    if statics == "paper":
+        task_vec, comp_vec = resid.task_paper, resid.compensation_paper
+    else:
+        task_vec, comp_vec = resid.task, resid.compensation
+    if task_band is not None:
+        band = np.asarray(task_band, dtype=float)
+        task_vec = task_vec - np.clip(task_vec, -band, band)
+    effort = tau if weight is None else np.linalg.cholesky(weight).T @ tau
+    if thrusters is not None and u is not None:
+        effort = np.concatenate((effort, thrusters._cost_LT @ u))
+    return task_vec, comp_vec, effort
+
+
+def _part(raw: list[Any], name: str) -> Any:
+    """One deferred part of a QP result (see :meth:`AllocationResult._deferred`)."""
+    if name == "audit":
+        return _audit_parts(raw)[0]
+    if name == "residuals":
+        return _audit_parts(raw)[1]
+    if name == "s_r":
+        return _audit_parts(raw)[1].compensation
+    if name == "levels":
+        vecs = dict(zip(("task", "compensation", "effort"), _level_vectors(raw), strict=True))
+        return tuple(LevelResidual(n, vecs[n]) for n in raw[10])
+    if name == "active":
+        active = raw[9]
+        if len(active) == 3 and isinstance(active[1], np.ndarray):
+            tau, u, thrusters = raw[2], raw[3], raw[6]
+            names = _box_active("tau", tau, active[1], active[2])
+            if u is not None and thrusters is not None:
+                names += _box_active("u", u, thrusters.u_min, thrusters.u_max)
+            return names
+        return active
+    raise KeyError(name)  # pragma: no cover - the names are fixed by AllocationResult

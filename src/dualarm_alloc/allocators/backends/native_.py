@@ -31,7 +31,7 @@ class NativeBackend(Backend):
         hi = np.concatenate((qp.cu, qp.ub[finite])).astype(float)
         breaks = np.array([0, qp.R.shape[0]], dtype=np.int64)
         max_iter = ITERATIONS_PER_SIZE * (C.shape[0] + n) + 20
-        status, x, slack, iters = k.solve_packed(
+        status, x, slack, iters, _ = k.solve_packed(
             C, lo, hi, np.ascontiguousarray(qp.R, dtype=float), qp.r.astype(float), breaks,
             np.zeros(n), max_iter,
         )

@@ -266,7 +266,8 @@ def _level(
     ``y = 0`` must be feasible. ``W[:nW]`` (row indices) and ``side``
     (+1 upper, -1 lower, 0 equality) are the working set, independent rows
     active at ``y = 0``; they are updated in place. Returns
-    ``(status, y, nW, iterations)``.
+    ``(status, y, nW, iterations, added)``, ``added`` the rows the ratio
+    test brought in.
     """
     p, nz = Cz.shape
     y = np.zeros(nz)
@@ -281,6 +282,7 @@ def _level(
             s += Cz[j, c] * Cz[j, c]
         norms[j] = math.sqrt(s)
     it = 0
+    added = 0
     while it < max_iter:
         it += 1
         # Null space N of the working set: QR of M^T = Q [Rm; 0].
@@ -290,7 +292,7 @@ def _level(
         if nW:
             Rm, Vm, bm, _, rkm = _qr(M.T.copy(), False)
             if rkm < nW:
-                return NUMERICAL, y, nW, it
+                return NUMERICAL, y, nW, it, added
             Q = _form_q(Vm, bm, nW)
             N = Q[:, nW:].copy()
         else:
@@ -315,7 +317,7 @@ def _level(
             for c in range(nz):
                 gmax = max(gmax, abs(g[c]))
             if nW == 0:
-                return OPTIMAL, y, nW, it
+                return OPTIMAL, y, nW, it, added
             t = g.copy()
             _apply_qt(Vm, bm, nW, t)
             lam = np.zeros(nW)
@@ -330,7 +332,7 @@ def _level(
                 if side[i] != 0 and v > worst_v:
                     worst, worst_v = i, v
             if worst < 0:
-                return OPTIMAL, y, nW, it
+                return OPTIMAL, y, nW, it, added
             inW[W[worst]] = False
             for i in range(worst, nW - 1):
                 W[i] = W[i + 1]
@@ -376,7 +378,8 @@ def _level(
             side[nW] = bside
             inW[block] = True
             nW += 1
-    return ITERATION_LIMIT, y, nW, it
+            added += 1
+    return ITERATION_LIMIT, y, nW, it, added
 
 
 @_jit
@@ -459,7 +462,7 @@ def _phase1(C: Any, lo: Any, hi: Any, x0: Any, max_iter: int) -> Any:
     # y = (dx, ds) from (x0, s0): the objective |s0 + ds|.
     W = np.zeros(n + k + 1, dtype=np.int64)
     side = np.zeros(n + k + 1, dtype=np.int64)
-    status, y, _, _ = _level(Ca, cval, lo, hi, Ra, -s0, W, side, 0, max_iter)
+    status, y, _, _, _ = _level(Ca, cval, lo, hi, Ra, -s0, W, side, 0, max_iter)
     x = x0 + y[:n]
     slack = np.zeros(p)
     worst = 0.0
@@ -488,9 +491,10 @@ def solve_packed(
 ) -> Any:
     """The strict lexicographic optimum of the packed problem (module docstring).
 
-    Returns ``(status, x, slack, iterations)``; ``slack`` is phase 1's
+    Returns ``(status, x, slack, iterations, bound)``; ``slack`` is phase 1's
     minimal slack per hard row (non-zero rows conflict when ``status`` is
-    :data:`INFEASIBLE`).
+    :data:`INFEASIBLE`); ``bound`` is False when no hard row ever entered
+    the working set (the unconstrained optimum was feasible).
     """
     p, n = C.shape
     # Unit rows: the tolerances and multipliers then compare across rows.
@@ -510,10 +514,12 @@ def solve_packed(
     slack = np.zeros(p)
     x = x0.copy()
     iters = 0
+    bound = False
     if p and np.max(_violations(Cn, lon, hin, x)) > FEAS_TOL:
+        bound = True
         status, x, slack = _phase1(Cn, lon, hin, x, max_iter)
         if status != OPTIMAL:
-            return status, x, slack, iters
+            return status, x, slack, iters, bound
     W = np.zeros(n + 1, dtype=np.int64)
     side = np.zeros(n + 1, dtype=np.int64)
     nW = 0
@@ -527,6 +533,7 @@ def solve_packed(
     Z = np.eye(n)
     Cz = Cn.copy()
     nW = _keep_independent(Cz, W, side, nW)
+    bound = bound or nW > 0
     for k in range(breaks.shape[0] - 1):
         nz = Z.shape[1]
         if nz == 0:
@@ -537,13 +544,14 @@ def solve_packed(
         Rz = _mm(R, Z)
         res0 = b[breaks[k] : breaks[k + 1]] - _mv(R, x)
         cval = _mv(Cn, x)
-        status, y, nW, it = _level(Cz, cval, lon, hin, Rz, res0, W, side, nW, max_iter)
+        status, y, nW, it, added = _level(Cz, cval, lon, hin, Rz, res0, W, side, nW, max_iter)
         iters += it
+        bound = bound or added > 0
         if status != OPTIMAL:
-            return status, x, slack, iters
+            return status, x, slack, iters, bound
         x = x + _mv(Z, y)
         if k < breaks.shape[0] - 2:
             Z = _mm(Z, _nullspace(Rz))
             Cz = _mm(Cn, Z)
             nW = _keep_independent(Cz, W, side, nW)
-    return OPTIMAL, x, slack, iters
+    return OPTIMAL, x, slack, iters, bound

@@ -135,7 +135,7 @@ def solve_native(
     """
     C, lo, hi, A, b, breaks, x0 = pack(problem, start)
     max_iter = ITERATIONS_PER_SIZE * (C.shape[0] + C.shape[1]) + 20
-    status, x, slack, _ = _kernels.solve_packed(C, lo, hi, A, b, breaks, x0, max_iter)
+    status, x, slack, _, _ = _kernels.solve_packed(C, lo, hi, A, b, breaks, x0, max_iter)
     if status == _kernels.INFEASIBLE:
         names = _row_names(problem)
         names += [f"band row {i}" for i in range(C.shape[0] - len(names))]
