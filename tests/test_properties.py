@@ -209,7 +209,11 @@ def general_cases(draw):
         angles = [draw(st.floats(-np.pi, np.pi)) for _ in range(m)]
         arms = [draw(st.floats(-0.4, 0.4)) for _ in range(m)]
         B_u = np.array([[np.cos(a) for a in angles], [np.sin(a) for a in angles], arms])
-        assume(np.linalg.matrix_rank(B_u) == 3)
+        # Well conditioned, like the kinematics above: with a thrust direction worth 1e-8
+        # of the others (found: B_u[1, 0] = 1.3e-8, condition 1e8), a compensation residual
+        # that differs by 1e-13 moves the effort optimum by 1e-5, and no reference at 1e-8
+        # can tell which effort is the lexicographic one.
+        assume(np.linalg.cond(B_u) < 1e4)
         cap = draw(st.floats(10.0, 300.0))
         thr = Thrusters(B_u, -cap, cap, cost=draw(st.sampled_from([1e-2, 1.0, 1e2])))
     return robot, kin, f_e, w_d, Limits(tau_max=hi, tau_min=lo, rate=rate), prev, thr

@@ -10,8 +10,8 @@ from dualarm_alloc import (
     DualArm,
     InfeasibleError,
     Limits,
-    Thrusters,
     SolverError,
+    Thrusters,
     WrenchLimits,
     allocate,
     free_body_audit,
@@ -494,7 +494,9 @@ def test_native_solver_takes_thrusters_and_falls_back_when_it_cannot_prove(monke
         n = args[0].shape[1]
         return kernels.ITERATION_LIMIT, np.zeros(n), np.zeros(args[0].shape[0]), 0, True
 
-    monkeypatch.setattr(qp, "solve_loop", lambda *a: (kernels.ITERATION_LIMIT, None, a[5] * 0, True))
+    monkeypatch.setattr(
+        qp, "_SOLVE_LOOP", lambda *a: (kernels.ITERATION_LIMIT, None, a[5] * 0, True)
+    )
     monkeypatch.setattr(kernels, "solve_packed", stuck)
     slow = allocate(ROBOT, kin, EXAMPLE_F_E, EXAMPLE_W_D, "qp", limits=lim, thrusters=thr)
     assert slow.solver.startswith("daqp (fallback: native failed: the native solver reached")

@@ -186,12 +186,12 @@ class Kinematics:
     @cached_property
     def _JeT(self) -> FloatArray:
         """``J_e^T`` as a C-contiguous array, for the compiled kernels."""
-        return np.ascontiguousarray(np.array(self._Je, dtype=float).T)
+        return np.array(list(zip(*self._Je, strict=True)), dtype=float)
 
     @cached_property
     def _JBT(self) -> FloatArray:
         """``J_B^T`` as a C-contiguous array, for the compiled kernels."""
-        return np.ascontiguousarray(np.array(self._JB, dtype=float).T)
+        return np.array(list(zip(*self._JB, strict=True)), dtype=float)
 
     @cached_property
     def G_u(self) -> FloatArray:  # noqa: D102
@@ -237,10 +237,16 @@ class Kinematics:
         SingularConfigurationError
             If either inverted block is singular.
         """
-        At, Bt, cond, transposes = self._statics_blocks
+        At, Bt, _, transposes = self._check_statics_blocks()
+        return tuple(_array(b) for b in (At, Bt, *transposes))  # type: ignore[return-value]
+
+    def _check_statics_blocks(self) -> tuple[Mat3, Mat3, float, tuple[Mat3, Mat3, Mat3]]:
+        """:attr:`_statics_blocks`, raising (as :attr:`blocks` does) where a block is singular."""
+        out = self._statics_blocks
+        At, Bt, cond, _ = out
         if At is None or Bt is None or cond > AUDIT_CONDITION_LIMIT:
             raise SingularConfigurationError("[J_e^T, -J_B^T]", cond, AUDIT_CONDITION_LIMIT)
-        return tuple(_array(b) for b in (At, Bt, *transposes))  # type: ignore[return-value]
+        return out  # type: ignore[return-value]
 
     @property
     def _statics_blocks(self) -> tuple[Mat3 | None, Mat3 | None, float, tuple[Mat3, Mat3, Mat3]]:

@@ -6,8 +6,8 @@ of the thruster matrix (commonly N).
 
 from __future__ import annotations
 
-from functools import cached_property
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np

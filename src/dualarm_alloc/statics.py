@@ -14,7 +14,6 @@ from the equilibrium of every link under its pin forces.
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -147,7 +146,7 @@ def require_auditable(robot: DualArm, kin: Kinematics) -> None:
         singular at this configuration.
     """
     if robot.n_task == 3 and robot.n_clamp == 3:
-        kin.blocks  # noqa: B018 - computed once per configuration, raises if singular
+        kin._check_statics_blocks()  # floats, once per configuration; raises if singular
         return
     if kin.n < 6:
         raise GeometryError(
@@ -155,8 +154,9 @@ def require_auditable(robot: DualArm, kin: Kinematics) -> None:
         )
     cond = kin.__dict__.get("_audit_cond")
     if cond is None:
-        S = np.linalg.svd(statics_matrix(kin.J_e, kin.J_B), compute_uv=False)
-        cond = kin.__dict__["_audit_cond"] = float(S[0] / S[-1]) if S[-1] > 0 else math.inf
+        from ._svd import statics_condition  # compiled, loaded on first use
+
+        cond = kin.__dict__["_audit_cond"] = float(statics_condition(kin._JeT, kin._JBT))
     check.well_conditioned(cond, "[J_e^T, -J_B^T]", AUDIT_CONDITION_LIMIT)
 
 

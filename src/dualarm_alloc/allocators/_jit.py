@@ -9,7 +9,7 @@ only the first run on a machine pays for the compilation.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any, TypeVar
+from typing import Any, TypeVar, cast
 
 __all__ = ["COMPILED", "jit"]
 
@@ -29,5 +29,4 @@ else:
 
     def jit(fn: F) -> F:
         """``fn`` compiled in nopython mode, cached on disk."""
-        out: F = _njit(cache=True, nogil=True)(fn)
-        return out
+        return cast(F, _njit(cache=True, nogil=True)(fn))

@@ -17,7 +17,6 @@ from ..exceptions import InputError
 from ..kinematics import Kinematics
 from ..limits import torque_bounds
 from .hierarchy import Level, PrioritisedProblem
-from .loop_statics import loop_matrices
 from .options import DEFAULT_ORDER, QPOptions
 
 __all__ = ["DEFAULT_ORDER", "QPLayout", "build_problem"]
@@ -123,8 +122,15 @@ def build_problem(
         N = 2 * d + m
         Bu = np.zeros((d, 0)) if thrusters is None else thrusters.B_u
         LcT = np.zeros((0, 0)) if thrusters is None else np.linalg.cholesky(thrusters.cost).T
+        from .loop_statics import loop_matrices  # numba loads on first use
+
         T, t0, effort_A, effort_b = loop_matrices(
-            np.ascontiguousarray(kin.J_e.T), np.ascontiguousarray(kin.J_B.T), Bu, w_d, L.T.copy(), LcT
+            np.ascontiguousarray(kin.J_e.T),
+            np.ascontiguousarray(kin.J_B.T),
+            Bu,
+            w_d,
+            L.T.copy(),
+            LcT,
         )
         sel = np.eye(N)
         rows = {

@@ -27,6 +27,7 @@ built or solved (``AllocationResult.solver is None``).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from time import perf_counter
@@ -36,6 +37,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .. import _validate as check
+from .._small import readonly
 from .._validate import FloatArray
 from ..exceptions import SolverError
 from ..kinematics import Kinematics
@@ -45,13 +47,10 @@ from ..statics import audit as _audit
 from ..statics import require_auditable
 from .backends import available_backends, get_backend
 from .backends.base import Backend
-from .backends.native_ import NativeBackend
+from .backends.native_ import NATIVE_SOLVER, NativeBackend
 from .closed_form import exact_torque, paper_torque
 from .default_path import STATUS_TOL, default_step
 from .hierarchy import HierarchySolution, solve_strict, solve_weighted
-from .hierarchy._kernels import OPTIMAL
-from .hierarchy.native import ITERATIONS_PER_SIZE, NATIVE_SOLVER, solve_native
-from .loop_statics import solve_loop
 from .options import DEFAULT_ORDER, DEFAULT_PRIORITY_WEIGHTS, QPOptions
 from .problem import build_problem
 
@@ -154,9 +153,9 @@ def allocate_qp(
     if isinstance(be, NativeBackend) and simple and statics == "loop":
         # One compiled call: the packed default-order problem of any shape. It finds
         # for itself whether the unconstrained optimum is within the limits.
-        out = _loop_native(kin, fe, wd, thrusters, W, bounds)
-        if out is not None:
-            tau, u, x, bound = out
+        solved = _loop_native(kin, fe, wd, thrusters, W, bounds)
+        if solved is not None:
+            tau, u, x, bound = solved
             if bounds is not None:
                 tau = np.clip(tau, *bounds)
             if u is not None and thrusters is not None:
@@ -212,6 +211,8 @@ def allocate_qp(
     def solve(b: Backend) -> HierarchySolution:
         if options.priority == "strict":
             if isinstance(b, NativeBackend):
+                from .hierarchy.native import solve_native  # numba loads on first use
+
                 return solve_native(problem, layout.start(fe, wd))
             return solve_strict(problem, b)
         pw = {**DEFAULT_PRIORITY_WEIGHTS, **(options.priority_weights or {})}
@@ -276,6 +277,14 @@ def allocate_qp(
     )
 
 
+_SOLVE_LOOP: Any = None
+
+
+@functools.cache
+def _identity(n: int) -> FloatArray:
+    return readonly(np.eye(n))
+
+
 def _loop_native(
     kin: Kinematics,
     f_e: FloatArray,
@@ -298,8 +307,13 @@ def _loop_native(
         Bu, u_lo, u_hi, LcT = np.zeros((d, 0)), np.zeros(0), np.zeros(0), np.zeros((0, 0))
     else:
         Bu, u_lo, u_hi, LcT = thrusters.B_u, thrusters.u_min, thrusters.u_max, thrusters._cost_LT
-    LwT = np.eye(n) if weight is None else np.linalg.cholesky(weight).T.copy()
-    status, x, tau, bound = solve_loop(
+    global _SOLVE_LOOP
+    if _SOLVE_LOOP is None:  # numba loads on first use, not with the package
+        from .loop_statics import solve_loop
+
+        _SOLVE_LOOP = solve_loop
+    LwT = _identity(n) if weight is None else np.linalg.cholesky(weight).T.copy()
+    status, x, tau, bound = _SOLVE_LOOP(
         kin._JeT,
         kin._JBT,
         Bu,
@@ -311,9 +325,9 @@ def _loop_native(
         u_hi,
         LwT,
         LcT,
-        ITERATIONS_PER_SIZE * (2 * n + 3 * d) + 20,
+        NativeBackend.iterations(2 * n + 3 * d),
     )
-    if status != OPTIMAL or not np.all(np.isfinite(tau)):
+    if status != 0 or not np.all(np.isfinite(tau)):  # 0: the kernels' OPTIMAL
         return None
     return tau, (None if thrusters is None else x[2 * d :]), x, bool(bound)
 
@@ -382,7 +396,12 @@ def _audit_parts(raw: list[Any]) -> tuple[Audit, Residuals]:
 def _level_vectors(raw: list[Any]) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Task, compensation and effort vectors in the bookkeeping the problem was solved in."""
     tau, u, statics, weight, thrusters, task_band = (
-        raw[2], raw[3], raw[7], raw[8], raw[6], raw[11]
+        raw[2],
+        raw[3],
+        raw[7],
+        raw[8],
+        raw[6],
+        raw[11],
     )
     _, resid = _audit_parts(raw)
     if statics == "paper":

@@ -12,17 +12,26 @@ import numpy as np
 
 from .base import QP, Backend, QPSolution, QPStatus
 
+#: ``AllocationResult.solver`` of an allocation this solver made.
+NATIVE_SOLVER = "native"
+#: Active-set iterations allowed per level, per variable and row.
+ITERATIONS_PER_SIZE = 10
+
 
 class NativeBackend(Backend):
     """The primal active-set least-squares kernel; compiled with the extra ``fast``."""
 
-    name = "native"
+    name = NATIVE_SOLVER
     exact = True
+
+    @staticmethod
+    def iterations(size: int) -> int:
+        """The iteration limit per level of a problem with ``size`` variables and rows."""
+        return ITERATIONS_PER_SIZE * size + 20
 
     def solve(self, qp: QP) -> QPSolution:
         """Bounds become rows; the objective is the one level ``R x = r``."""
-        from ..hierarchy import _kernels as k
-        from ..hierarchy.native import ITERATIONS_PER_SIZE
+        from ..hierarchy import _kernels as k  # numba loads on first use
 
         n = qp.n
         finite = np.isfinite(qp.lb) | np.isfinite(qp.ub)
@@ -30,10 +39,16 @@ class NativeBackend(Backend):
         lo = np.concatenate((qp.cl, qp.lb[finite])).astype(float)
         hi = np.concatenate((qp.cu, qp.ub[finite])).astype(float)
         breaks = np.array([0, qp.R.shape[0]], dtype=np.int64)
-        max_iter = ITERATIONS_PER_SIZE * (C.shape[0] + n) + 20
+        max_iter = self.iterations(C.shape[0] + n)
         status, x, slack, iters, _ = k.solve_packed(
-            C, lo, hi, np.ascontiguousarray(qp.R, dtype=float), qp.r.astype(float), breaks,
-            np.zeros(n), max_iter,
+            C,
+            lo,
+            hi,
+            np.ascontiguousarray(qp.R, dtype=float),
+            qp.r.astype(float),
+            breaks,
+            np.zeros(n),
+            max_iter,
         )
         out = {
             k.OPTIMAL: QPStatus.OPTIMAL,

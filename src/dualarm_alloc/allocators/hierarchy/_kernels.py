@@ -31,7 +31,8 @@ from typing import Any
 
 import numpy as np
 
-from .._jit import COMPILED, jit as _jit
+from .._jit import COMPILED
+from .._jit import jit as _jit
 
 __all__ = ["COMPILED", "solve_packed"]
 
@@ -243,7 +244,7 @@ def _nullspace(M: Any) -> Any:
     k, nz = M.shape
     if k == 0:
         return np.eye(nz)
-    R, V, beta, perm, rk = _qr(M.T.copy(), True)
+    _, V, beta, _, rk = _qr(M.T.copy(), True)
     Q = _form_q(V, beta, rk)
     return Q[:, rk:].copy()
 

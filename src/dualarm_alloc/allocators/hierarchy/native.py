@@ -31,23 +31,18 @@ import numpy as np
 
 from ..._validate import FloatArray
 from ...exceptions import InfeasibleError, SolverError
+from ..backends.native_ import NATIVE_SOLVER, NativeBackend
 from . import _kernels
 from .problem import PrioritisedProblem
 from .strict import HierarchySolution
 
-__all__ = ["COMPILED", "NATIVE_SOLVER", "pack", "solve_native", "warm_up"]
+__all__ = ["COMPILED", "pack", "solve_native", "warm_up"]
 
-#: ``AllocationResult.solver`` of an allocation this solver made.
-NATIVE_SOLVER = "native"
 #: True when the kernels are compiled (numba installed).
 COMPILED = _kernels.COMPILED
-#: Active-set iterations allowed per level, per variable and row.
-ITERATIONS_PER_SIZE = 10
 
 
-def pack(
-    problem: PrioritisedProblem, start: FloatArray | None = None
-) -> tuple[FloatArray, ...]:
+def pack(problem: PrioritisedProblem, start: FloatArray | None = None) -> tuple[FloatArray, ...]:
     """The packed arrays ``(C, lo, hi, A, b, breaks, x0)`` of ``problem``.
 
     Variable bounds become rows of ``C``; each band row gets a slack
@@ -134,7 +129,7 @@ def solve_native(
         backend, see ``fallback``).
     """
     C, lo, hi, A, b, breaks, x0 = pack(problem, start)
-    max_iter = ITERATIONS_PER_SIZE * (C.shape[0] + C.shape[1]) + 20
+    max_iter = NativeBackend.iterations(C.shape[0] + C.shape[1])
     status, x, slack, _, _ = _kernels.solve_packed(C, lo, hi, A, b, breaks, x0, max_iter)
     if status == _kernels.INFEASIBLE:
         names = _row_names(problem)
