@@ -95,6 +95,10 @@ class Allocator:
         self.method = method
         self.weight = W
         self.options = opts
+        if method == "qp":  # compile or load the native kernels now, not in the first step
+            from .allocators.hierarchy.native import warm_up
+
+            warm_up()
 
     def __call__(
         self,

@@ -165,3 +165,20 @@ def warm_up() -> None:
         ),
     )
     solve_native(p, start=np.array([4.0, 4.0]))
+    from ..loop_statics import solve_loop
+
+    one, two = np.ones((2, 1)), np.ones(2)
+    solve_loop(
+        one,
+        one,
+        np.ones((1, 1)),
+        np.ones(1),
+        np.ones(1),
+        -two,
+        two,
+        -np.ones(1),
+        np.ones(1),
+        np.eye(2),
+        np.eye(1),
+        50,
+    )
