@@ -121,17 +121,10 @@ def build_problem(
         m = 0 if thrusters is None else thrusters.m
         N = 2 * d + m
         Bu = np.zeros((d, 0)) if thrusters is None else thrusters.B_u
-        LcT = np.zeros((0, 0)) if thrusters is None else np.linalg.cholesky(thrusters.cost).T
+        LcT = np.zeros((0, 0)) if thrusters is None else thrusters._cost_LT
         from .loop_statics import loop_matrices  # numba loads on first use
 
-        T, t0, effort_A, effort_b = loop_matrices(
-            np.ascontiguousarray(kin.J_e.T),
-            np.ascontiguousarray(kin.J_B.T),
-            Bu,
-            w_d,
-            L.T.copy(),
-            LcT,
-        )
+        T, t0, effort_A, effort_b = loop_matrices(kin._JeT, kin._JBT, Bu, w_d, L.T.copy(), LcT)
         sel = np.eye(N)
         rows = {
             "task": (sel[:d], f_e),
@@ -169,7 +162,7 @@ def build_problem(
         C = np.vstack(C_rows) if C_rows else np.zeros((0, N))
         cl = np.concatenate(cl_rows) if cl_rows else np.zeros(0)
         cu = np.concatenate(cu_rows) if cu_rows else np.zeros(0)
-        var_names = ["w_e[0]", "w_e[1]", "w_e[2]", "s_r[0]", "s_r[1]", "s_r[2]"]
+        var_names = [f"w_e[{i}]" for i in range(d)] + [f"s_r[{i}]" for i in range(d)]
         names = tuple(name_rows + var_names + [f"u[{i}]" for i in range(m)])
         layout = QPLayout("loop", T, t0, d)
 

@@ -175,9 +175,10 @@ def allocate_qp(
                 None,
                 perf_counter() - t_start,
                 NATIVE_SOLVER if needed else None,
-                ("tau", *bounds) if bounds is not None and needed else (),
+                (),
                 order,
                 levels=(x[:d] - fe, x[d : 2 * d]),
+                box=bounds if needed else None,
             )
 
     if options.skip_unconstrained and simple:
@@ -357,21 +358,25 @@ def _result(
     status: Status | None,
     elapsed: float,
     solver: str | None,
-    active: tuple[str, ...] | tuple[str, FloatArray, FloatArray],
+    active: tuple[str, ...],
     order: Sequence[str],
     task_band: ArrayLike | None = None,
     levels: tuple[FloatArray, FloatArray] | None = None,
+    box: tuple[FloatArray, FloatArray] | None = None,
 ) -> AllocationResult:
     """The QP's result; the audit, residuals, levels and ``active`` are built when first read.
 
     ``status`` is found from ``levels`` (the task and compensation residuals
     the solver's own variables give) where they are passed, else from the
-    audit. ``active`` is the names, or ``(prefix, lo, hi)`` to name the
-    torque and thrust bounds met later.
+    audit. ``active`` names the active constraints; with ``box`` (the torque
+    box) they are named when first read instead, from the torque and thrust
+    bounds that ``tau`` and ``u`` meet.
     """
-    raw = [robot, kin, tau, u, f_e, w_d, thrusters, statics, weight, active, order, task_band]
+    parts = _Parts(
+        robot, kin, tau, u, f_e, w_d, thrusters, statics, weight, active, box, order, task_band
+    )
     if status is None:
-        task_vec, comp_vec = levels if levels is not None else _level_vectors(raw)[:2]
+        task_vec, comp_vec = levels if levels is not None else parts.level_vectors()[:2]
         tol_t = STATUS_TOL * max(1.0, *map(abs, f_e.tolist()))
         tol_c = STATUS_TOL * max(1.0, *map(abs, w_d.tolist()))
         if _norm(task_vec) > tol_t:
@@ -380,61 +385,92 @@ def _result(
             status = Status.COMPENSATION_PARTIAL
         else:
             status = Status.OPTIMAL
-    return AllocationResult._deferred(tau, _part, raw, "qp", status, elapsed, solver, u)
+    return AllocationResult._deferred(tau, _Parts.make, parts, "qp", status, elapsed, solver, u)
 
 
-def _audit_parts(raw: list[Any]) -> tuple[Audit, Residuals]:
-    """The audit and residuals of a result's torque, computed once per result."""
-    if len(raw) == 12:
-        robot, kin, tau, u, f_e, w_d, thrusters = raw[:7]
-        aud = _audit(robot, kin, tau, w_d)
-        thrust = None if thrusters is None or u is None else thrusters.B_u @ u
-        raw += [aud, residuals(kin, tau, f_e, w_d, aud, thrust)]
-    return raw[12], raw[13]
+class _Parts:
+    """What a QP result builds its deferred parts from; the audit is computed once."""
 
-
-def _level_vectors(raw: list[Any]) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Task, compensation and effort vectors in the bookkeeping the problem was solved in."""
-    tau, u, statics, weight, thrusters, task_band = (
-        raw[2],
-        raw[3],
-        raw[7],
-        raw[8],
-        raw[6],
-        raw[11],
+    __slots__ = (
+        "_checked",
+        "active",
+        "box",
+        "f_e",
+        "kin",
+        "order",
+        "robot",
+        "statics",
+        "task_band",
+        "tau",
+        "thrusters",
+        "u",
+        "w_d",
+        "weight",
     )
-    _, resid = _audit_parts(raw)
-    if statics == "paper":
-        task_vec, comp_vec = resid.task_paper, resid.compensation_paper
-    else:
-        task_vec, comp_vec = resid.task, resid.compensation
-    if task_band is not None:
-        band = np.asarray(task_band, dtype=float)
-        task_vec = task_vec - np.clip(task_vec, -band, band)
-    effort = tau if weight is None else np.linalg.cholesky(weight).T @ tau
-    if thrusters is not None and u is not None:
-        effort = np.concatenate((effort, thrusters._cost_LT @ u))
-    return task_vec, comp_vec, effort
 
+    def __init__(
+        self,
+        robot: DualArm,
+        kin: Kinematics,
+        tau: FloatArray,
+        u: FloatArray | None,
+        f_e: FloatArray,
+        w_d: FloatArray,
+        thrusters: Thrusters | None,
+        statics: str,
+        weight: FloatArray | None,
+        active: tuple[str, ...],
+        box: tuple[FloatArray, FloatArray] | None,
+        order: Sequence[str],
+        task_band: ArrayLike | None,
+    ) -> None:
+        self.robot, self.kin, self.tau, self.u = robot, kin, tau, u
+        self.f_e, self.w_d, self.thrusters, self.statics = f_e, w_d, thrusters, statics
+        self.weight, self.active, self.box = weight, active, box
+        self.order, self.task_band = order, task_band
+        self._checked: tuple[Audit, Residuals] | None = None
 
-def _part(raw: list[Any], name: str) -> Any:
-    """One deferred part of a QP result (see :meth:`AllocationResult._deferred`)."""
-    if name == "audit":
-        return _audit_parts(raw)[0]
-    if name == "residuals":
-        return _audit_parts(raw)[1]
-    if name == "s_r":
-        return _audit_parts(raw)[1].compensation
-    if name == "levels":
-        vecs = dict(zip(("task", "compensation", "effort"), _level_vectors(raw), strict=True))
-        return tuple(LevelResidual(n, vecs[n]) for n in raw[10])
-    if name == "active":
-        active = raw[9]
-        if len(active) == 3 and isinstance(active[1], np.ndarray):
-            tau, u, thrusters = raw[2], raw[3], raw[6]
-            names = _box_active("tau", tau, active[1], active[2])
-            if u is not None and thrusters is not None:
-                names += _box_active("u", u, thrusters.u_min, thrusters.u_max)
+    def checked(self) -> tuple[Audit, Residuals]:
+        """The audit of ``tau`` and its residuals."""
+        if self._checked is None:
+            aud = _audit(self.robot, self.kin, self.tau, self.w_d)
+            u, thr = self.u, self.thrusters
+            thrust = None if thr is None or u is None else thr.B_u @ u
+            self._checked = (aud, residuals(self.kin, self.tau, self.f_e, self.w_d, aud, thrust))
+        return self._checked
+
+    def level_vectors(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Task, compensation and effort vectors in the bookkeeping the problem was solved in."""
+        resid = self.checked()[1]
+        if self.statics == "paper":
+            task_vec, comp_vec = resid.task_paper, resid.compensation_paper
+        else:
+            task_vec, comp_vec = resid.task, resid.compensation
+        if self.task_band is not None:
+            band = np.asarray(self.task_band, dtype=float)
+            task_vec = task_vec - np.clip(task_vec, -band, band)
+        tau, u, thr = self.tau, self.u, self.thrusters
+        effort = tau if self.weight is None else np.linalg.cholesky(self.weight).T @ tau
+        if thr is not None and u is not None:
+            effort = np.concatenate((effort, thr._cost_LT @ u))
+        return task_vec, comp_vec, effort
+
+    def make(self, name: str) -> Any:
+        """One deferred part (see :meth:`AllocationResult._deferred`)."""
+        if name == "audit":
+            return self.checked()[0]
+        if name == "residuals":
+            return self.checked()[1]
+        if name == "s_r":
+            return self.checked()[1].compensation
+        if name == "levels":
+            vecs = dict(zip(("task", "compensation", "effort"), self.level_vectors(), strict=True))
+            return tuple(LevelResidual(n, vecs[n]) for n in self.order)
+        if name == "active":
+            if self.box is None:
+                return self.active
+            names = _box_active("tau", self.tau, *self.box)
+            if self.u is not None and self.thrusters is not None:
+                names += _box_active("u", self.u, self.thrusters.u_min, self.thrusters.u_max)
             return names
-        return active
-    raise KeyError(name)  # pragma: no cover - the names are fixed by AllocationResult
+        raise KeyError(name)  # pragma: no cover - the names are fixed by AllocationResult

@@ -30,25 +30,17 @@ class NativeBackend(Backend):
         return ITERATIONS_PER_SIZE * size + 20
 
     def solve(self, qp: QP) -> QPSolution:
-        """Bounds become rows; the objective is the one level ``R x = r``."""
+        """The QP as a hierarchy of one level, ``R x = r``, packed as the solver packs any."""
+        from ..hierarchy import Level, PrioritisedProblem
         from ..hierarchy import _kernels as k  # numba loads on first use
+        from ..hierarchy.native import pack
 
-        n = qp.n
-        finite = np.isfinite(qp.lb) | np.isfinite(qp.ub)
-        C = np.ascontiguousarray(np.vstack((qp.C, np.eye(n)[finite])))
-        lo = np.concatenate((qp.cl, qp.lb[finite])).astype(float)
-        hi = np.concatenate((qp.cu, qp.ub[finite])).astype(float)
-        breaks = np.array([0, qp.R.shape[0]], dtype=np.int64)
-        max_iter = self.iterations(C.shape[0] + n)
+        problem = PrioritisedProblem(
+            qp.lb, qp.ub, qp.C, qp.cl, qp.cu, (Level.equality("qp", qp.R, qp.r),)
+        )
+        C, lo, hi, A, b, breaks, x0 = pack(problem)
         status, x, slack, iters, _ = k.solve_packed(
-            C,
-            lo,
-            hi,
-            np.ascontiguousarray(qp.R, dtype=float),
-            qp.r.astype(float),
-            breaks,
-            np.zeros(n),
-            max_iter,
+            C, lo, hi, A, b, breaks, x0, self.iterations(C.shape[0] + C.shape[1])
         )
         out = {
             k.OPTIMAL: QPStatus.OPTIMAL,

@@ -31,10 +31,9 @@ from typing import Any
 
 import numpy as np
 
-from .._jit import COMPILED
 from .._jit import jit as _jit
 
-__all__ = ["COMPILED", "solve_packed"]
+__all__ = ["solve_packed"]
 
 #: Status codes of :func:`solve_packed`.
 OPTIMAL, INFEASIBLE, ITERATION_LIMIT, NUMERICAL = 0, 1, 2, 3
@@ -446,20 +445,15 @@ def _phase1(C: Any, lo: Any, hi: Any, x0: Any, max_iter: int) -> Any:
     Ca = np.zeros((p, n + k))
     Ca[:, :n] = C
     cval = _mv(C, x0)
-    for i in range(k):
-        j = idx[i]
-        Ca[j, n + i] = -1.0
-        cval[j] = min(max(cval[j], lo[j]), hi[j])  # the slack takes the violation
     Ra = np.zeros((k, n + k))
-    for i in range(k):
-        Ra[i, n + i] = 1.0
     s0 = np.zeros(k)
     for i in range(k):
         j = idx[i]
-        v = 0.0
-        for c in range(n):
-            v += C[j, c] * x0[c]
-        s0[i] = v - cval[j]
+        Ca[j, n + i] = -1.0
+        Ra[i, n + i] = 1.0
+        held = min(max(cval[j], lo[j]), hi[j])  # the slack takes the violation
+        s0[i] = cval[j] - held
+        cval[j] = held
     # y = (dx, ds) from (x0, s0): the objective |s0 + ds|.
     W = np.zeros(n + k + 1, dtype=np.int64)
     side = np.zeros(n + k + 1, dtype=np.int64)

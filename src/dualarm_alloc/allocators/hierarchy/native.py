@@ -27,6 +27,8 @@ optimum.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from ..._validate import FloatArray
@@ -36,10 +38,7 @@ from . import _kernels
 from .problem import PrioritisedProblem
 from .strict import HierarchySolution
 
-__all__ = ["COMPILED", "pack", "solve_native", "warm_up"]
-
-#: True when the kernels are compiled (numba installed).
-COMPILED = _kernels.COMPILED
+__all__ = ["pack", "solve_native", "warm_up"]
 
 
 def pack(problem: PrioritisedProblem, start: FloatArray | None = None) -> tuple[FloatArray, ...]:
@@ -149,8 +148,12 @@ def solve_native(
     return HierarchySolution(x=xs, residuals=tuple(lv.residual(xs) for lv in problem.levels))
 
 
+@functools.cache
 def warm_up() -> None:
-    """Compile (or load from numba's cache) the kernels now, not at the first allocation."""
+    """Compile (or load from numba's cache) the kernels now, not at the first allocation.
+
+    Once per process; later calls return at once.
+    """
     from .problem import Level
 
     p = PrioritisedProblem(
