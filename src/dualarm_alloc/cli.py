@@ -6,6 +6,12 @@
 ``simulate``
     The allocator in the loop: a MuJoCo simulation of the paper's scenario
     for each method, with a CSV, figures and a report.
+``sweep``
+    A campaign: every point of a grid file (a grid or a Monte Carlo of the
+    static scenario or the simulation) on Dask, one Parquet row per point,
+    resumable.
+``sweep-figures``
+    A campaign's capability map and Monte Carlo Fig. 7.
 ``allocate``
     Torques and audits of the closed forms (and the QP with ``--tau-max``,
     or the URDF's effort limits with ``--urdf-limits``) for one
@@ -23,7 +29,9 @@ from __future__ import annotations
 
 import argparse
 import math
+import signal
 import sys
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, NoReturn
@@ -134,12 +142,18 @@ def _table(results: Sequence[AllocationResult], f_e: np.ndarray) -> str:
 
 
 class Progress:
-    """A progress bar on stderr: redrawn in place on a terminal, a line per quarter in a log."""
+    """A progress bar on stderr: redrawn in place on a terminal, a line per quarter in a log.
 
-    def __init__(self, label: str) -> None:
+    With ``unit`` (say ``"points"``) it also shows ``done/total unit`` and the
+    time left, from the rate so far.
+    """
+
+    def __init__(self, label: str, unit: str | None = None) -> None:
         self.label = label
+        self.unit = unit
         self.tty = sys.stderr.isatty()
         self._last = -1
+        self._start = time.monotonic()
 
     def __call__(self, done: int, total: int) -> None:
         pct = 100 * done // max(total, 1)
@@ -148,6 +162,14 @@ class Progress:
             return
         self._last = pct
         bar = f"{self.label:<12} [{'#' * (pct // 4):<25}] {pct:3d}%"
+        if self.unit is not None:
+            bar += f" {done}/{total} {self.unit}"
+            elapsed = time.monotonic() - self._start
+            if 0 < done < total:
+                left = elapsed * (total - done) / done
+                bar += f", {int(left // 60)}:{int(left % 60):02d} left"
+            elif done == total:
+                bar += f" in {elapsed:.1f} s"
         if self.tty:
             print("\r" + bar, end="\n" if done == total else "", file=sys.stderr, flush=True)
         else:
@@ -260,6 +282,96 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     rt = min(r.realtime_factor for r in runs.values())
     print(f"wrote {out / 'sim.csv'}, {len(figures)} figures and {out / 'report.md'} "
           f"(slowest run {rt:.1f}x real time)")  # fmt: skip
+    return 0
+
+
+def _grid_path(text: str) -> Path:
+    """A grid file, or the name of a shipped one (``capability``, ``fig7_seeds``, ...)."""
+    p = Path(text)
+    if p.exists():
+        return p
+    from importlib import resources
+
+    shipped = resources.files("dualarm_alloc") / "data" / "grids" / f"{text}.toml"
+    if shipped.is_file():
+        return Path(str(shipped))
+    names = sorted(
+        f.name.removesuffix(".toml")
+        for f in (resources.files("dualarm_alloc") / "data" / "grids").iterdir()
+    )
+    raise UsageError(f"--grid {text}: no such file, nor a shipped grid ({', '.join(names)})")
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .campaign import CampaignInterrupted, load_grid, run_campaign
+
+    grid = load_grid(_grid_path(args.grid))
+    out = _out_dir(args.out)
+    if args.engine == "dask" and not args.scheduler:
+        raise UsageError("--engine dask needs --scheduler tcp://HOST:PORT")
+    if args.scheduler and args.engine != "dask":
+        raise UsageError("--scheduler is for --engine dask")
+
+    def stop(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    print(
+        f"{grid.kind} campaign: {len(grid)} points in chunks of {grid.chunk}, engine "
+        f"{args.engine}" + (f" ({args.workers} workers)" if args.workers else ""),
+        file=sys.stderr,
+    )
+    try:
+        summary = run_campaign(
+            grid,
+            out,
+            engine=args.engine,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            progress=Progress("campaign", unit="points"),
+        )
+    except CampaignInterrupted as exc:
+        print(f"dualarm-alloc: {exc}", file=sys.stderr)
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    print(f"{summary} in {summary.elapsed:.1f} s; read with pandas.read_parquet('{out}')")
+    return 0
+
+
+def _cmd_sweep_figures(args: argparse.Namespace) -> int:
+    from .campaign import read_results
+    from .campaign.figures import capability_map, fig7_bands
+
+    df = read_results(args.dir)
+    # Beside the rows, in a folder the Parquet reader skips (its name starts with "_").
+    out = _out_dir(args.out or str(Path(args.dir) / "_figures"), "--out")
+    varied = {c for c in df.columns if df[c].nunique(dropna=True) > 1}
+    written = []
+    if {"vehicle_dx", "vehicle_dy"} & varied:
+        x, y = ("vehicle_dx", "vehicle_dy")
+        if "vehicle_dx" not in varied or "vehicle_dy" not in varied:
+            x = "vehicle_dx" if "vehicle_dx" in varied else "vehicle_dy"
+            y = "current_direction"
+        facet = "current_direction" if y != "current_direction" and (
+            "current_direction" in varied) else None  # fmt: skip
+        method = args.method or ("qp" if "qp" in set(df["method"]) else None)
+        tau = args.tau_max
+        if tau is None and "tau_max" in varied:
+            tau = float(sorted(df["tau_max"].unique())[0])
+        path = out / "capability_map.png"
+        capability_map(df, x=x, y=y, facet=facet, tau_max=tau, method=method, path=path)
+        written.append(path)
+    if "size_factor" in varied and "seed" in varied:
+        path = out / "fig7_bands.png"
+        fig7_bands(df, path=path)
+        written.append(path)
+    if not written:
+        raise UsageError(
+            f"{args.dir}: the campaign varies {sorted(varied)}; the figures need vehicle_dx "
+            "or vehicle_dy (capability map), or size_factor and seed (Fig. 7 bands)"
+        )
+    print("wrote " + ", ".join(str(p) for p in written))
     return 0
 
 
@@ -435,6 +547,55 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default="out_sim", help="output folder, created if missing")
     s.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     s.set_defaults(func=_cmd_simulate)
+    w = sub.add_parser(
+        "sweep",
+        help="a campaign: a grid or Monte Carlo of runs on Dask, rows in Parquet",
+        description="Run every point of a grid file (TOML: kind = 'scenario' or 'simulate', "
+        "fixed settings, and [grid] lists or samples = N) and write one row per point to a "
+        "Parquet dataset under --out. A rerun with the same --out skips the points already "
+        "written; Ctrl-C or SIGTERM leaves only complete rows. --grid also takes the name of "
+        "a shipped grid: capability, fig7_seeds, thrust_season, simulate.",
+        formatter_class=fmt,
+    )
+    w.add_argument("--grid", required=True, help="grid file (TOML), or a shipped grid's name")
+    w.add_argument("--out", required=True, help="dataset folder, created if missing")
+    w.add_argument(
+        "--engine",
+        choices=("local", "dask", "serial"),
+        default="local",
+        help="local: a Dask LocalCluster here; dask: an existing cluster (--scheduler); "
+        "serial: this process, no Dask",
+    )
+    w.add_argument("--scheduler", default=None, help="tcp://HOST:PORT of --engine dask")
+    w.add_argument(
+        "--workers",
+        type=_number(int, positive=True),
+        default=None,
+        help="worker processes of --engine local (default: one per core)",
+    )
+    w.set_defaults(func=_cmd_sweep)
+    f = sub.add_parser(
+        "sweep-figures",
+        help="a campaign's figures: capability map, Fig. 7 bands",
+        description="Draw what a campaign's rows support: the capability map (over vehicle "
+        "positions and current directions, for one torque limit) and the Monte Carlo Fig. 7 "
+        "(added torque against size factor, bands over seeds).",
+        formatter_class=fmt,
+    )
+    f.add_argument("dir", help="the campaign's dataset folder")
+    f.add_argument(
+        "--out",
+        default=None,
+        help="folder for the PNG files (default: dir/_figures, which Parquet readers skip)",
+    )
+    f.add_argument(
+        "--tau-max",
+        type=_number(float, positive=True),
+        default=None,
+        help="the torque limit to map, when the campaign has several [N·m]",
+    )
+    f.add_argument("--method", default=None, help="the method to map (default qp, if present)")
+    f.set_defaults(func=_cmd_sweep_figures)
     a = sub.add_parser(
         "allocate",
         help="torques and audits for one configuration",

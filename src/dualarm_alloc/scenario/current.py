@@ -97,6 +97,11 @@ class GaussMarkov:
             out[k] = v
         return out
 
+    def shifted(self, delta: float) -> GaussMarkov:
+        """The process plus ``delta`` (mean and bounds; sigma kept)."""
+        d = check.scalar("delta", delta)
+        return replace(self, mean=self.mean + d, lower=self.lower + d, upper=self.upper + d)
+
     def scaled(self, factor: float) -> GaussMarkov:
         """The process times ``factor`` (mean, sigma and bounds)."""
         lo, hi = sorted((self.lower * factor, self.upper * factor))
@@ -162,6 +167,24 @@ class CurrentModel:
     def scaled(self, factor: float) -> CurrentModel:
         """The same current with every speed times ``factor``."""
         return replace(self, speed=self.speed.scaled(factor))
+
+    def centred(self, speed: float | None = None, angle: float | None = None) -> CurrentModel:
+        """The same current about another mean speed [m/s] and/or mean side angle [rad].
+
+        The speed process is scaled to the new mean (its sigma and bounds in
+        proportion), the angle process shifted (its sigma kept); ``None``
+        keeps a mean as it is.
+        """
+        out = self
+        if speed is not None:
+            v = check.scalar("speed", speed)
+            if v < 0:
+                raise InputError("speed", f"must be non-negative, got {v}")
+            out = out.scaled(v / self.speed.mean)
+        if angle is not None:
+            shift = check.scalar("angle", angle) - out.angle.mean
+            out = replace(out, angle=out.angle.shifted(shift))
+        return out
 
 
 def _seed(seed: int) -> int:

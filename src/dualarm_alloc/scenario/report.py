@@ -118,7 +118,18 @@ def _setup(res: ScenarioResult, s: dict[str, float]) -> list[str]:
         f"- Task: arc of radius {c.task.radius} m through {math.degrees(c.task.angle):.0f} deg "
         f"in {c.task.duration} s, {c.task.surface} surface, hand normal to it; "
         f"{c.task.tangential} N tangential, {c.task.normal} N normal, {c.task.moment} N·m.",
-        "- Joint motion: the closed configuration nearest to the previous one at each step.",
+        (
+            f"- Vehicle: B offset by ({c.vehicle_offset[0]:g}, {c.vehicle_offset[1]:g}) m "
+            "from where q0 puts it, angle kept, work piece unmoved."
+            if any(c.vehicle_offset)
+            else "- Vehicle: where q0 puts it."
+        ),
+        (
+            "- Joint motion: the vehicle parked; the task arm alone follows the arc."
+            if c.park_vehicle
+            else "- Joint motion: the closed configuration nearest to the previous one at each "
+            "step."
+        ),
         f"- Current (ours; the paper gives none): speed Gauss–Markov mean {sp.mean:.3f} m/s, "
         f"sigma {sp.sigma:.3f} m/s, mu {sp.mu} 1/s, saturated to [{sp.lower:.3f}, "
         f"{sp.upper:.3f}] m/s; side angle mean {an.mean} rad, sigma {an.sigma} rad, "

@@ -21,11 +21,12 @@ from .. import _validate as check
 from .._validate import FloatArray
 from ..allocate import allocate
 from ..exceptions import InputError
+from ..kinematics import chain_points
 from ..limits import Limits
 from ..model import DualArm
 from .current import CurrentModel, CurrentSeries
 from .drag import Drag
-from .task import ArcTask, follow_path
+from .task import ArcTask, follow_path, park_path, vehicle_step
 
 __all__ = [
     "METHODS",
@@ -129,6 +130,14 @@ class ScenarioConfig:
         Torque limit of the ``qp`` method [N·m].
     backend : str or None
         QP backend of the ``qp`` method.
+    vehicle_offset : (2,) sequence of float
+        Where the vehicle sits at the start, as B's offset ``(dx, dy)`` [m] in
+        world axes from where ``q0`` puts it, its angle kept; the work piece
+        (the arc) stays where ``q0`` puts the hand. ``(0, 0)``: ``q0`` itself.
+    park_vehicle : bool
+        Hold the vehicle still along the path (the task arm alone follows the
+        arc, the clamping arm stays put) instead of the paper's minimum change
+        of all joints.
     """
 
     steps: int = 1001
@@ -142,8 +151,17 @@ class ScenarioConfig:
     current_scale: float | None = None
     tau_max: float = 40.0
     backend: str | None = None
+    vehicle_offset: Sequence[float] = (0.0, 0.0)
+    park_vehicle: bool = False
 
     def __post_init__(self) -> None:
+        object.__setattr__(
+            self,
+            "vehicle_offset",
+            tuple(check.vector("vehicle_offset", self.vehicle_offset, 2).tolist()),
+        )
+        if not isinstance(self.park_vehicle, (bool, np.bool_)):
+            raise InputError("park_vehicle", f"expected a bool, got {self.park_vehicle!r}")
         if isinstance(self.steps, bool) or not isinstance(self.steps, (int, np.integer)):
             raise InputError("steps", f"expected an integer, got {self.steps!r}")
         if self.steps < 2:
@@ -204,7 +222,16 @@ def motion(config: ScenarioConfig) -> Motion:
     t = np.linspace(0.0, config.task.duration, config.steps)
     q0 = np.asarray(config.q0, dtype=float)
     poses = config.task.poses(robot.task_pose(q0), t)
-    q = follow_path(robot, q0, poses)
+    if config.park_vehicle or any(config.vehicle_offset):
+        x_b = chain_points(robot.chain, q0)[2]
+        x_b[:2] += config.vehicle_offset
+        start = vehicle_step(robot, q0, poses[0], x_b)
+        if config.park_vehicle:
+            q = park_path(robot, start, poses, x_b)
+        else:
+            q = follow_path(robot, start, poses)
+    else:
+        q = follow_path(robot, q0, poses)
     return Motion(robot, t, q, poses, config.task.wrenches(poses))
 
 

@@ -32,9 +32,10 @@ import numpy as np
 from .. import _validate as check
 from .._validate import FloatArray
 from ..exceptions import ConvergenceError, InputError
+from ..kinematics import walk, wrap_angle
 from ..model import DualArm
 
-__all__ = ["ArcTask", "follow_path"]
+__all__ = ["ArcTask", "follow_path", "park_path", "vehicle_step"]
 
 
 @dataclass(frozen=True)
@@ -161,5 +162,80 @@ def follow_path(robot: DualArm, q0: FloatArray, poses: FloatArray) -> FloatArray
     out[0] = q
     for k in range(1, poses.shape[0]):
         q = min_change_step(robot, q, poses[k])
+        out[k] = q
+    return out
+
+
+def vehicle_step(
+    robot: DualArm,
+    q_prev: FloatArray,
+    target: FloatArray,
+    x_b: FloatArray,
+    *,
+    tol: float = 1e-12,
+    max_iter: int = 50,
+) -> FloatArray:
+    """The closed configuration with the hand at ``target`` and the vehicle's B at ``x_b``.
+
+    Newton's method from ``q_prev`` (which selects the branch) on the six
+    equations ``fk_E(q) = target`` and ``x_b(q) = x_b``, with the Jacobian
+    ``[J_e; J_B]`` of the one planar walk and a backtracking line search. With
+    three joints per arm the vehicle's pose fixes the clamping arm and the
+    hand's pose the task arm.
+
+    Raises
+    ------
+    ConvergenceError
+        If Newton does not reach ``tol``: the vehicle pose is out of the arms'
+        reach from the hand's, or the step is singular.
+    """
+    c = robot.chain
+    xe = check.vector("target", target, 3)
+    xb = check.vector("x_b", x_b, 3)
+
+    def residual(q: FloatArray) -> tuple[FloatArray, object]:
+        w = walk(c, q.tolist(), math.cos, math.sin)
+        r = np.concatenate((np.subtract(w[2], xe), np.subtract(w[3], xb)))
+        r[2], r[5] = wrap_angle(float(r[2])), wrap_angle(float(r[5]))
+        return r, w
+
+    q: FloatArray = check.vector("q_prev", q_prev, robot.n_joints).copy()
+    r, w = residual(q)
+    for _ in range(max_iter):
+        if float(np.max(np.abs(r))) <= tol:
+            return q
+        J = np.vstack((np.array(w[4]).T, np.array(w[5]).T))  # type: ignore[index]
+        try:
+            step = np.linalg.solve(J, -r)
+        except np.linalg.LinAlgError:
+            break
+        t, norm = 1.0, float(np.linalg.norm(r))
+        while True:
+            trial = q + t * step
+            r_new, w_new = residual(trial)
+            if float(np.linalg.norm(r_new)) < norm or t < 1e-4:
+                break
+            t *= 0.5
+        q, r, w = trial, r_new, w_new
+    if float(np.max(np.abs(r))) <= tol:
+        return q
+    raise ConvergenceError(
+        f"cannot hold the vehicle at B = {np.round(xb, 4)} with the hand at "
+        f"{np.round(xe, 4)}: |g| = {np.linalg.norm(r):.3g} (out of reach or singular)",
+        residual=float(np.linalg.norm(r)),
+        iterations=max_iter,
+    )
+
+
+def park_path(robot: DualArm, q0: FloatArray, poses: FloatArray, x_b: FloatArray) -> FloatArray:
+    """Joint trajectory along ``poses`` with the vehicle held at ``x_b`` (parked).
+
+    Each configuration is :func:`vehicle_step` from the previous one, the
+    first from ``q0``.
+    """
+    out = np.empty((poses.shape[0], robot.n_joints))
+    q = check.vector("q0", q0, robot.n_joints)
+    for k in range(poses.shape[0]):
+        q = vehicle_step(robot, q, poses[k], x_b)
         out[k] = q
     return out

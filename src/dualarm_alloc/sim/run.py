@@ -252,6 +252,7 @@ def simulate(
     estimator: str = "ideal",
     record_every: int = 10,
     progress: Callable[[int, int], None] | None = None,
+    calibrate: bool = True,
     **allocation_options: Any,
 ) -> SimResult:
     """Simulate the paper's scenario in MuJoCo with ``method`` in the loop.
@@ -268,8 +269,9 @@ def simulate(
         Control and integration step [s] (1 kHz by default).
     seed : int
         Seed of the scenario's current.
-    current : CurrentModel, optional
-        The current's processes; default the scenario's, calibrated as it is.
+    current : CurrentModel or Current3D, optional
+        The current's processes; default the scenario's (the planar one
+        calibrated as the scenario calibrates it, see ``calibrate``).
     current_model : {"drag", "medium"}
         How the current acts on the vehicle. ``"drag"`` (the default): the
         library's drag model (:class:`~dualarm_alloc.scenario.drag.Drag`, on the
@@ -295,6 +297,11 @@ def simulate(
         Record every this many control steps.
     progress : callable, optional
         ``progress(done, total)`` every recorded step.
+    calibrate : bool
+        Planar robot: scale the current's speed so that the largest drag at B
+        along the planned path is the paper's 201.07 N, as the scenario does
+        (the default). ``False``: the current's speeds as given [m/s]. A
+        spatial robot's current is always taken as given.
     **allocation_options
         Options of ``method="qp"`` (``limits``, ``thrusters``, ...).
 
@@ -312,12 +319,14 @@ def simulate(
     ExtraNotInstalled
         Without MuJoCo (``pip install 'dualarm_alloc[sim]'``).
     """
-    from ..scenario.run import ScenarioConfig, disturbance_along, motion
+    from ..scenario.run import PAPER_PEAK_FORCE, ScenarioConfig, disturbance_along, motion
 
     rob = DualArm.paper() if robot is None else robot
     T, h = _check_inputs(rob, method, duration, dt, seed, contact, estimator, current_model)
     if isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < 1:
         raise InputError("record_every", f"expected a positive integer, got {record_every!r}")
+    if not isinstance(calibrate, (bool, np.bool_)):
+        raise InputError("calibrate", f"expected a bool, got {calibrate!r}")
     if method != "qp" and allocation_options:
         raise InputError("options", f"method {method!r} takes no options")
     if not isinstance(rob, DualArm):
@@ -326,7 +335,10 @@ def simulate(
             estimator, contact, current_model,
         )  # fmt: skip
     cfg = ScenarioConfig(
-        steps=1001, seed=seed, **({} if current is None else {"current": current})
+        steps=1001,
+        seed=seed,
+        peak_force=PAPER_PEAK_FORCE if calibrate else None,
+        **({} if current is None else {"current": current}),
     )
     if rob != DualArm.paper():
         raise InputError(

@@ -1,0 +1,260 @@
+"""Running a campaign: the points not yet written, in chunks, on Dask or in this process.
+
+Engines:
+
+``"local"`` (the default)
+    A Dask ``LocalCluster`` of ``workers`` single-threaded processes on this
+    machine (default: one per core).
+``"dask"``
+    An existing Dask cluster, at the scheduler address ``scheduler``
+    (``tcp://HOST:PORT``). Its workers write the rows themselves, so the output
+    folder must be on a filesystem they share with this machine.
+``"serial"``
+    This process, one chunk after another: no Dask (for debugging, and for a
+    notebook that wants no cluster).
+
+Each task is one chunk of points (:attr:`Grid.chunk`): it evaluates them and
+writes their rows (:mod:`~dualarm_alloc.campaign.store`). Dask reschedules the
+chunks of a worker that dies on the others (a retry, not a lost campaign),
+and a rerun skips every point already written.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from time import perf_counter
+from typing import Any
+
+from ..exceptions import AllocationError, ExtraNotInstalled, InputError
+from . import store
+from .evaluate import evaluate
+from .grid import Grid
+
+__all__ = ["ENGINES", "CampaignError", "CampaignInterrupted", "CampaignSummary", "run_campaign"]
+
+#: The engines :func:`run_campaign` runs on.
+ENGINES = ("local", "dask", "serial")
+
+
+class CampaignError(AllocationError, RuntimeError):
+    """Chunks of a campaign failed (not points: those get a status in their row)."""
+
+
+@dataclass(frozen=True)
+class CampaignSummary:
+    """What a campaign run did.
+
+    Attributes
+    ----------
+    out : Path
+        The dataset folder.
+    total : int
+        Points of the grid.
+    reused : int
+        Points found already written, not recomputed.
+    computed : int
+        Points computed and written by this run.
+    not_ok : int
+        Of those, the points whose status is not ``"ok"``.
+    elapsed : float
+        Wall-clock time [s].
+    engine : str
+        The engine used.
+    """
+
+    out: Path
+    total: int
+    reused: int
+    computed: int
+    not_ok: int
+    elapsed: float
+    engine: str
+
+    @property
+    def done(self) -> int:
+        """Points written, now and before."""
+        return self.reused + self.computed
+
+    def __str__(self) -> str:
+        extra = f", {self.not_ok} without metrics (see status)" if self.not_ok else ""
+        return f"done: {self.done} points ({self.reused} reused{extra})"
+
+
+class CampaignInterrupted(KeyboardInterrupt):
+    """A campaign stopped by Ctrl-C (or SIGTERM in the CLI); ``summary`` says what was written."""
+
+    def __init__(self, summary: CampaignSummary) -> None:
+        super().__init__(
+            f"interrupted: {summary.done} of {summary.total} points written "
+            "(rerun the same command to resume)"
+        )
+        self.summary = summary
+
+
+def run_chunk(kind: str, out: str, points: list[dict[str, Any]]) -> tuple[str, int, int]:
+    """A task: evaluate a chunk, write its rows; returns (file name, rows, rows not ok)."""
+    rows = evaluate(kind, points)
+    path = store.write_rows(Path(out), kind, rows)
+    return path.name, len(rows), sum(r["status"] != "ok" for r in rows)
+
+
+def _distributed() -> Any:
+    try:
+        import distributed
+    except ImportError as exc:
+        raise ExtraNotInstalled("campaigns on Dask", "dask[distributed]", "campaign") from exc
+    return distributed
+
+
+def run_campaign(
+    grid: Grid,
+    out: str | Path,
+    *,
+    engine: str = "local",
+    scheduler: str | None = None,
+    workers: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> CampaignSummary:
+    """Compute every point of ``grid`` not yet written under ``out``.
+
+    Parameters
+    ----------
+    grid : Grid
+        The points.
+    out : str or Path
+        The dataset folder (created if needed).
+    engine : {"local", "dask", "serial"}
+        Where the chunks run (see the module's doc).
+    scheduler : str, optional
+        The scheduler address of ``engine="dask"``.
+    workers : int, optional
+        Worker processes of ``engine="local"`` (default: one per core).
+    progress : callable, optional
+        ``progress(done, total)`` after every chunk, in points to compute.
+
+    Returns
+    -------
+    CampaignSummary
+
+    Raises
+    ------
+    InputError
+        For a bad engine, scheduler or worker count, or an ``out`` that holds
+        another kind of campaign.
+    CampaignError
+        If chunks raised (the others are written; a rerun retries the rest),
+        or the workers wrote where this machine cannot see.
+    CampaignInterrupted
+        On Ctrl-C: the chunks written stay, the unfinished leave nothing.
+    ExtraNotInstalled
+        Without Dask or pyarrow (``pip install 'dualarm_alloc[campaign]'``).
+    """
+    if not isinstance(grid, Grid):
+        raise InputError("grid", f"expected a Grid, got {type(grid).__name__}")
+    if engine not in ENGINES:
+        raise InputError("engine", f"expected one of {ENGINES}, got {engine!r}")
+    if engine == "dask" and not scheduler:
+        raise InputError("scheduler", "engine 'dask' needs a scheduler address (tcp://HOST:PORT)")
+    if engine != "dask" and scheduler:
+        raise InputError("scheduler", f"a scheduler address is for engine 'dask', not {engine!r}")
+    if workers is not None and (
+        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
+    ):
+        raise InputError("workers", f"expected a positive integer, got {workers!r}")
+    start = perf_counter()
+    path = Path(out)
+    path.mkdir(parents=True, exist_ok=True)
+    store.check_manifest(path, grid)
+    store.remove_partial(path)
+    written = store.written_ids(path)
+    todo = [p for p, i in zip(grid.points, grid.ids, strict=True) if i not in written]
+    reused = len(grid) - len(todo)
+    chunks = [todo[i : i + grid.chunk] for i in range(0, len(todo), grid.chunk)]
+    state = {"computed": 0, "not_ok": 0}
+
+    def summary() -> CampaignSummary:
+        return CampaignSummary(
+            path, len(grid), reused, state["computed"], state["not_ok"],
+            perf_counter() - start, engine,
+        )  # fmt: skip
+
+    def finished(name: str, rows: int, not_ok: int) -> None:
+        if not (path / name).exists():
+            raise CampaignError(
+                f"a worker wrote {name}, which is not under {path} here: the output folder "
+                "must be on a filesystem the cluster's workers share with this machine"
+            )
+        state["computed"] += rows
+        state["not_ok"] += not_ok
+        if progress is not None:
+            progress(state["computed"], len(todo))
+
+    try:
+        if progress is not None and todo:
+            progress(0, len(todo))
+        if not chunks:
+            pass
+        elif engine == "serial":
+            for chunk in chunks:
+                finished(*run_chunk(grid.kind, str(path), chunk))
+        else:
+            _run_dask(grid.kind, path, chunks, engine, scheduler, workers, finished)
+    except KeyboardInterrupt as exc:
+        store.remove_partial(path)
+        raise CampaignInterrupted(summary()) from exc
+    return summary()
+
+
+def _run_dask(
+    kind: str,
+    path: Path,
+    chunks: list[list[dict[str, Any]]],
+    engine: str,
+    scheduler: str | None,
+    workers: int | None,
+    finished: Callable[[str, int, int], None],
+) -> None:
+    """The chunks as Dask tasks; every finished one reported to ``finished``."""
+    distributed = _distributed()
+    cluster = None
+    if engine == "local":
+        cluster = distributed.LocalCluster(
+            n_workers=workers or os.cpu_count() or 1,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=40,  # errors only: a worker's restart is not the user's business
+        )
+        client = distributed.Client(cluster)
+    else:
+        try:
+            client = distributed.Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise InputError("scheduler", f"cannot reach {scheduler}: {exc}") from exc
+    errors: list[str] = []
+    futures: list[Any] = []
+    try:
+        for chunk in chunks:
+            key = "dualarm-chunk-" + hashlib.sha256(repr(chunk).encode()).hexdigest()[:16]
+            futures.append(client.submit(run_chunk, kind, str(path), chunk, key=key))
+        for fut in distributed.as_completed(futures):
+            if fut.status == "error":
+                errors.append(f"{type(fut.exception()).__name__}: {fut.exception()}")
+                continue
+            finished(*fut.result())
+    except BaseException:
+        client.cancel(futures)
+        raise
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    if errors:
+        raise CampaignError(
+            f"{len(errors)} of {len(chunks)} chunks failed (the others are written; a rerun "
+            f"retries the failed ones); first: {errors[0]}"
+        )

@@ -1,0 +1,230 @@
+"""A campaign's figures: the capability map and the Monte Carlo Fig. 7.
+
+Both take the DataFrame of :func:`~dualarm_alloc.campaign.read_results` and
+return a Matplotlib figure (written to ``path`` when given).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..exceptions import ExtraNotInstalled, InputError
+
+__all__ = ["capability_map", "fig7_bands"]
+
+#: Units of the columns the figures label.
+UNITS = {
+    "vehicle_dx": "m",
+    "vehicle_dy": "m",
+    "current_direction": "rad",
+    "current_speed": "m/s",
+    "tau_max": "N·m",
+    "thrust_max": "N",
+    "size_factor": "",
+    "s_r_force_peak": "N",
+    "s_r_moment_peak": "N·m",
+    "added_tau_peak": "N·m",
+    "added_tau_mean": "N·m",
+    "tau_peak": "N·m",
+}
+
+
+def _plt() -> Any:
+    try:
+        import matplotlib
+    except ImportError as exc:
+        raise ExtraNotInstalled("campaign figures", "matplotlib", "figures") from exc
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _label(name: str) -> str:
+    unit = UNITS.get(name, "")
+    return f"{name} [{unit}]" if unit else name
+
+
+def _edges(values: np.ndarray) -> np.ndarray:
+    """Cell edges around sorted centres (half-way between them, a unit cell for one)."""
+    if values.size == 1:
+        return np.array([values[0] - 0.5, values[0] + 0.5])
+    mid = 0.5 * (values[1:] + values[:-1])
+    return np.concatenate(([2 * values[0] - mid[0]], mid, [2 * values[-1] - mid[-1]]))
+
+
+def _one(df: Any, column: str, value: Any, what: str) -> Any:
+    """``df`` restricted to ``column == value``; with ``value`` None the column must be single."""
+    if value is None:
+        values = sorted(df[column].dropna().unique())
+        if len(values) > 1:
+            raise InputError(column, f"the campaign has several {what} {values}: choose one")
+        return df
+    out = df[df[column] == value]
+    if out.empty:
+        raise InputError(column, f"no rows with {column} = {value!r}")
+    return out
+
+
+def capability_map(
+    df: Any,
+    *,
+    x: str = "vehicle_dx",
+    y: str = "vehicle_dy",
+    facet: str | None = "current_direction",
+    tau_max: float | None = None,
+    method: str | None = None,
+    value: str = "s_r_force_peak",
+    path: str | Path | None = None,
+    dpi: int = 110,
+) -> Any:
+    """Where the arms compensate the current within their limits, and what they leave.
+
+    One panel per value of ``facet`` (for instance the current's direction),
+    one cell per ``(x, y)`` (for instance the vehicle's position): its colour
+    is the largest ``value`` (the platform force left for the vehicle,
+    ``|s_r|``) over the cell's rows (seeds), a hatched cell is one that is not
+    *capable* at every step of every seed (compensated and within the torque
+    limit), a grey cell is out of the arms' reach.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A ``"scenario"`` campaign's rows.
+    x, y, facet : str
+        The columns of the axes and of the panels (``facet=None``: one panel).
+    tau_max, method : optional
+        The torque limit and method to draw; needed when the campaign has several.
+    value : str
+        The metric of the colour.
+    path : str or Path, optional
+        Write the figure there (PNG).
+    """
+    plt = _plt()
+    for column in (x, y, value) + ((facet,) if facet else ()):
+        if column not in df.columns:
+            raise InputError("df", f"no column {column!r} in the campaign's rows")
+    df = _one(_one(df, "tau_max", tau_max, "torque limits"), "method", method, "methods")
+    panels = sorted(df[facet].dropna().unique()) if facet else [None]
+    xs, ys = np.sort(df[x].unique()), np.sort(df[y].unique())
+    cols = min(len(panels), 4)
+    rows = -(-len(panels) // cols)
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(3.2 * cols + 1.8, 3.2 * rows + 0.4), squeeze=False, sharex=True,
+        sharey=True, layout="constrained",
+    )  # fmt: skip
+    ok = df["status"] == "ok"
+    vmax = float(np.nanmax(df.loc[ok, value])) if ok.any() else 1.0
+    cmap = plt.get_cmap("viridis").copy()
+    cmap.set_bad("0.8")
+    mesh = None
+    for ax, panel in zip(axes.flat, panels, strict=False):
+        sub = df if panel is None else df[df[facet] == panel]
+        grid = np.full((ys.size, xs.size), np.nan)
+        capable = np.zeros_like(grid, dtype=bool)
+        for (yv, xv), cell in sub.groupby([y, x]):
+            i, j = int(np.searchsorted(ys, yv)), int(np.searchsorted(xs, xv))
+            good = cell[cell["status"] == "ok"]
+            if len(good) == len(cell) and len(good):
+                grid[i, j] = good[value].max()
+                capable[i, j] = bool((good["capable_fraction"] >= 1.0).all())
+        mesh = ax.pcolormesh(
+            _edges(xs), _edges(ys), np.ma.masked_invalid(grid), cmap=cmap, vmin=0, vmax=vmax
+        )
+        ex, ey = _edges(xs), _edges(ys)
+        for i in range(ys.size):
+            for j in range(xs.size):
+                if np.isfinite(grid[i, j]) and not capable[i, j]:
+                    ax.add_patch(
+                        plt.Rectangle(
+                            (ex[j], ey[i]), ex[j + 1] - ex[j], ey[i + 1] - ey[i],
+                            fill=False, hatch="///", edgecolor="white", linewidth=0,
+                        )
+                    )  # fmt: skip
+        title = "" if panel is None else f"{facet} = {panel:.3g} {UNITS.get(str(facet), '')}"
+        ax.set_title(title, fontsize=9)
+        if UNITS.get(x) == UNITS.get(y) == "m":
+            ax.set_aspect("equal")
+    for ax in axes.flat[len(panels) :]:
+        ax.set_visible(False)
+    for ax in axes[-1]:
+        ax.set_xlabel(_label(x))
+    for ax in axes[:, 0]:
+        ax.set_ylabel(_label(y))
+    m = df["method"].iloc[0]
+    lim = df["tau_max"].iloc[0]
+    fig.suptitle(
+        f"Capability of {m} within {lim:g} N·m: colour the largest {value} over the task;\n"
+        "hatched: not compensated within the limit at every step; grey: out of reach",
+        fontsize=9,
+    )
+    if mesh is not None:
+        fig.colorbar(mesh, ax=axes, label=_label(value), shrink=0.9)
+    if path is not None:
+        fig.savefig(path, dpi=dpi)
+    return fig
+
+
+def fig7_bands(
+    df: Any,
+    *,
+    methods: tuple[str, ...] = ("paper", "exact", "qp"),
+    band: tuple[float, float] = (5.0, 95.0),
+    path: str | Path | None = None,
+    dpi: int = 110,
+) -> Any:
+    """The paper's Fig. 7 over many current seeds: added torque against size, as bands.
+
+    For each method, the median over seeds of the largest and of the mean
+    added torque (against the task torque alone) at each size factor, with the
+    ``band`` percentiles shaded and the extremes dotted.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A ``"scenario"`` campaign's rows over ``size_factor`` and ``seed``.
+    methods : tuple of str
+        The methods to draw, those present.
+    band : (float, float)
+        Lower and upper percentiles of the shaded band.
+    path : str or Path, optional
+        Write the figure there (PNG).
+    """
+    plt = _plt()
+    for column in ("size_factor", "seed", "added_tau_peak", "added_tau_mean"):
+        if column not in df.columns:
+            raise InputError("df", f"no column {column!r} in the campaign's rows")
+    df = df[df["status"] == "ok"]
+    present = [m for m in methods if m in set(df["method"])]
+    if not present:
+        raise InputError("methods", f"none of {methods} in the campaign's rows")
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    for ax, metric, what in zip(
+        axes, ("added_tau_peak", "added_tau_mean"), ("largest", "mean"), strict=True
+    ):
+        for m in present:
+            sub = df[df["method"] == m]
+            stats = sub.groupby("size_factor")[metric]
+            f = np.array(sorted(sub["size_factor"].unique()))
+            med = stats.median().reindex(f).to_numpy()
+            lo = stats.quantile(band[0] / 100).reindex(f).to_numpy()
+            hi = stats.quantile(band[1] / 100).reindex(f).to_numpy()
+            (line,) = ax.plot(f, med, marker="o", label=f"{m} (median of {sub['seed'].nunique()})")
+            ax.fill_between(f, lo, hi, color=line.get_color(), alpha=0.25, linewidth=0)
+            ax.plot(f, stats.min().reindex(f), ":", color=line.get_color(), linewidth=0.8)
+            ax.plot(f, stats.max().reindex(f), ":", color=line.get_color(), linewidth=0.8)
+        ax.set_xlabel("size factor")
+        ax.set_ylabel(f"{what} added torque [N·m]")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(
+        f"Fig. 7 over current seeds: median, {band[0]:g}-{band[1]:g} % band, extremes dotted",
+        fontsize=10,
+    )
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path, dpi=dpi)
+    return fig

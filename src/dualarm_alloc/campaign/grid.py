@@ -1,0 +1,358 @@
+"""A campaign's grid: what to vary, read from TOML, and the points it makes.
+
+A grid file names the ``kind`` of run, sets fixed values at its top level and
+lists, under ``[grid]``, the values of each parameter that varies::
+
+    kind = "scenario"        # the static run along the task path ("simulate": MuJoCo)
+    steps = 101              # a fixed setting
+    chunk = 8                # points per Dask task (default: 8 static, 1 simulation)
+
+    [grid]
+    current_direction = { start = -3.14159, stop = 3.14159, num = 8 }   # linspace
+    vehicle_dx = [-0.1, 0.0, 0.1]
+    method = ["qp", "exact"]
+
+The points are the Cartesian product of the ``[grid]`` lists, in the file's
+order. With ``samples = N`` (and ``sample_seed``) the points are ``N`` seeded
+random draws instead: a table ``{ low = a, high = b }`` is drawn uniformly
+(integers inclusive), ``{ choice = [...] }`` from the list, and a sample
+without a ``seed`` parameter gets its index as its current seed; a plain list
+is crossed with every sample (so that, say, two methods meet the same
+currents).
+
+Every parameter not set keeps its documented default (:data:`PARAMETERS`), so
+each point is the complete set of values that determines its row, and its
+:func:`point_id` (a hash of the kind and those values) names it on disk.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import sys
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..exceptions import InputError
+
+__all__ = ["KINDS", "PARAMETERS", "Grid", "GridError", "Parameter", "load_grid", "point_id"]
+
+#: The kinds of run a campaign is made of.
+KINDS = ("scenario", "simulate")
+#: Top-level keys of a grid file that are not parameters.
+SETTINGS = ("kind", "samples", "sample_seed", "chunk", "grid", "name")
+
+
+class GridError(InputError):
+    """A grid file or table that cannot make a campaign: the message says where."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__("grid", message)
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One parameter of a campaign point.
+
+    Attributes
+    ----------
+    name : str
+        Its key in the grid file and its column in the results.
+    type : type
+        ``float``, ``int``, ``bool`` or ``str``.
+    default : object
+        Its value when the grid does not set it (``None``: see ``doc``).
+    unit : str
+        SI unit, ``""`` for none.
+    doc : str
+        What it means.
+    kinds : tuple of str
+        The kinds of run that take it.
+    choices : tuple of str, optional
+        The values a ``str`` parameter takes.
+    low : float, optional
+        Smallest value allowed.
+    positive : bool
+        Must be strictly positive.
+    """
+
+    name: str
+    type: type
+    default: Any
+    unit: str
+    doc: str
+    kinds: tuple[str, ...] = KINDS
+    choices: tuple[str, ...] | None = None
+    low: float | None = None
+    positive: bool = False
+
+    def check(self, value: Any, where: str) -> Any:
+        """``value`` as this parameter's type, or :class:`GridError` naming ``where``."""
+        if value is None and self.default is None:
+            return None
+        t = self.type
+        if t is float and isinstance(value, (int, float)) and not isinstance(value, bool):
+            value = float(value)
+            if not math.isfinite(value):
+                raise GridError(f"{where}: must be finite, got {value}")
+        elif t is int and isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+            value = int(value)
+        elif not (t in (bool, str) and isinstance(value, t)):
+            raise GridError(f"{where}: expected {t.__name__}, got {value!r}")
+        if self.choices is not None and value not in self.choices:
+            raise GridError(f"{where}: expected one of {list(self.choices)}, got {value!r}")
+        if self.positive and value <= 0:
+            raise GridError(f"{where}: must be positive, got {value}")
+        if self.low is not None and value < self.low:
+            raise GridError(f"{where}: must be at least {self.low:g}, got {value}")
+        return value
+
+
+def _p(*args: Any, **kw: Any) -> Parameter:
+    return Parameter(*args, **kw)
+
+
+#: Every parameter of a point, by name.
+PARAMETERS: dict[str, Parameter] = {
+    p.name: p
+    for p in (
+        _p("method", str, "qp", "", "the allocator; 'thrusters' (static only): the arms do "
+           "the task, the thrusters take the platform wrench up to their capacity",
+           choices=("none", "paper", "exact", "qp", "thrusters")),
+        _p("seed", int, 0, "", "seed of the current", low=0),
+        _p("tau_max", float, 40.0, "N·m", "torque limit of every joint: the QP keeps it, the "
+           "others are scored against it", positive=True),
+        _p("thrust_max", float, 0.0, "N", "thruster capacity: each planar thruster's force "
+           "(its moment: times THRUST_ARM); each UVMS thruster's thrust; 0: no thrusters",
+           low=0.0),
+        _p("current_speed", float, None, "m/s", "mean current speed; unset: the paper's "
+           "calibration (the peak drag at B on the nominal path is 201.07 N)", low=0.0),
+        _p("current_direction", float, None, "rad", "mean direction the water flows to "
+           "(side angle, the UVMS's heading); unset: the model's default"),
+        _p("size_factor", float, 1.0, "", "the paper's Fig. 7 scale of the arms",
+           kinds=("scenario",), positive=True),
+        _p("vehicle_dx", float, 0.0, "m", "B's start offset from the nominal, world x",
+           kinds=("scenario",)),
+        _p("vehicle_dy", float, 0.0, "m", "B's start offset from the nominal, world y",
+           kinds=("scenario",)),
+        _p("park_vehicle", bool, False, "", "hold the vehicle still along the path (the task "
+           "arm alone follows the arc)", kinds=("scenario",)),
+        _p("tangential", float, 50.0, "N", "the task's tangential force", kinds=("scenario",)),
+        _p("steps", int, 201, "", "time steps along the 10 s task", kinds=("scenario",), low=2),
+        _p("compensation_tol", float, 1.0, "N, N·m", "a step is compensated when the platform "
+           "wrench left (force and moment) is within this", kinds=("scenario",),
+           positive=True),
+        _p("robot", str, "paper", "", "the paper's planar robot or the shipped UVMS",
+           kinds=("simulate",), choices=("paper", "uvms")),
+        _p("contact", str, "weld", "", "the tool's contact", kinds=("simulate",),
+           choices=("weld", "friction")),
+        _p("estimator", str, "ideal", "", "what the allocator is told of the disturbance",
+           kinds=("simulate",), choices=("ideal", "observer")),
+        _p("current_model", str, "drag", "", "the library's drag or MuJoCo's medium",
+           kinds=("simulate",), choices=("drag", "medium")),
+        _p("duration", float, 2.0, "s", "simulated time", kinds=("simulate",), positive=True),
+        _p("dt", float, 1e-3, "s", "control and integration step", kinds=("simulate",),
+           positive=True),
+    )
+}  # fmt: skip
+
+
+def parameters(kind: str) -> dict[str, Parameter]:
+    """The parameters a ``kind`` of run takes, by name."""
+    return {n: p for n, p in PARAMETERS.items() if kind in p.kinds}
+
+
+def point_id(kind: str, point: Mapping[str, Any]) -> str:
+    """The name of a point: a hash of its kind and every parameter's value."""
+    text = json.dumps({"kind": kind, **point}, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A campaign's points: the ``kind`` of run and the parameters of each point.
+
+    Build it with :func:`load_grid` (a file), :meth:`from_dict` (a table) or
+    :meth:`product` (keyword lists).
+
+    Attributes
+    ----------
+    kind : str
+        ``"scenario"`` or ``"simulate"``.
+    points : tuple of dict
+        Every point, complete: every parameter of the kind with its value.
+    chunk : int
+        Points per task.
+    varied : tuple of str
+        The parameters the grid varies, in the file's order.
+    source : str
+        The table it was built from, as JSON (kept with the results).
+    """
+
+    kind: str
+    points: tuple[dict[str, Any], ...]
+    chunk: int
+    varied: tuple[str, ...]
+    source: str
+
+    def __len__(self) -> int:
+        return len(self.points)
+
+    @property
+    def ids(self) -> list[str]:
+        """:func:`point_id` of every point, in order."""
+        return [point_id(self.kind, p) for p in self.points]
+
+    @classmethod
+    def product(cls, kind: str, fixed: Mapping[str, Any] | None = None, **grid: Any) -> Grid:
+        """The Cartesian product of ``grid``'s lists, the ``fixed`` values for the rest."""
+        return cls.from_dict({"kind": kind, **(fixed or {}), "grid": grid})
+
+    @classmethod
+    def from_dict(cls, table: Mapping[str, Any]) -> Grid:
+        """A grid from the table a TOML grid file parses to (see the module's doc)."""
+        if not isinstance(table, Mapping):
+            raise GridError(f"expected a table, got {type(table).__name__}")
+        kind = table.get("kind")
+        if kind not in KINDS:
+            raise GridError(f"kind: expected one of {list(KINDS)}, got {kind!r}")
+        params = parameters(kind)
+        unknown = set(table) - set(SETTINGS) - set(params)
+        if unknown:
+            raise GridError(
+                f"unknown key(s) {sorted(unknown)} for kind {kind!r}; parameters: "
+                f"{sorted(params)}; settings: {sorted(set(SETTINGS) - {'grid'})}"
+            )
+        grid = table.get("grid", {})
+        if not isinstance(grid, Mapping):
+            raise GridError("[grid] must be a table of parameter values")
+        bad = set(grid) - set(params)
+        if bad:
+            raise GridError(f"[grid]: unknown parameter(s) {sorted(bad)}; known: {sorted(params)}")
+        both = set(grid) & set(table)
+        if both:
+            raise GridError(f"{sorted(both)} set both at the top level and under [grid]")
+        fixed = {n: p.check(table[n], n) for n, p in params.items() if n in table}
+        base = {n: fixed.get(n, p.default) for n, p in params.items()}
+        samples = table.get("samples")
+        if samples is None:
+            if "sample_seed" in table:
+                raise GridError("sample_seed needs samples = N")
+            axes = {n: _values(params[n], v, f"grid.{n}") for n, v in grid.items()}
+            points = tuple(
+                {**base, **dict(zip(axes, combo, strict=True))}
+                for combo in itertools.product(*axes.values())
+            )
+        else:
+            points = _draw(params, base, grid, samples, table.get("sample_seed", 0), fixed)
+        if not points:
+            raise GridError("the grid has no points")
+        if kind == "simulate" and any(p["method"] == "thrusters" for p in points):
+            raise GridError("method 'thrusters' is a static comparison: kind 'scenario' only")
+        ids = [point_id(kind, p) for p in points]
+        if len(set(ids)) != len(ids):
+            raise GridError("the grid repeats a point (a value listed twice?)")
+        default_chunk = 8 if kind == "scenario" else 1
+        chunk = table.get("chunk", default_chunk)
+        if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
+            raise GridError(f"chunk: expected a positive integer, got {chunk!r}")
+        source = json.dumps(dict(table), sort_keys=True, default=str)
+        return cls(kind, points, chunk, tuple(grid), source)
+
+
+def _values(param: Parameter, value: Any, where: str) -> list[Any]:
+    """A ``[grid]`` entry as its list of values (a list, or a linspace table)."""
+    if isinstance(value, Mapping):
+        keys = set(value)
+        if keys != {"start", "stop", "num"}:
+            raise GridError(f"{where}: a table needs start, stop and num, got {sorted(keys)}")
+        if param.type is not float:
+            raise GridError(f"{where}: a linspace needs a float parameter")
+        num = value["num"]
+        if isinstance(num, bool) or not isinstance(num, int) or num < 1:
+            raise GridError(f"{where}.num: expected a positive integer, got {num!r}")
+        start = param.check(value["start"], f"{where}.start")
+        stop = param.check(value["stop"], f"{where}.stop")
+        value = np.linspace(start, stop, num).tolist()
+    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
+        raise GridError(f"{where}: expected a list of values, got {value!r}")
+    if not value:
+        raise GridError(f"{where}: the list is empty")
+    return [param.check(v, f"{where}[{i}]") for i, v in enumerate(value)]
+
+
+def _draw(
+    params: dict[str, Parameter],
+    base: dict[str, Any],
+    grid: Mapping[str, Any],
+    samples: Any,
+    sample_seed: Any,
+    fixed: Mapping[str, Any],
+) -> tuple[dict[str, Any], ...]:
+    """``samples`` seeded draws, each crossed with the product of ``grid``'s plain lists."""
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
+        raise GridError(f"samples: expected a positive integer, got {samples!r}")
+    if isinstance(sample_seed, bool) or not isinstance(sample_seed, int) or sample_seed < 0:
+        raise GridError(f"sample_seed: expected a non-negative integer, got {sample_seed!r}")
+    rng = np.random.default_rng(sample_seed)
+    draws: dict[str, list[Any]] = {}
+    axes: dict[str, list[Any]] = {}
+    for name, value in grid.items():
+        p, where = params[name], f"grid.{name}"
+        if not isinstance(value, Mapping):
+            axes[name] = _values(p, value, where)
+        elif set(value) == {"choice"}:
+            values = _values(p, value["choice"], f"{where}.choice")
+            draws[name] = [values[int(i)] for i in rng.integers(0, len(values), samples)]
+        elif set(value) == {"low", "high"}:
+            if p.type not in (float, int):
+                raise GridError(f"{where}: a range needs a number parameter")
+            lo, hi = p.check(value["low"], f"{where}.low"), p.check(value["high"], f"{where}.high")
+            if lo > hi:
+                raise GridError(f"{where}: low {lo} is above high {hi}")
+            if p.type is int:
+                draws[name] = [int(v) for v in rng.integers(lo, hi, samples, endpoint=True)]
+            else:
+                draws[name] = [p.check(float(v), where) for v in rng.uniform(lo, hi, samples)]
+        else:
+            raise GridError(
+                f"{where}: with samples, expected a list (crossed with every sample), "
+                f"{{ low, high }} or {{ choice = [...] }}, got keys {sorted(value)}"
+            )
+    seeded = "seed" in grid or "seed" in fixed
+    out = []
+    for i in range(samples):
+        drawn = {**({} if seeded else {"seed": i}), **{n: d[i] for n, d in draws.items()}}
+        for combo in itertools.product(*axes.values()):
+            out.append({**base, **drawn, **dict(zip(axes, combo, strict=True))})
+    return tuple(out)
+
+
+def load_grid(path: str | Path) -> Grid:
+    """Read a grid file (TOML; see the module's doc).
+
+    Raises
+    ------
+    GridError
+        If the file cannot be read or parsed, or does not make a campaign.
+    """
+    if sys.version_info >= (3, 11):
+        import tomllib
+    else:  # pragma: no cover - Python 3.10
+        import tomli as tomllib
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except OSError as exc:
+        raise GridError(f"{path}: cannot read it ({exc.strerror or exc})") from exc
+    try:
+        table = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise GridError(f"{path}: not valid TOML ({exc})") from exc
+    return Grid.from_dict(table)
