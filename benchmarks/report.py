@@ -134,8 +134,65 @@ def sim_rows(quick: bool, log: Callable[[str], None]) -> list[dict[str, Any]]:
     return rows
 
 
+def campaign_rows(quick: bool, log: Callable[[str], None]) -> list[dict[str, Any]]:
+    """Campaign throughput: one static grid in this process and on a LocalCluster of 1 and 2.
+
+    ``runtime_us`` is the wall-clock time per point, the cluster's start included (a user
+    pays it); ``case`` the number of points. Empty without Dask and pyarrow.
+    """
+    import tempfile
+    from pathlib import Path
+
+    try:
+        import distributed  # noqa: F401
+        import pyarrow  # noqa: F401
+    except ImportError:  # pragma: no cover - the benchmark environment installs them
+        return []
+    from dualarm_alloc.campaign import Grid, run_campaign
+
+    grid = Grid.product(
+        "scenario",
+        {"method": "qp", "steps": 51 if quick else 201, "current_speed": 0.6},
+        vehicle_dx=[-0.3, -0.2, -0.1, 0.0] if quick else [-0.3, -0.25, -0.2, -0.15, -0.1, 0.0],
+        vehicle_dy=[-0.3, -0.2] if quick else [-0.3, -0.25, -0.2, -0.1],
+        seed=list(range(6 if quick else 40)),
+    )
+    rows = []
+    for engine, workers in (("serial", None), ("local", 1), ("local", 2)):
+        with tempfile.TemporaryDirectory() as tmp:
+            res = run_campaign(grid, Path(tmp), engine=engine, workers=workers)
+        name = "campaign_serial" if workers is None else f"campaign_local_{workers}w"
+        rows.append(
+            {
+                "scenario": "campaign",
+                "case": len(grid),
+                "method": name,
+                "backend": engine,
+                "statics": "loop",
+                "settings": f"chunk {grid.chunk}, {grid.points[0]['steps']} steps a point",
+                "runtime_us": 1e6 * res.elapsed / len(grid),
+                "p99_us": math.nan,
+                "setup_us": math.nan,
+                "found": True,
+                "success": res.not_ok == 0,
+            }
+        )
+        log(f"{name}: {len(grid) / res.elapsed:.1f} points/s")
+    return rows
+
+
 def _versions() -> str:
-    names = ("numpy", "scipy", "daqp", "osqp", "qpsolvers", "cvxpy", "clarabel")
+    names = (
+        "numpy",
+        "scipy",
+        "daqp",
+        "osqp",
+        "qpsolvers",
+        "cvxpy",
+        "clarabel",
+        "distributed",
+        "pyarrow",
+    )
     out = []
     for n in names:
         try:
@@ -240,6 +297,26 @@ def write_report(
             "Each run: `dualarm_alloc.sim.simulate` with the current on (kinematics, the "
             "allocator, the drag, the PD, MuJoCo's step, and the recording every 10 steps); "
             "the better of two runs.",
+            "",
+        ]
+    crows = [r for r in rows if r["scenario"] == "campaign"]
+    if crows:
+        base = crows[0]["runtime_us"]
+        lines += [
+            "## Campaigns (`dualarm-alloc sweep`)",
+            "",
+            "| engine | points | wall clock [s] | points per second | against serial |",
+            "|---|---|---|---|---|",
+        ]
+        for r in crows:
+            lines.append(
+                f"| {r['method']} | {r['case']} | {r['runtime_us'] * r['case'] / 1e6:.1f} | "
+                f"{1e6 / r['runtime_us']:.1f} | {base / r['runtime_us']:.2f}x |"
+            )
+        lines += [
+            "",
+            f"A static capability grid (QP, {crows[0]['settings']}: positions x seeds), "
+            "written to Parquet; the Dask rows include starting the LocalCluster.",
             "",
         ]
     if brows:

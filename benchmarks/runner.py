@@ -229,7 +229,7 @@ def run_benchmark(
     quick: bool = False, out: Path | None = None, seed: int = 0, log: Callable[[str], None] = print
 ) -> list[dict[str, Any]]:
     """Run every set and method; write ``latest.csv`` and ``report.md`` into ``out``."""
-    from benchmarks.report import batch_rows, sim_rows, write_report
+    from benchmarks.report import batch_rows, campaign_rows, sim_rows, write_report
 
     sets = build_sets(quick=quick, seed=seed)
     meths = methods()
@@ -307,6 +307,7 @@ def run_benchmark(
                 )
     rows += batch_rows(quick, log)
     rows += sim_rows(quick, log)
+    rows += campaign_rows(quick, log)
     from benchmarks.longrun import long_run
 
     lr = long_run(steps=2000 if quick else 100_000, traj_steps=41 if quick else 201)

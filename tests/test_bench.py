@@ -39,6 +39,7 @@ def test_latest_csv_schema(quick) -> None:
         "batch",
         "uvms",
         "sim",
+        "campaign",
     } <= sets
     for r in data:
         assert r["success"] in ("True", "False")
@@ -56,6 +57,7 @@ def test_latest_csv_schema(quick) -> None:
         "daqp_raw_cascade",
         "pinocchio_daqp",
         "sim_planar_qp",
+        "campaign_local_2w",
     } <= methods
 
 
@@ -76,7 +78,15 @@ def test_default_qp_is_exact_where_the_reference_is(quick) -> None:
 def test_report_names_the_machine_and_the_goals(quick) -> None:
     out, _ = quick
     text = (out / "report.md").read_text()
-    for needle in ("CPU:", "numpy", "daqp", "## Goals", "cvxpy_cascade", "Batch API"):
+    for needle in (
+        "CPU:",
+        "numpy",
+        "daqp",
+        "## Goals",
+        "cvxpy_cascade",
+        "Batch API",
+        "points per second",
+    ):
         assert needle in text
 
 

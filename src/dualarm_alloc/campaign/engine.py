@@ -226,7 +226,7 @@ def _run_dask(
             n_workers=workers or os.cpu_count() or 1,
             threads_per_worker=1,
             processes=True,
-            dashboard_address=None,
+            dashboard_address=":0",
             silence_logs=40,  # errors only: a worker's restart is not the user's business
         )
         client = distributed.Client(cluster)

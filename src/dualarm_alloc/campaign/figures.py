@@ -37,7 +37,10 @@ def _plt() -> Any:
         import matplotlib
     except ImportError as exc:
         raise ExtraNotInstalled("campaign figures", "matplotlib", "figures") from exc
-    matplotlib.use("Agg")
+    import sys
+
+    if "matplotlib.pyplot" not in sys.modules:  # a script: no display; a notebook keeps its own
+        matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     return plt
@@ -118,8 +121,7 @@ def capability_map(
     )  # fmt: skip
     ok = df["status"] == "ok"
     vmax = float(np.nanmax(df.loc[ok, value])) if ok.any() else 1.0
-    cmap = plt.get_cmap("viridis").copy()
-    cmap.set_bad("0.8")
+    cmap = plt.get_cmap("viridis").with_extremes(bad="0.8")
     mesh = None
     for ax, panel in zip(axes.flat, panels, strict=False):
         sub = df if panel is None else df[df[facet] == panel]

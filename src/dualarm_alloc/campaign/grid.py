@@ -279,7 +279,9 @@ def _values(param: Parameter, value: Any, where: str) -> list[Any]:
             raise GridError(f"{where}.num: expected a positive integer, got {num!r}")
         start = param.check(value["start"], f"{where}.start")
         stop = param.check(value["stop"], f"{where}.stop")
-        value = np.linspace(start, stop, num).tolist()
+        span = np.linspace(start, stop, num)
+        span[np.abs(span) < 1e-12 * max(abs(start), abs(stop))] = 0.0  # 0, not 5.6e-17
+        value = span.tolist()
     if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
         raise GridError(f"{where}: expected a list of values, got {value!r}")
     if not value:

@@ -1,0 +1,361 @@
+"""Campaigns: grid files, point rows checked against the per-step scenario, engines that agree,
+resuming after an interruption, and a worker killed mid-run."""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("distributed")
+pytest.importorskip("pyarrow")
+pd = pytest.importorskip("pandas")
+
+from dualarm_alloc import ExtraNotInstalled, InputError  # noqa: E402
+from dualarm_alloc.campaign import (  # noqa: E402
+    CampaignInterrupted,
+    Grid,
+    GridError,
+    evaluate_point,
+    load_grid,
+    read_results,
+    run_campaign,
+)
+from dualarm_alloc.campaign.store import parts  # noqa: E402
+from dualarm_alloc.cli import main  # noqa: E402
+from dualarm_alloc.kinematics import chain_points  # noqa: E402
+from dualarm_alloc.scenario.run import (  # noqa: E402
+    ScenarioConfig,
+    motion,
+    run_scenario,
+    seed_spread,
+)
+
+#: A small static grid: 3 x 2 x 2 = 12 points of 21 steps, two points per chunk.
+SMALL = {"kind": "scenario", "steps": 21, "chunk": 2,
+         "grid": {"method": ["qp", "exact", "thrusters"], "seed": [0, 1],
+                  "thrust_max": [0.0, 150.0]}}  # fmt: skip
+
+
+def _frame(out: Path) -> pd.DataFrame:
+    return read_results(out).sort_values("point_id").reset_index(drop=True)
+
+
+# --- grids -------------------------------------------------------------------------------
+
+
+def test_product_grid_in_file_order_with_defaults(tmp_path) -> None:
+    f = tmp_path / "g.toml"
+    f.write_text(
+        'kind = "scenario"\nsteps = 11\n[grid]\n'
+        "vehicle_dx = { start = -0.1, stop = 0.1, num = 3 }\nmethod = ['qp', 'paper']\n"
+    )
+    g = load_grid(f)
+    assert len(g) == 6 and g.varied == ("vehicle_dx", "method")
+    assert [(p["vehicle_dx"], p["method"]) for p in g.points[:3]] == [
+        (-0.1, "qp"), (-0.1, "paper"), (0.0, "qp")
+    ]  # fmt: skip
+    assert all(p["steps"] == 11 and p["tau_max"] == 40.0 for p in g.points)
+    assert g.chunk == 8 and len(set(g.ids)) == 6
+    assert Grid.from_dict(dict(SMALL)).ids == Grid.from_dict(dict(SMALL)).ids
+
+
+def test_samples_are_seeded_and_cross_the_plain_lists() -> None:
+    table = {"kind": "scenario", "samples": 5, "sample_seed": 3,
+             "grid": {"current_speed": {"low": 0.2, "high": 1.0}, "method": ["qp", "exact"],
+                      "tau_max": {"choice": [20.0, 40.0]}}}  # fmt: skip
+    a, b = Grid.from_dict(table), Grid.from_dict(table)
+    assert a.points == b.points and len(a) == 10
+    speeds = [p["current_speed"] for p in a.points]
+    assert all(0.2 <= v <= 1.0 for v in speeds) and len(set(speeds)) == 5
+    # Each sample meets both methods with the same current, its index as seed.
+    assert [p["seed"] for p in a.points] == [0, 0, 1, 1, 2, 2, 3, 3, 4, 4]
+    assert speeds[0] == speeds[1] and {p["tau_max"] for p in a.points} <= {20.0, 40.0}
+    other = Grid.from_dict({**table, "sample_seed": 4})
+    assert [p["current_speed"] for p in other.points] != speeds
+
+
+@pytest.mark.parametrize(
+    ("table", "match"),
+    [
+        ({"kind": "static"}, "kind"),
+        ({"kind": "scenario", "spped": 1}, "unknown key"),
+        ({"kind": "scenario", "grid": {"tau": [1.0]}}, "unknown parameter"),
+        ({"kind": "scenario", "grid": {"tau_max": []}}, "empty"),
+        ({"kind": "scenario", "grid": {"tau_max": [40.0, -1.0]}}, r"tau_max\[1\].*positive"),
+        ({"kind": "scenario", "grid": {"method": ["qp", "best"]}}, "expected one of"),
+        ({"kind": "scenario", "grid": {"seed": [0, 1.5]}}, "expected int"),
+        ({"kind": "scenario", "grid": {"tau_max": [math.nan]}}, "finite"),
+        ({"kind": "scenario", "tau_max": 40.0, "grid": {"tau_max": [20.0]}}, "both"),
+        ({"kind": "scenario", "grid": {"seed": [1, 1]}}, "repeats"),
+        ({"kind": "scenario", "chunk": 0}, "chunk"),
+        ({"kind": "scenario", "sample_seed": 1}, "samples"),
+        ({"kind": "scenario", "samples": 3, "grid": {"seed": {"low": 3, "high": 1}}}, "above"),
+        ({"kind": "simulate", "grid": {"method": ["thrusters"]}}, "static"),
+        ({"kind": "simulate", "grid": {"size_factor": [1.0]}}, "unknown parameter"),
+        ({"kind": "scenario", "grid": {"vehicle_dx": {"start": 0, "stop": 1}}}, "num"),
+    ],
+)
+def test_a_bad_grid_names_its_mistake(table, match) -> None:
+    with pytest.raises(GridError, match=match):
+        Grid.from_dict(table)
+
+
+def test_a_file_that_is_not_toml(tmp_path) -> None:
+    f = tmp_path / "g.toml"
+    f.write_text("kind = scenario\n")
+    with pytest.raises(GridError, match="not valid TOML"):
+        load_grid(f)
+    with pytest.raises(GridError, match="cannot read"):
+        load_grid(tmp_path / "missing.toml")
+
+
+# --- rows against an independent computation ----------------------------------------------
+
+
+def test_a_point_row_matches_the_per_step_scenario() -> None:
+    """The campaign's batch metrics against run_scenario's per-step allocate-and-audit rows."""
+    steps = 41
+    res = run_scenario(ScenarioConfig(steps=steps, tau_max=30.0))
+    for method in ("paper", "exact", "qp", "none"):
+        point = Grid.product("scenario", {"steps": steps, "tau_max": 30.0, "method": method})
+        row = evaluate_point("scenario", point.points[0])
+        assert row["status"] == "ok"
+        tau = np.array(
+            [[r[f"tau_{i}"] for i in range(6)] for r in res.rows if r["method"] == method]
+        )
+        s = np.column_stack([res.column(method, f"s_{c}") for c in "xym"])
+        w_e = np.column_stack([res.column(method, f"w_e_{c}") for c in "xy"])
+        f_e = np.column_stack([res.column(method, f"f_e_{c}") for c in "xy"])
+        assert row["tau_peak"] == pytest.approx(np.max(np.abs(tau)), rel=1e-9)
+        assert row["added_tau_peak"] == pytest.approx(
+            np.max(res.column(method, "added_tau_max_abs")), rel=1e-9, abs=1e-9
+        )
+        assert row["s_r_force_peak"] == pytest.approx(
+            np.max(np.hypot(s[:, 0], s[:, 1])), rel=1e-8, abs=1e-8
+        )
+        assert row["task_error_peak"] == pytest.approx(
+            np.max(np.linalg.norm(w_e - f_e, axis=1)), rel=1e-8, abs=1e-8
+        )
+        assert row["disturbance_peak"] == pytest.approx(201.07, rel=1e-6)
+        within = np.max(np.abs(tau), axis=1) <= 30.0 * (1 + 1e-9)
+        assert row["within_limits_fraction"] == pytest.approx(np.mean(within))
+    assert row["compensated_fraction"] == 0.0  # "none" leaves the whole drag to the vehicle
+
+
+def test_parked_vehicle_stays_put_and_the_loop_closes() -> None:
+    cfg = ScenarioConfig(steps=31, vehicle_offset=(0.0, -0.2), park_vehicle=True)
+    path = motion(cfg)
+    nominal = chain_points(path.robot.chain, np.asarray(cfg.q0))[2]
+    for q, pose in zip(path.q, path.poses, strict=True):
+        kin = path.robot.kinematics(q)  # the full kinematics, not the campaign's walk
+        assert np.allclose(kin.x_b, nominal + [0.0, -0.2, 0.0], atol=1e-10)
+        assert np.allclose(kin.x_e[:2], pose[:2], atol=1e-10)
+
+
+def test_an_unreachable_point_gets_its_status_not_an_exception() -> None:
+    g = Grid.product("scenario", {"steps": 11, "park_vehicle": True}, vehicle_dx=[0.3])
+    row = evaluate_point("scenario", g.points[0])
+    assert row["status"] == "unreachable" and "cannot hold the vehicle" in row["error"]
+    assert math.isnan(row["tau_peak"]) and row["version"]
+
+
+def test_thrusters_share_the_load_within_their_capacity() -> None:
+    g = Grid.product("scenario", {"steps": 41, "thrust_max": 60.0}, method=["thrusters", "qp"])
+    alone, qp = (evaluate_point("scenario", p) for p in g.points)
+    assert alone["thrust_peak"] <= 60.0 * math.sqrt(2) + 1e-9
+    assert alone["added_tau_peak"] == 0.0 and alone["compensated_fraction"] < 1.0
+    assert qp["tau_peak"] <= 40.0 + 1e-9 and qp["compensated_fraction"] == 1.0
+    assert qp["thrust_peak"] < alone["thrust_peak"]  # the arms take their share
+
+
+# --- engines, resuming, a worker killed ---------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
+        silence_logs=50,
+    ) as c:  # fmt: skip
+        yield c
+
+
+def test_engines_write_identical_rows(tmp_path, cluster) -> None:
+    g = Grid.from_dict(SMALL)
+    a = run_campaign(g, tmp_path / "serial", engine="serial")
+    b = run_campaign(g, tmp_path / "cluster", engine="dask", scheduler=cluster.scheduler_address)
+    c = run_campaign(g, tmp_path / "local", engine="local", workers=1)
+    assert a.computed == b.computed == c.computed == len(g) == 12 and a.not_ok == 0
+    ref = _frame(tmp_path / "serial")
+    assert len(ref) == 12 and set(ref["point_id"]) == set(g.ids)
+    pd.testing.assert_frame_equal(ref, _frame(tmp_path / "cluster"), check_exact=True)
+    pd.testing.assert_frame_equal(ref, _frame(tmp_path / "local"), check_exact=True)
+
+
+def test_a_killed_worker_costs_a_retry_not_the_campaign(tmp_path, cluster) -> None:
+    distributed = pytest.importorskip("distributed")
+    g = Grid.product("scenario", {"steps": 201, "chunk": 2, "method": "qp"},
+                     seed=list(range(16)))  # fmt: skip
+    with distributed.Client(cluster.scheduler_address) as client:
+        before = set(client.run(os.getpid).values())
+    killed: list[int] = []
+
+    def progress(done: int, total: int) -> None:
+        if done > 0 and not killed:  # a chunk is written; the workers hold others
+            pid = sorted(before)[0]
+            os.kill(pid, signal.SIGKILL)
+            killed.append(pid)
+
+    summary = run_campaign(
+        g, tmp_path, engine="dask", scheduler=cluster.scheduler_address, progress=progress
+    )
+    assert killed and summary.computed == 16
+    df = read_results(tmp_path)
+    assert sorted(df["point_id"]) == sorted(g.ids) and (df["status"] == "ok").all()
+    with distributed.Client(cluster.scheduler_address) as client:
+        deadline = time.monotonic() + 30
+        while len(client.scheduler_info()["workers"]) < 2 and time.monotonic() < deadline:
+            time.sleep(0.2)
+        after = set(client.run(os.getpid).values())
+    assert killed[0] not in after  # it really died (the nanny started another)
+
+
+def test_interrupted_campaign_resumes_without_recomputing(tmp_path) -> None:
+    grid = tmp_path / "g.toml"
+    grid.write_text('kind = "scenario"\nsteps = 201\nchunk = 1\n[grid]\nseed = '
+                    f"{list(range(40))}\n")  # fmt: skip
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "dualarm_alloc", "sweep", "--grid", str(grid), "--out",
+           str(out), "--engine", "serial"]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while len(parts(out) if out.exists() else []) < 3 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "interrupted:" in err and "Traceback" not in err
+    assert not list(out.glob(".*.tmp"))  # only complete files
+    first = {p.name: (p.stat().st_mtime_ns, p.read_bytes()) for p in parts(out)}
+    n_first = len(read_results(out))
+    assert 3 <= n_first < 40
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert f"done: 40 points ({n_first} reused)" in done.stdout
+    for p in parts(out):  # the reused points were not written again
+        if p.name in first:
+            assert (p.stat().st_mtime_ns, p.read_bytes()) == first[p.name]
+    df = read_results(out)
+    assert len(df) == 40 and df["point_id"].is_unique and sorted(df["seed"]) == list(range(40))
+
+
+def test_keyboard_interrupt_raises_with_what_was_written(tmp_path, monkeypatch) -> None:
+    from dualarm_alloc.campaign import engine
+
+    g = Grid.from_dict(SMALL)
+    calls = []
+
+    def progress(done: int, total: int) -> None:
+        calls.append(done)
+        if done >= 4:
+            raise KeyboardInterrupt
+
+    with pytest.raises(CampaignInterrupted, match="interrupted: 4 of 12") as info:
+        run_campaign(g, tmp_path, engine="serial", progress=progress)
+    assert info.value.summary.computed == 4 and len(read_results(tmp_path)) == 4
+    assert engine.run_campaign(g, tmp_path, engine="serial").reused == 4
+
+
+def test_bad_campaign_calls(tmp_path, monkeypatch) -> None:
+    g = Grid.from_dict(SMALL)
+    with pytest.raises(InputError, match="engine"):
+        run_campaign(g, tmp_path, engine="slurm")
+    with pytest.raises(InputError, match="scheduler"):
+        run_campaign(g, tmp_path, engine="dask")
+    with pytest.raises(InputError, match="workers"):
+        run_campaign(g, tmp_path, workers=0)
+    run_campaign(Grid.product("scenario", {"steps": 5}), tmp_path, engine="serial")
+    sim = Grid.product("simulate", {"duration": 0.01})
+    with pytest.raises(InputError, match="holds a 'scenario' campaign"):
+        run_campaign(sim, tmp_path, engine="serial")
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    with pytest.raises(ExtraNotInstalled, match=r"dualarm_alloc\[campaign\]"):
+        run_campaign(g, tmp_path / "x", engine="local")
+
+
+# --- simulate points, the CLI and the figures ---------------------------------------------
+
+
+def test_a_simulate_point_measures_drift_and_contact() -> None:
+    pytest.importorskip("mujoco")
+    g = Grid.product("simulate", {"duration": 0.6}, method=["exact", "none"])
+    exact, none = (evaluate_point("simulate", p) for p in g.points)
+    assert exact["status"] == none["status"] == "ok"
+    assert exact["drift_peak"] < 1e-3 and none["drift_peak"] > 5 * exact["drift_peak"]
+    assert exact["contact_error_peak"] < 0.05 * (50.0 + exact["disturbance_peak"])
+    assert math.isnan(exact["slip_peak"])
+
+
+def test_cli_sweep_and_figures(tmp_path, capsys) -> None:
+    grid = tmp_path / "g.toml"
+    grid.write_text(
+        'kind = "scenario"\nsteps = 11\nmethod = "qp"\n[grid]\nvehicle_dx = [-0.1, 0.0]\n'
+        "vehicle_dy = [-0.1, 0.0]\ncurrent_direction = [0.0, 1.5]\n"
+    )
+    out = tmp_path / "out"
+    assert main(["sweep", "--grid", str(grid), "--out", str(out), "--engine", "serial"]) == 0
+    assert "done: 8 points (0 reused)" in capsys.readouterr().out
+    assert main(["sweep-figures", str(out)]) == 0
+    assert (out / "_figures" / "capability_map.png").stat().st_size > 10_000
+    assert len(pd.read_parquet(out)) == 8  # the figures do not spoil the dataset
+
+
+def test_fig7_bands_from_a_seed_grid(tmp_path) -> None:
+    from dualarm_alloc.campaign.figures import fig7_bands
+
+    g = Grid.product("scenario", {"steps": 11}, method=["paper", "exact"],
+                     size_factor=[0.5, 1.0, 2.0], seed=[0, 1, 2])  # fmt: skip
+    run_campaign(g, tmp_path, engine="serial")
+    df = read_results(tmp_path)
+    fig = fig7_bands(df, path=tmp_path / "bands.png")
+    assert (tmp_path / "bands.png").stat().st_size > 10_000
+    paper = fig.axes[0].lines[0]  # the paper's median of the largest added torque
+    med = df[df.method == "paper"].groupby("size_factor")["added_tau_peak"].median()
+    assert np.allclose(paper.get_ydata(), med.to_numpy())
+    # The same numbers as the scenario's own seed spread (Fig. 7 per seed), and its trend.
+    spread = seed_spread(ScenarioConfig(steps=11), seeds=[0, 1, 2], factors=[0.5, 1.0, 2.0])
+    for r in spread:
+        row = df[
+            (df.method == "paper") & (df.seed == r["seed"]) & (df.size_factor == r["size_factor"])
+        ]
+        assert row["added_tau_peak"].item() == pytest.approx(r["paper_added_max"], rel=1e-12)
+        assert row["added_tau_mean"].item() == pytest.approx(r["paper_added_mean"], rel=1e-12)
+    assert med.iloc[0] < med.iloc[1] < med.iloc[2]  # Fig. 7: it grows with the arms' size
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["sweep", "--grid", "nosuch", "--out", "OUT"], "shipped grid"),
+        (["sweep", "--grid", "capability", "--out", "OUT", "--engine", "dask"], "--scheduler"),
+        (["sweep", "--grid", "capability", "--out", "OUT", "--scheduler", "tcp://x:1"], "dask"),
+        (["sweep", "--grid", "BAD", "--out", "OUT"], "unknown key"),
+        (["sweep-figures", "NOWHERE"], "no campaign rows"),
+    ],
+)
+def test_cli_mistakes_are_one_line(args, needle, tmp_path, capsys) -> None:
+    (tmp_path / "bad.toml").write_text('kind = "scenario"\nspeed = 1\n')
+    args = [a.replace("OUT", str(tmp_path / "o")).replace("BAD", str(tmp_path / "bad.toml"))
+            .replace("NOWHERE", str(tmp_path / "none")) for a in args]  # fmt: skip
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert needle in err and err.count("\n") == 1
