@@ -156,7 +156,7 @@ def test_parked_vehicle_stays_put_and_the_loop_closes() -> None:
     nominal = chain_points(path.robot.chain, np.asarray(cfg.q0))[2]
     for q, pose in zip(path.q, path.poses, strict=True):
         kin = path.robot.kinematics(q)  # the full kinematics, not the campaign's walk
-        assert np.allclose(kin.x_b, nominal + [0.0, -0.2, 0.0], atol=1e-10)
+        assert np.allclose(kin.x_b, nominal + np.array([0.0, -0.2, 0.0]), atol=1e-10)
         assert np.allclose(kin.x_e[:2], pose[:2], atol=1e-10)
 
 
