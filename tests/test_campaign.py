@@ -229,18 +229,27 @@ def test_a_killed_worker_costs_a_retry_not_the_campaign(tmp_path, cluster) -> No
     assert killed[0] not in after  # it really died (the nanny started another)
 
 
-def test_interrupted_campaign_resumes_without_recomputing(tmp_path) -> None:
+@pytest.mark.parametrize(
+    ("engine", "how"), [("serial", "SIGTERM"), ("local", "Ctrl-C")], ids=["serial", "local"]
+)
+def test_interrupted_campaign_resumes_without_recomputing(tmp_path, engine, how) -> None:
     grid = tmp_path / "g.toml"
     grid.write_text('kind = "scenario"\nsteps = 201\nchunk = 1\n[grid]\nseed = '
                     f"{list(range(40))}\n")  # fmt: skip
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "dualarm_alloc", "sweep", "--grid", str(grid), "--out",
-           str(out), "--engine", "serial"]  # fmt: skip
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+           str(out), "--engine", engine] + (["--workers", "1"] if engine == "local" else [])
+    # Its own process group, as a terminal's job: Ctrl-C reaches the workers too.
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+    )
     deadline = time.monotonic() + 60
     while len(parts(out) if out.exists() else []) < 3 and time.monotonic() < deadline:
         time.sleep(0.05)
-    proc.send_signal(signal.SIGTERM)
+    if how == "SIGTERM":
+        proc.send_signal(signal.SIGTERM)
+    else:
+        os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert "interrupted:" in err and "Traceback" not in err

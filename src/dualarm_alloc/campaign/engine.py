@@ -23,7 +23,9 @@ from __future__ import annotations
 
 import hashlib
 import os
-from collections.abc import Callable
+import signal
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from time import perf_counter
@@ -209,6 +211,24 @@ def run_campaign(
     return summary()
 
 
+@contextmanager
+def _workers_ignore_ctrl_c() -> Iterator[None]:
+    """Start worker processes with SIGINT ignored (they inherit it), this one unchanged.
+
+    Ctrl-C in a terminal reaches every process of the group; this process stops the
+    campaign and closes the cluster, and the workers need not each print a traceback.
+    """
+    try:
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread: signals are not ours to change
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def _run_dask(
     kind: str,
     path: Path,
@@ -222,13 +242,14 @@ def _run_dask(
     distributed = _distributed()
     cluster = None
     if engine == "local":
-        cluster = distributed.LocalCluster(
-            n_workers=workers or os.cpu_count() or 1,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=":0",
-            silence_logs=40,  # errors only: a worker's restart is not the user's business
-        )
+        with _workers_ignore_ctrl_c():
+            cluster = distributed.LocalCluster(
+                n_workers=workers or os.cpu_count() or 1,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=":0",
+                silence_logs=40,  # errors only: a worker's restart is not the user's business
+            )
         client = distributed.Client(cluster)
     else:
         try:
