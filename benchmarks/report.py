@@ -242,7 +242,11 @@ def write_report(
         "normalised to the best method of the set.",
         "",
     ]
-    scen = [s for s in dict.fromkeys(r["scenario"] for r in rows) if s not in ("batch", "sim")]
+    scen = [
+        s
+        for s in dict.fromkeys(r["scenario"] for r in rows)
+        if s not in ("batch", "sim", "campaign")
+    ]
     medians: dict[tuple[str, str], float] = {}
     success: dict[tuple[str, str], float] = {}
     for s in scen:

@@ -237,8 +237,18 @@ def test_interrupted_campaign_resumes_without_recomputing(tmp_path, engine, how)
     grid.write_text('kind = "scenario"\nsteps = 201\nchunk = 1\n[grid]\nseed = '
                     f"{list(range(40))}\n")  # fmt: skip
     out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "dualarm_alloc", "sweep", "--grid", str(grid), "--out",
-           str(out), "--engine", engine] + (["--workers", "1"] if engine == "local" else [])
+    cmd = [
+        sys.executable,
+        "-m",
+        "dualarm_alloc",
+        "sweep",
+        "--grid",
+        str(grid),
+        "--out",
+        str(out),
+        "--engine",
+        engine,
+    ] + (["--workers", "1"] if engine == "local" else [])
     # Its own process group, as a terminal's job: Ctrl-C reaches the workers too.
     proc = subprocess.Popen(
         cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
