@@ -306,6 +306,8 @@ def test_bad_campaign_calls(tmp_path, monkeypatch) -> None:
     sim = Grid.product("simulate", {"duration": 0.01})
     with pytest.raises(InputError, match="holds a 'scenario' campaign"):
         run_campaign(sim, tmp_path, engine="serial")
+    with pytest.raises(InputError, match="cannot reach"):
+        run_campaign(g, tmp_path / "y", engine="dask", scheduler="nonsense")
     monkeypatch.setitem(sys.modules, "distributed", None)
     with pytest.raises(ExtraNotInstalled, match=r"dualarm_alloc\[campaign\]"):
         run_campaign(g, tmp_path / "x", engine="local")
@@ -378,3 +380,15 @@ def test_cli_mistakes_are_one_line(args, needle, tmp_path, capsys) -> None:
     assert main(args) == 2
     err = capsys.readouterr().err
     assert needle in err and err.count("\n") == 1
+
+
+def test_rows_written_where_this_machine_cannot_see_are_an_error(tmp_path, monkeypatch) -> None:
+    """A cluster whose workers do not share the output folder: stop, do not count the points."""
+    from dualarm_alloc.campaign import CampaignError, store
+
+    elsewhere = tmp_path / "worker_disk"
+    elsewhere.mkdir()
+    real = store.write_rows
+    monkeypatch.setattr(store, "write_rows", lambda out, kind, rows: real(elsewhere, kind, rows))
+    with pytest.raises(CampaignError, match="filesystem the cluster's workers share"):
+        run_campaign(Grid.from_dict(SMALL), tmp_path / "out", engine="serial")
