@@ -98,9 +98,22 @@ def test_bad_input_is_typed() -> None:
         (dict(method="magic"), "method"),
         (dict(seed=-1), "seed"),
         (dict(method="exact", limits=Limits(10.0)), "options"),
+        (dict(calibrate="no"), "calibrate"),
     ):
         with pytest.raises(InputError, match=field):
             simulate(**kw)
+
+
+def test_a_diverging_integration_stops_the_run_instead_of_resetting() -> None:
+    """A current of 10 km/s drives MuJoCo's accelerations past its limit: it would reset the
+    state and carry on (the vehicle back at its start); the run stops naming the step."""
+    from dualarm_alloc.scenario.current import CurrentModel
+
+    with pytest.raises(SimulationError, match="diverged") as info:
+        simulate(duration=0.2, current=CurrentModel().centred(speed=1e4), calibrate=False)
+    assert 0 < info.value.step < 8  # before the drag's 1e12 N reach the allocator's checks
+    r = simulate(duration=0.2, current=CurrentModel().centred(speed=0.5), calibrate=False)
+    assert r.drift.max() < 1e-3  # an ordinary current as given, uncalibrated, runs
 
 
 def test_a_failed_allocation_stops_the_run_naming_the_step() -> None:

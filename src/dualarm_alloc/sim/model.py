@@ -36,7 +36,7 @@ from ..kinematics import walk
 from ..model import DualArm
 from ..scenario.drag import RHO_SEA
 
-__all__ = ["PlanarSim", "contact_forces", "mujoco_module", "weld_wrench"]
+__all__ = ["PlanarSim", "contact_forces", "diverged", "mujoco_module", "weld_wrench"]
 
 #: The welds at O and E: as stiff as the 1 ms step allows (MuJoCo's soft
 #: constraints give way in proportion to the force they carry).
@@ -54,6 +54,15 @@ def mujoco_module() -> Any:
     except ImportError as exc:  # pragma: no cover - the test environment installs it
         raise ExtraNotInstalled("the simulation", "mujoco", "sim") from exc
     return mujoco
+
+
+def diverged(mj: Any, d: Any) -> bool:
+    """Whether MuJoCo met NaN, Inf or huge accelerations (``mjWARN_BADQACC``) in ``d``.
+
+    MuJoCo then resets the state and carries on, so a run that does not look would
+    record a robot that jumped back to its start.
+    """
+    return bool(d.warning[int(mj.mjtWarning.mjWARN_BADQACC)].number)
 
 
 def weld_wrench(mj: Any, m: Any, d: Any, eq_id: int, point: FloatArray, body: int) -> FloatArray:

@@ -43,7 +43,7 @@ from ..allocator import Allocator
 from ..exceptions import AllocationError, InputError
 from ..model import DualArm, Robot
 from ..statics import audit
-from .model import PlanarSim, contact_forces, weld_wrench
+from .model import PlanarSim, contact_forces, diverged, weld_wrench
 from .observer import MomentumObserver
 
 __all__ = ["CONTACTS", "ESTIMATORS", "SimResult", "SimulationError", "simulate"]
@@ -60,6 +60,11 @@ SLIP = 1e-3
 RAMP = 0.5
 #: Disturbance estimates the allocator can be given.
 ESTIMATORS = ("ideal", "observer")
+#: What a diverged integration is told as.
+_DIVERGED = (
+    "MuJoCo's integration diverged (NaN, Inf or huge accelerations; it reset the state): "
+    "the forces are too large for dt, lower dt or the load"
+)
 #: Joint PD gains [N·m/rad, N·m·s/rad].
 KP, KD = 400.0, 40.0
 
@@ -315,7 +320,9 @@ def simulate(
         For a bad argument (``dt <= 0``, a duration that is not finite, an
         unknown method, contact or estimator, a spatial robot).
     SimulationError
-        If an allocation fails during the run; it names the step.
+        If an allocation fails during the run, or MuJoCo's integration diverges
+        (``mjWARN_BADQACC``: MuJoCo would reset the state and carry on); it
+        names the step.
     ExtraNotInstalled
         Without MuJoCo (``pip install 'dualarm_alloc[sim]'``).
     """
@@ -463,6 +470,8 @@ def simulate(
                 u=res.u,
             )
         mj.mj_step(m, d)
+        if diverged(mj, d):
+            raise SimulationError(_DIVERGED, k, t)
         if observer is not None:
             observer.update(known)
     return rec.result(contact == "friction", steps * h, perf_counter() - wall, method)
@@ -635,6 +644,8 @@ def _simulate_spatial(
                 u=res.u,
             )
         mj.mj_step(m, d)
+        if diverged(mj, d):
+            raise SimulationError(_DIVERGED, k, t)
         if observer is not None:
             observer.update(known)
     return rec.result(contact == "friction", steps * h, perf_counter() - wall, method)
