@@ -172,7 +172,7 @@ def campaign_rows(quick: bool, log: Callable[[str], None]) -> list[dict[str, Any
                 "settings": f"chunk {grid.chunk}, {grid.points[0]['steps']} steps a point",
                 "runtime_us": 1e6 * res.elapsed / len(grid),
                 "p99_us": math.nan,
-                "setup_us": math.nan,
+                "setup_us": 1e6 * res.startup,
                 "found": True,
                 "success": res.not_ok == 0,
             }
@@ -305,22 +305,27 @@ def write_report(
         ]
     crows = [r for r in rows if r["scenario"] == "campaign"]
     if crows:
-        base = crows[0]["runtime_us"]
         lines += [
             "## Campaigns (`dualarm-alloc sweep`)",
             "",
-            "| engine | points | wall clock [s] | points per second | against serial |",
-            "|---|---|---|---|---|",
+            "| engine | points | wall clock [s] | of it the engine's start [s] | points per "
+            "second, start included | points per second, engine up | against serial |",
+            "|---|---|---|---|---|---|---|",
         ]
+        serial_rate = None
         for r in crows:
+            wall, start = r["runtime_us"] * r["case"] / 1e6, r["setup_us"] / 1e6
+            rate = r["case"] / (wall - start)
+            serial_rate = serial_rate or rate
             lines.append(
-                f"| {r['method']} | {r['case']} | {r['runtime_us'] * r['case'] / 1e6:.1f} | "
-                f"{1e6 / r['runtime_us']:.1f} | {base / r['runtime_us']:.2f}x |"
+                f"| {r['method']} | {r['case']} | {wall:.1f} | {start:.1f} | "
+                f"{1e6 / r['runtime_us']:.1f} | {rate:.1f} | {rate / serial_rate:.2f}x |"
             )
         lines += [
             "",
             f"A static capability grid (QP, {crows[0]['settings']}: positions x seeds), "
-            "written to Parquet; the Dask rows include starting the LocalCluster.",
+            "written to Parquet. The engine's start: the LocalCluster up and the library loaded "
+            "on every worker; 'against serial' compares the rates with the engine up.",
             "",
         ]
     if brows:

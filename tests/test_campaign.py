@@ -195,6 +195,8 @@ def test_engines_write_identical_rows(tmp_path, cluster) -> None:
     b = run_campaign(g, tmp_path / "cluster", engine="dask", scheduler=cluster.scheduler_address)
     c = run_campaign(g, tmp_path / "local", engine="local", workers=1)
     assert a.computed == b.computed == c.computed == len(g) == 12 and a.not_ok == 0
+    assert a.startup == 0.0 < b.startup < b.elapsed and 0.0 < c.startup < c.elapsed
+    assert a.rate > 0 and b.rate > 0
     ref = _frame(tmp_path / "serial")
     assert len(ref) == 12 and set(ref["point_id"]) == set(g.ids)
     pd.testing.assert_frame_equal(ref, _frame(tmp_path / "cluster"), check_exact=True)

@@ -335,7 +335,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         return 130
     finally:
         signal.signal(signal.SIGTERM, previous)
-    print(f"{summary} in {summary.elapsed:.1f} s; read with pandas.read_parquet('{out}')")
+    start = f", the engine's start {summary.startup:.1f} s" if summary.startup else ""
+    print(f"{summary} in {summary.elapsed:.1f} s{start}; read with pandas.read_parquet('{out}')")
     return 0
 
 

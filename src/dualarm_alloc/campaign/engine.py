@@ -22,6 +22,7 @@ and a rerun skips every point already written.
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import signal
 from collections.abc import Callable, Iterator
@@ -66,6 +67,10 @@ class CampaignSummary:
         Wall-clock time [s].
     engine : str
         The engine used.
+    startup : float
+        Of ``elapsed``, the time to start the engine: the cluster and its workers
+        ready, the library and its compiled kernels loaded in each [s] (0 for
+        ``"serial"``).
     """
 
     out: Path
@@ -75,6 +80,7 @@ class CampaignSummary:
     not_ok: int
     elapsed: float
     engine: str
+    startup: float = 0.0
 
     @property
     def done(self) -> int:
@@ -84,6 +90,12 @@ class CampaignSummary:
     def __str__(self) -> str:
         extra = f", {self.not_ok} without metrics (see status)" if self.not_ok else ""
         return f"done: {self.done} points ({self.reused} reused{extra})"
+
+    @property
+    def rate(self) -> float:
+        """Points computed per second once the engine was up [1/s] (nan for none)."""
+        busy = self.elapsed - self.startup
+        return self.computed / busy if self.computed and busy > 0 else math.nan
 
 
 class CampaignInterrupted(KeyboardInterrupt):
@@ -176,12 +188,12 @@ def run_campaign(
     todo = [p for p, i in zip(grid.points, grid.ids, strict=True) if i not in written]
     reused = len(grid) - len(todo)
     chunks = [todo[i : i + grid.chunk] for i in range(0, len(todo), grid.chunk)]
-    state = {"computed": 0, "not_ok": 0}
+    state: dict[str, Any] = {"computed": 0, "not_ok": 0, "startup": 0.0}
 
     def summary() -> CampaignSummary:
         return CampaignSummary(
             path, len(grid), reused, state["computed"], state["not_ok"],
-            perf_counter() - start, engine,
+            perf_counter() - start, engine, state["startup"],
         )  # fmt: skip
 
     def finished(name: str, rows: int, not_ok: int) -> None:
@@ -204,7 +216,9 @@ def run_campaign(
             for chunk in chunks:
                 finished(*run_chunk(grid.kind, str(path), chunk))
         else:
-            _run_dask(grid.kind, path, chunks, engine, scheduler, workers, finished)
+            state["startup"] = _run_dask(
+                grid.kind, path, chunks, engine, scheduler, workers, finished
+            )
     except KeyboardInterrupt as exc:
         store.remove_partial(path)
         raise CampaignInterrupted(summary()) from exc
@@ -237,9 +251,10 @@ def _run_dask(
     scheduler: str | None,
     workers: int | None,
     finished: Callable[[str, int, int], None],
-) -> None:
-    """The chunks as Dask tasks; every finished one reported to ``finished``."""
+) -> float:
+    """The chunks as Dask tasks, each finished one told to ``finished``; the start time [s]."""
     distributed = _distributed()
+    t0 = perf_counter()
     cluster = None
     if engine == "local":
         with _workers_ignore_ctrl_c():
@@ -259,6 +274,8 @@ def _run_dask(
     errors: list[str] = []
     futures: list[Any] = []
     try:
+        client.run(_warm_worker)  # every worker loads the library before the clock of the work
+        startup = perf_counter() - t0
         for chunk in chunks:
             key = "dualarm-chunk-" + hashlib.sha256(repr(chunk).encode()).hexdigest()[:16]
             futures.append(client.submit(run_chunk, kind, str(path), chunk, key=key))
@@ -279,3 +296,11 @@ def _run_dask(
             f"{len(errors)} of {len(chunks)} chunks failed (the others are written; a rerun "
             f"retries the failed ones); first: {errors[0]}"
         )
+    return startup
+
+
+def _warm_worker() -> None:
+    """Load what a chunk needs (the allocators' compiled kernels among them) on a worker."""
+    from ..allocators.hierarchy.native import warm_up
+
+    warm_up()
