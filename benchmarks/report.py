@@ -324,8 +324,10 @@ def write_report(
         lines += [
             "",
             f"A static capability grid (QP, {crows[0]['settings']}: positions x seeds), "
-            "written to Parquet. The engine's start: the LocalCluster up and the library loaded "
-            "on every worker; 'against serial' compares the rates with the engine up.",
+            "written to Parquet. The engine's start: the LocalCluster up and one tiny point run "
+            "on every worker (the library, its compiled kernels); 'against serial' compares the "
+            "rates with the engine up. The serial run's BLAS may use both cores; Dask's workers "
+            "run with OMP / OpenBLAS threads at 1.",
             "",
         ]
     if brows:

@@ -274,7 +274,7 @@ def _run_dask(
     errors: list[str] = []
     futures: list[Any] = []
     try:
-        client.run(_warm_worker)  # every worker loads the library before the clock of the work
+        client.run(_warm_worker, kind)  # every worker loads the library before the work
         startup = perf_counter() - t0
         for chunk in chunks:
             key = "dualarm-chunk-" + hashlib.sha256(repr(chunk).encode()).hexdigest()[:16]
@@ -299,8 +299,13 @@ def _run_dask(
     return startup
 
 
-def _warm_worker() -> None:
-    """Load what a chunk needs (the allocators' compiled kernels among them) on a worker."""
-    from ..allocators.hierarchy.native import warm_up
+def _warm_worker(kind: str) -> None:
+    """Load what a chunk of ``kind`` needs on a worker: one tiny point, thrown away.
 
-    warm_up()
+    The library, the compiled kernels it loads on first use (from numba's disk
+    cache) and, for a simulation, MuJoCo: the engine's start, not the work's.
+    """
+    from .grid import Grid
+
+    fixed = {"steps": 2, "thrust_max": 10.0} if kind == "scenario" else {"duration": 2e-3}
+    evaluate(kind, list(Grid.product(kind, fixed).points))
