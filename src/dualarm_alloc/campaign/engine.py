@@ -257,7 +257,14 @@ def _run_dask(
     t0 = perf_counter()
     cluster = None
     if engine == "local":
-        with _workers_ignore_ctrl_c():
+        import dask
+
+        # Nobody watches this cluster's dashboard: its workers' sampling profiler
+        # (every 10 ms, holding the GIL) would only slow the work down.
+        with (
+            _workers_ignore_ctrl_c(),
+            dask.config.set({"distributed.worker.profile.enabled": False}),
+        ):
             cluster = distributed.LocalCluster(
                 n_workers=workers or os.cpu_count() or 1,
                 threads_per_worker=1,
