@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _validate as check
+from ._newton import newton
 from ._validate import FloatArray
 from .exceptions import ConvergenceError, GeometryError, InputError, UnreachablePoseError
 from .kinematics import (
@@ -410,27 +411,17 @@ class DualArm(Robot):
                 distance=d,
                 reach=(lo, hi),
             )
-        dep = np.array(self.dependent)
-        g = self.loop_residual(q, xe)
-        iterations = 0
-        for iterations in range(1, max_iter + 1):  # noqa: B007 - reported after the loop
-            J = self.task_jacobian(q)
-            try:
-                step = np.linalg.lstsq(J[:, dep], -g, rcond=None)[0]
-            except np.linalg.LinAlgError:  # pragma: no cover - lstsq rarely raises
-                break
-            # Backtrack so that the residual never grows (robust near the reach boundary).
-            t, g_norm = 1.0, float(np.linalg.norm(g))
-            while True:
-                trial = q.copy()
-                trial[dep] += t * step
-                g_new = self.loop_residual(trial, xe)
-                if np.linalg.norm(g_new) < g_norm or t < 1e-4:
-                    break
-                t *= 0.5
-            q, g = trial, g_new
-            if np.max(np.abs(g)) <= tol:
-                return q
+        dep = list(self.chain.dependent)
+        q, g, iterations = newton(
+            lambda x: self.loop_residual(x, xe),
+            lambda x: self.task_jacobian(x)[:, dep],
+            q,
+            tol=tol,
+            max_iter=max_iter,
+            free=dep,
+        )
+        if np.max(np.abs(g)) <= tol:
+            return q
         raise ConvergenceError(
             f"Newton did not close the loop in {iterations} iterations: |g| = "
             f"{np.linalg.norm(g):.3g} (tol {tol:g}); G_v may be singular here",

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validate as check
+from .._newton import newton
 from .._validate import FloatArray
 from ..exceptions import ConvergenceError, InputError
 from ..kinematics import walk, wrap_angle
@@ -193,30 +194,18 @@ def vehicle_step(
     xe = check.vector("target", target, 3)
     xb = check.vector("x_b", x_b, 3)
 
-    def residual(q: FloatArray) -> tuple[FloatArray, object]:
+    def residual(q: FloatArray) -> FloatArray:
         w = walk(c, q.tolist(), math.cos, math.sin)
         r = np.concatenate((np.subtract(w[2], xe), np.subtract(w[3], xb)))
         r[2], r[5] = wrap_angle(float(r[2])), wrap_angle(float(r[5]))
-        return r, w
+        return r
 
-    q: FloatArray = check.vector("q_prev", q_prev, robot.n_joints).copy()
-    r, w = residual(q)
-    for _ in range(max_iter):
-        if float(np.max(np.abs(r))) <= tol:
-            return q
-        J = np.vstack((np.array(w[4]).T, np.array(w[5]).T))  # type: ignore[index]
-        try:
-            step = np.linalg.solve(J, -r)
-        except np.linalg.LinAlgError:
-            break
-        t, norm = 1.0, float(np.linalg.norm(r))
-        while True:
-            trial = q + t * step
-            r_new, w_new = residual(trial)
-            if float(np.linalg.norm(r_new)) < norm or t < 1e-4:
-                break
-            t *= 0.5
-        q, r, w = trial, r_new, w_new
+    def jacobian(q: FloatArray) -> FloatArray:
+        w = walk(c, q.tolist(), math.cos, math.sin)
+        return np.vstack((np.array(w[4]).T, np.array(w[5]).T))
+
+    q0 = check.vector("q_prev", q_prev, robot.n_joints)
+    q, r, _ = newton(residual, jacobian, q0, tol=tol, max_iter=max_iter)
     if float(np.max(np.abs(r))) <= tol:
         return q
     raise ConvergenceError(
