@@ -304,6 +304,8 @@ def test_bad_campaign_calls(tmp_path, monkeypatch) -> None:
         run_campaign(g, tmp_path, engine="dask")
     with pytest.raises(InputError, match="workers"):
         run_campaign(g, tmp_path, workers=0)
+    with pytest.raises(InputError, match="for engine 'local'"):
+        run_campaign(g, tmp_path, engine="serial", workers=2)
     run_campaign(Grid.product("scenario", {"steps": 5}), tmp_path, engine="serial")
     sim = Grid.product("simulate", {"duration": 0.01})
     with pytest.raises(InputError, match="holds a 'scenario' campaign"):
@@ -371,6 +373,20 @@ def test_fig7_bands_from_a_seed_grid(tmp_path) -> None:
         (["sweep", "--grid", "nosuch", "--out", "OUT"], "shipped grid"),
         (["sweep", "--grid", "capability", "--out", "OUT", "--engine", "dask"], "--scheduler"),
         (["sweep", "--grid", "capability", "--out", "OUT", "--scheduler", "tcp://x:1"], "dask"),
+        (
+            [
+                "sweep",
+                "--grid",
+                "capability",
+                "--out",
+                "OUT",
+                "--engine",
+                "serial",
+                "--workers",
+                "2",
+            ],
+            "--workers",
+        ),
         (["sweep", "--grid", "BAD", "--out", "OUT"], "unknown key"),
         (["sweep-figures", "NOWHERE"], "no campaign rows"),
     ],

@@ -311,6 +311,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         raise UsageError("--engine dask needs --scheduler tcp://HOST:PORT")
     if args.scheduler and args.engine != "dask":
         raise UsageError("--scheduler is for --engine dask")
+    if args.workers and args.engine != "local":
+        raise UsageError(f"--workers is for --engine local, not {args.engine}")
 
     def stop(signum: int, frame: Any) -> None:
         raise KeyboardInterrupt

@@ -179,6 +179,11 @@ def run_campaign(
         isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
     ):
         raise InputError("workers", f"expected a positive integer, got {workers!r}")
+    if workers is not None and engine != "local":
+        raise InputError(
+            "workers", f"a worker count is for engine 'local' (a cluster has its own), "
+            f"not {engine!r}"
+        )  # fmt: skip
     start = perf_counter()
     path = Path(out)
     path.mkdir(parents=True, exist_ok=True)
