@@ -203,6 +203,16 @@ def test_engines_write_identical_rows(tmp_path, cluster) -> None:
     pd.testing.assert_frame_equal(ref, _frame(tmp_path / "local"), check_exact=True)
 
 
+def test_simulations_on_the_cluster_match_this_process(tmp_path, cluster) -> None:
+    pytest.importorskip("mujoco")
+    g = Grid.product("simulate", {"duration": 0.05}, method=["exact", "qp"], seed=[0, 1])
+    run_campaign(g, tmp_path / "serial", engine="serial")
+    run_campaign(g, tmp_path / "cluster", engine="dask", scheduler=cluster.scheduler_address)
+    ref = _frame(tmp_path / "serial")
+    assert (ref["status"] == "ok").all() and len(ref) == 4
+    pd.testing.assert_frame_equal(ref, _frame(tmp_path / "cluster"), check_exact=True)
+
+
 def test_a_killed_worker_costs_a_retry_not_the_campaign(tmp_path, cluster) -> None:
     distributed = pytest.importorskip("distributed")
     g = Grid.product("scenario", {"steps": 201, "chunk": 2, "method": "qp"},
