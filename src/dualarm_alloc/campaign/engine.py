@@ -34,7 +34,7 @@ from typing import Any
 
 from ..exceptions import AllocationError, ExtraNotInstalled, InputError
 from . import store
-from .evaluate import evaluate
+from .evaluate import evaluate, motion_key
 from .grid import Grid
 
 __all__ = ["ENGINES", "CampaignError", "CampaignInterrupted", "CampaignSummary", "run_campaign"]
@@ -191,6 +191,8 @@ def run_campaign(
     store.remove_partial(path)
     written = store.written_ids(path)
     todo = [p for p, i in zip(grid.points, grid.ids, strict=True) if i not in written]
+    # Points that share a joint motion go to one chunk (rows do not depend on the order).
+    todo.sort(key=lambda p: motion_key(grid.kind, p))
     reused = len(grid) - len(todo)
     chunks = [todo[i : i + grid.chunk] for i in range(0, len(todo), grid.chunk)]
     state: dict[str, Any] = {"computed": 0, "not_ok": 0, "startup": 0.0}

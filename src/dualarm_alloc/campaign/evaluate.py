@@ -42,7 +42,7 @@ from .._validate import FloatArray
 from ..exceptions import AllocationError, LoopClosureError, SingularConfigurationError
 from .grid import point_id
 
-__all__ = ["METRICS", "SETTLE", "THRUST_ARM", "evaluate", "evaluate_point"]
+__all__ = ["METRICS", "SETTLE", "THRUST_ARM", "evaluate", "evaluate_point", "motion_key"]
 
 #: The planar thrusters' moment capacity is their force capacity times this [m]
 #: (half the paper vehicle's 0.80 m length).
@@ -108,23 +108,53 @@ def evaluate_point(kind: str, point: dict[str, Any]) -> dict[str, Any]:
     return row
 
 
-@lru_cache(maxsize=32)
+def motion_key(kind: str, point: dict[str, Any]) -> tuple[Any, ...]:
+    """What a point's joint motion depends on (``()`` for a simulation).
+
+    Points with one key share one motion, computed once per process; the engine
+    chunks them together so that a worker rarely computes a motion another has.
+    """
+    if kind != "scenario":
+        return ()
+    return tuple(point[n] for n in _MOTION)
+
+
+#: The parameters a static point's motion depends on, in :func:`_motion`'s order.
+_MOTION = ("size_factor", "steps", "vehicle_dx", "vehicle_dy", "park_vehicle", "tangential")
+
+
 def _motion(
     size_factor: float, steps: int, dx: float, dy: float, park: bool, tangential: float
 ) -> Any:
-    """The joint motion of a point, kept per process: a grid repeats it for every current."""
+    """The joint motion of a point, kept per process: a grid repeats it for every current.
+
+    A motion that cannot be made (a start out of reach) is kept too, as its error.
+    """
+    out = _motion_or_error(size_factor, steps, dx, dy, park, tangential)
+    if isinstance(out, AllocationError):
+        raise out
+    return out
+
+
+@lru_cache(maxsize=32)
+def _motion_or_error(
+    size_factor: float, steps: int, dx: float, dy: float, park: bool, tangential: float
+) -> Any:
     from ..scenario.run import ScenarioConfig, motion
     from ..scenario.task import ArcTask
 
-    return motion(
-        ScenarioConfig(
-            steps=steps,
-            size_factor=size_factor,
-            task=ArcTask(tangential=tangential),
-            vehicle_offset=(dx, dy),
-            park_vehicle=park,
+    try:
+        return motion(
+            ScenarioConfig(
+                steps=steps,
+                size_factor=size_factor,
+                task=ArcTask(tangential=tangential),
+                vehicle_offset=(dx, dy),
+                park_vehicle=park,
+            )
         )
-    )
+    except AllocationError as exc:
+        return exc
 
 
 @lru_cache(maxsize=256)
@@ -145,14 +175,7 @@ def _scenario(p: dict[str, Any]) -> dict[str, float]:
     from ..scenario.current import CurrentModel
     from ..scenario.run import ScenarioConfig, disturbance_along
 
-    path = _motion(
-        p["size_factor"],
-        p["steps"],
-        p["vehicle_dx"],
-        p["vehicle_dy"],
-        p["park_vehicle"],
-        p["tangential"],
-    )
+    path = _motion(*motion_key("scenario", p))
     current = CurrentModel().centred(p["current_speed"], p["current_direction"])
     cfg = ScenarioConfig(steps=p["steps"], current=current, peak_force=None)
     if p["current_speed"] is None:
