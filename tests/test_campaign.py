@@ -64,6 +64,10 @@ def test_product_grid_in_file_order_with_defaults(tmp_path) -> None:
     ]  # fmt: skip
     assert all(p["steps"] == 11 and p["tau_max"] == 40.0 for p in g.points)
     assert g.chunk == 8 and len(set(g.ids)) == 6
+    # A numpy array is a list of values too, and 40 and 40.0 are one value.
+    a = Grid.product("scenario", {"tau_max": 40}, vehicle_dx=np.linspace(-0.1, 0.1, 3))
+    b = Grid.product("scenario", {"tau_max": 40.0}, vehicle_dx=[-0.1, 0.0, 0.1])
+    assert a.ids == b.ids
     assert Grid.from_dict(dict(SMALL)).ids == Grid.from_dict(dict(SMALL)).ids
 
 

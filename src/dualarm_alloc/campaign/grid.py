@@ -282,6 +282,8 @@ def _values(param: Parameter, value: Any, where: str) -> list[Any]:
         span = np.linspace(start, stop, num)
         span[np.abs(span) < 1e-12 * max(abs(start), abs(stop))] = 0.0  # 0, not 5.6e-17
         value = span.tolist()
+    if isinstance(value, np.ndarray) and value.ndim == 1:  # np.linspace(...) in a notebook
+        value = value.tolist()
     if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
         raise GridError(f"{where}: expected a list of values, got {value!r}")
     if not value:
