@@ -358,6 +358,16 @@ def test_cli_sweep_and_figures(tmp_path, capsys) -> None:
     assert len(pd.read_parquet(out)) == 8  # the figures do not spoil the dataset
 
 
+def test_cli_lists_the_parameters(capsys) -> None:
+    from dualarm_alloc.campaign import PARAMETERS
+
+    assert main(["sweep", "--parameters"]) == 0
+    out = capsys.readouterr().out
+    assert all(name in out for name in PARAMETERS) and "[m/s]" in out
+    assert main(["sweep", "--grid", "capability"]) == 2  # --out missing: one line
+    assert "needs --grid and --out" in capsys.readouterr().err
+
+
 def test_fig7_bands_from_a_seed_grid(tmp_path) -> None:
     from dualarm_alloc.campaign.figures import fig7_bands
 

@@ -302,9 +302,30 @@ def _grid_path(text: str) -> Path:
     raise UsageError(f"--grid {text}: no such file, nor a shipped grid ({', '.join(names)})")
 
 
+def _parameters_table() -> str:
+    """Every campaign parameter: its kinds, type, default, unit and meaning."""
+    from .campaign import PARAMETERS
+
+    lines = []
+    for p in PARAMETERS.values():
+        default = "unset" if p.default is None else repr(p.default)
+        unit = f" [{p.unit}]" if p.unit else ""
+        choices = f" one of {', '.join(p.choices)};" if p.choices else ""
+        lines.append(
+            f"{p.name:<18} {'/'.join(p.kinds):<18} {p.type.__name__:<5} {default:<8}"
+            f"{unit}{choices} {p.doc}"
+        )
+    return "\n".join(lines)
+
+
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from .campaign import CampaignInterrupted, load_grid, run_campaign
 
+    if args.parameters:
+        print(_parameters_table())
+        return 0
+    if args.grid is None or args.out is None:
+        raise UsageError("sweep needs --grid and --out (or --parameters to list them)")
     grid = load_grid(_grid_path(args.grid))
     out = _out_dir(args.out)
     if args.engine == "dask" and not args.scheduler:
@@ -560,8 +581,13 @@ def build_parser() -> argparse.ArgumentParser:
         "a shipped grid: capability, fig7_seeds, thrust_season, simulate.",
         formatter_class=fmt,
     )
-    w.add_argument("--grid", required=True, help="grid file (TOML), or a shipped grid's name")
-    w.add_argument("--out", required=True, help="dataset folder, created if missing")
+    w.add_argument("--grid", default=None, help="grid file (TOML), or a shipped grid's name")
+    w.add_argument("--out", default=None, help="dataset folder, created if missing")
+    w.add_argument(
+        "--parameters",
+        action="store_true",
+        help="list every parameter a grid can set (kinds, type, default, unit) and stop",
+    )
     w.add_argument(
         "--engine",
         choices=("local", "dask", "serial"),

@@ -132,7 +132,8 @@ PARAMETERS: dict[str, Parameter] = {
            "(its moment: times THRUST_ARM); each UVMS thruster's thrust; 0: no thrusters",
            low=0.0),
         _p("current_speed", float, None, "m/s", "mean current speed; unset: the paper's "
-           "calibration (the peak drag at B on the nominal path is 201.07 N)", low=0.0),
+           "calibration (planar: 201.07 N peak drag at B on the nominal path; the UVMS: its "
+           "scenario's 0.3 m/s)", low=0.0),
         _p("current_direction", float, None, "rad", "mean direction the water flows to "
            "(side angle, the UVMS's heading); unset: the model's default"),
         _p("size_factor", float, 1.0, "", "the paper's Fig. 7 scale of the arms",
