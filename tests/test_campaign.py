@@ -307,7 +307,13 @@ def test_keyboard_interrupt_raises_with_what_was_written(tmp_path, monkeypatch) 
     with pytest.raises(CampaignInterrupted, match="interrupted: 4 of 12") as info:
         run_campaign(g, tmp_path, engine="serial", progress=progress)
     assert info.value.summary.computed == 4 and len(read_results(tmp_path)) == 4
-    assert engine.run_campaign(g, tmp_path, engine="serial").reused == 4
+    import dualarm_alloc
+
+    monkeypatch.setattr(dualarm_alloc, "__version__", "9.9.9")  # an upgrade between the runs
+    resumed = engine.run_campaign(g, tmp_path, engine="serial")
+    assert resumed.reused == 4 and resumed.other_versions == {"0.1.0": 4}
+    assert "4 of them written by version 0.1.0" in str(resumed)
+    assert set(read_results(tmp_path)["version"]) == {"0.1.0", "9.9.9"}
 
 
 def test_bad_campaign_calls(tmp_path, monkeypatch) -> None:

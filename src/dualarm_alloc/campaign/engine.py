@@ -25,9 +25,10 @@ import hashlib
 import math
 import os
 import signal
+from collections import Counter
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from time import perf_counter
 from typing import Any
@@ -71,6 +72,9 @@ class CampaignSummary:
         Of ``elapsed``, the time to start the engine: the cluster and its workers
         ready, the library and its compiled kernels loaded in each [s] (0 for
         ``"serial"``).
+    other_versions : dict
+        Of the reused points, how many each other library version wrote (its rows
+        are kept as they are: delete the folder to recompute them).
     """
 
     out: Path
@@ -81,6 +85,7 @@ class CampaignSummary:
     elapsed: float
     engine: str
     startup: float = 0.0
+    other_versions: dict[str, int] = field(default_factory=dict)
 
     @property
     def done(self) -> int:
@@ -89,6 +94,8 @@ class CampaignSummary:
 
     def __str__(self) -> str:
         extra = f", {self.not_ok} without metrics (see status)" if self.not_ok else ""
+        for version, count in sorted(self.other_versions.items()):
+            extra += f", {count} of them written by version {version}"
         return f"done: {self.done} points ({self.reused} reused{extra})"
 
     @property
@@ -191,6 +198,9 @@ def run_campaign(
     store.remove_partial(path)
     written = store.written_ids(path)
     todo = [p for p, i in zip(grid.points, grid.ids, strict=True) if i not in written]
+    from .. import __version__
+
+    others = Counter(v for i in grid.ids if (v := written.get(i, __version__)) != __version__)
     # Points that share a joint motion go to one chunk (rows do not depend on the order).
     todo.sort(key=lambda p: motion_key(grid.kind, p))
     reused = len(grid) - len(todo)
@@ -200,7 +210,7 @@ def run_campaign(
     def summary() -> CampaignSummary:
         return CampaignSummary(
             path, len(grid), reused, state["computed"], state["not_ok"],
-            perf_counter() - start, engine, state["startup"],
+            perf_counter() - start, engine, state["startup"], dict(others),
         )  # fmt: skip
 
     def finished(name: str, rows: int, not_ok: int) -> None:

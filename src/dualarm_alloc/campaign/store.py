@@ -71,12 +71,13 @@ def parts(out: Path) -> list[Path]:
     return sorted(out.glob(f"{_PART}*.parquet"))
 
 
-def written_ids(out: Path) -> set[str]:
-    """The ``point_id`` of every row already written under ``out``."""
+def written_ids(out: Path) -> dict[str, str]:
+    """Every row already written under ``out``: its ``point_id`` and the library version."""
     pa = _pa()
-    ids: set[str] = set()
+    ids: dict[str, str] = {}
     for f in parts(out):
-        ids.update(pa.parquet.read_table(f, columns=["point_id"]).column(0).to_pylist())
+        t = pa.parquet.read_table(f, columns=["point_id", "version"])
+        ids.update(zip(t.column(0).to_pylist(), t.column(1).to_pylist(), strict=True))
     return ids
 
 
