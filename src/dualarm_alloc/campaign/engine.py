@@ -227,12 +227,10 @@ def run_campaign(
     try:
         if progress is not None and todo:
             progress(0, len(todo))
-        if not chunks:
-            pass
-        elif engine == "serial":
+        if engine == "serial":
             for chunk in chunks:
                 finished(*run_chunk(grid.kind, str(path), chunk))
-        else:
+        elif chunks:  # nothing to do starts no cluster
             state["startup"] = _run_dask(
                 grid.kind, path, chunks, engine, scheduler, workers, finished
             )

@@ -171,7 +171,7 @@ def _scenario(p: dict[str, Any]) -> dict[str, float]:
     """The static run of a point along the task path, every step allocated and audited."""
     from ..allocator import Allocator
     from ..batch import allocate_batch
-    from ..limits import Limits, Thrusters
+    from ..limits import Limits
     from ..scenario.current import CurrentModel
     from ..scenario.run import ScenarioConfig, disturbance_along
 
@@ -191,7 +191,7 @@ def _scenario(p: dict[str, Any]) -> dict[str, float]:
     statuses: list[str]
     method = p["method"]
     if method == "qp":
-        thrusters = Thrusters.planar(cap, cap * THRUST_ARM) if cap > 0 else None
+        thrusters = _planar_thrusters(cap)
         alloc = Allocator(robot, "qp", limits=Limits(p["tau_max"]), thrusters=thrusters)
         tau, w_e, s_r = np.empty_like(none.tau), np.empty_like(f_e), np.empty_like(f_e)
         statuses = []
@@ -215,6 +215,13 @@ def _scenario(p: dict[str, Any]) -> dict[str, float]:
         tau, w_e, s_r = run.tau, run.w_e, run.s
         statuses = [str(s) for s in run.status]
     return _static_metrics(p, tau, none.tau, w_e, f_e, s_r, thrust, w_d, statuses, scale)
+
+
+def _planar_thrusters(cap: float) -> Any:
+    """The planar thrusters of capacity ``cap`` [N] (moment ``cap * THRUST_ARM``), or None."""
+    from ..limits import Thrusters
+
+    return Thrusters.planar(cap, cap * THRUST_ARM) if cap > 0 else None
 
 
 def _static_metrics(
@@ -264,25 +271,18 @@ def _simulate(p: dict[str, Any]) -> dict[str, float]:
     cap = p["thrust_max"]
     opts: dict[str, Any] = {}
     if p["robot"] == "uvms":
-        from dataclasses import replace
-
         from ..scenario.spatial import Current3D
         from ..spatial import SpatialDualArm, uvms
 
         robot = SpatialDualArm.uvms()
-        c3 = Current3D()
-        if p["current_speed"] is not None:
-            c3 = replace(c3, speed=c3.speed.scaled(p["current_speed"] / c3.speed.mean))
-        if p["current_direction"] is not None:
-            c3 = replace(c3, heading=c3.heading.shifted(p["current_direction"] - c3.heading.mean))
-        current: Any = c3
+        current: Any = Current3D().centred(p["current_speed"], p["current_direction"])
         thrusters: Thrusters | None = uvms.thrusters(cap) if cap > 0 else None
         dim = 6
     else:
         from ..scenario.current import CurrentModel
 
         current = CurrentModel().centred(p["current_speed"], p["current_direction"])
-        thrusters = Thrusters.planar(cap, cap * THRUST_ARM) if cap > 0 else None
+        thrusters = _planar_thrusters(cap)
         dim = 3
     if p["method"] == "qp":
         opts["limits"] = Limits(p["tau_max"])

@@ -113,6 +113,7 @@ def capability_map(
     df = _one(_one(df, "tau_max", tau_max, "torque limits"), "method", method, "methods")
     panels = sorted(df[facet].dropna().unique()) if facet else [None]
     xs, ys = np.sort(df[x].unique()), np.sort(df[y].unique())
+    ex, ey = _edges(xs), _edges(ys)
     cols = min(len(panels), 4)
     rows = -(-len(panels) // cols)
     fig, axes = plt.subplots(
@@ -133,10 +134,7 @@ def capability_map(
             if len(good) == len(cell) and len(good):
                 grid[i, j] = good[value].max()
                 capable[i, j] = bool((good["capable_fraction"] >= 1.0).all())
-        mesh = ax.pcolormesh(
-            _edges(xs), _edges(ys), np.ma.masked_invalid(grid), cmap=cmap, vmin=0, vmax=vmax
-        )
-        ex, ey = _edges(xs), _edges(ys)
+        mesh = ax.pcolormesh(ex, ey, np.ma.masked_invalid(grid), cmap=cmap, vmin=0, vmax=vmax)
         for i in range(ys.size):
             for j in range(xs.size):
                 if np.isfinite(grid[i, j]) and not capable[i, j]:

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -175,16 +176,29 @@ class CurrentModel:
         proportion), the angle process shifted (its sigma kept); ``None``
         keeps a mean as it is.
         """
-        out = self
-        if speed is not None:
-            v = check.scalar("speed", speed)
-            if v < 0:
-                raise InputError("speed", f"must be non-negative, got {v}")
-            out = out.scaled(v / self.speed.mean)
-        if angle is not None:
-            shift = check.scalar("angle", angle) - out.angle.mean
-            out = replace(out, angle=out.angle.shifted(shift))
+        out: CurrentModel = centred(self, "speed", speed, "angle", angle)
         return out
+
+
+def centred(model: Any, speed_field: str, speed: float | None, angle_field: str,
+            angle: float | None) -> Any:  # fmt: skip
+    """``model`` (a dataclass of :class:`GaussMarkov` fields) about new mean speed and angle.
+
+    The field ``speed_field`` is scaled to the mean ``speed`` [m/s], ``angle_field``
+    shifted to the mean ``angle`` [rad]; ``None`` keeps a mean as it is.
+    """
+    out = model
+    if speed is not None:
+        v = check.scalar("speed", speed)
+        if v < 0:
+            raise InputError("speed", f"must be non-negative, got {v}")
+        process = getattr(out, speed_field)
+        out = replace(out, **{speed_field: process.scaled(v / process.mean)})
+    if angle is not None:
+        process = getattr(out, angle_field)
+        shift = check.scalar(angle_field, angle) - process.mean
+        out = replace(out, **{angle_field: process.shifted(shift)})
+    return out
 
 
 def _seed(seed: int) -> int:

@@ -46,7 +46,7 @@ from .._validate import FloatArray
 from ..allocate import allocate
 from ..exceptions import InputError
 from ..limits import Limits, Thrusters
-from .current import GaussMarkov, _seed
+from .current import GaussMarkov, _seed, centred
 
 if TYPE_CHECKING:
     from ..spatial.model import SpatialDualArm, SpatialKinematics
@@ -85,6 +85,16 @@ class Current3D:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "grid_dt", check.scalar("grid_dt", self.grid_dt, positive=True))
+
+    def centred(self, speed: float | None = None, heading: float | None = None) -> Current3D:
+        """The same current about another mean speed [m/s] and/or mean heading [rad].
+
+        The speed process is scaled to the new mean, the heading shifted (as
+        :meth:`~dualarm_alloc.scenario.current.CurrentModel.centred`); ``None``
+        keeps a mean as it is.
+        """
+        out: Current3D = centred(self, "speed", speed, "heading", heading)
+        return out
 
     def sample(self, t: Any, seed: int) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Speed, heading and elevation at the times ``t`` [s], for ``seed``.

@@ -469,12 +469,19 @@ def simulate(
                 q=q,
                 u=res.u,
             )
-        mj.mj_step(m, d)
-        if diverged(mj, d):
-            raise SimulationError(_DIVERGED, k, t)
-        if observer is not None:
-            observer.update(known)
+        _advance(mj, m, d, observer, known, k, t)
     return rec.result(contact == "friction", steps * h, perf_counter() - wall, method)
+
+
+def _advance(
+    mj: Any, m: Any, d: Any, observer: MomentumObserver | None, known: Any, k: int, t: float
+) -> None:
+    """One MuJoCo step; a diverged integration stops the run; the observer sees ``known``."""
+    mj.mj_step(m, d)
+    if diverged(mj, d):
+        raise SimulationError(_DIVERGED, k, t)
+    if observer is not None:
+        observer.update(known)
 
 
 def _static_press(path: Any, robot: DualArm) -> Any:
@@ -643,11 +650,7 @@ def _simulate_spatial(
                 q=q,
                 u=res.u,
             )
-        mj.mj_step(m, d)
-        if diverged(mj, d):
-            raise SimulationError(_DIVERGED, k, t)
-        if observer is not None:
-            observer.update(known)
+        _advance(mj, m, d, observer, known, k, t)
     return rec.result(contact == "friction", steps * h, perf_counter() - wall, method)
 
 
