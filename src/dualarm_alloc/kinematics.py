@@ -104,11 +104,7 @@ class Kinematics:
     independent: tuple[int, ...]
     dependent: tuple[int, ...]
     # Plain floats, read by the hot path; the public arrays are made from them.
-    _chain: tuple[list[int], list[float], list[float]]
-    _xe: list[float]
-    _xb: list[float]
-    _Je: list[list[float]]
-    _JB: list[list[float]]
+    # (A Kinematics made by from_walk has arrays first and makes the floats when read.)
     _Gv_inv: Mat3 | None
     _n_task: int
 
@@ -145,6 +141,66 @@ class Kinematics:
                 "_n_task": n_task,
             },
         )
+
+    @classmethod
+    def from_walk(
+        cls,
+        q: FloatArray,
+        c: Chain,
+        points: FloatArray,
+        poses: FloatArray,
+        JeT: FloatArray,
+        JBT: FloatArray,
+    ) -> Kinematics:
+        """The kinematics of a compiled walk (:mod:`dualarm_alloc.allocators.planar_step`).
+
+        ``points`` (2, n): the joints from O; ``poses`` (2, 3): the poses of
+        E and B; ``JeT``, ``JBT`` (n, 3). ``G_v``'s condition was checked by
+        the caller. The lists of the float path are made when first read.
+        """
+        kin = cls.__new__(cls)
+        object.__setattr__(
+            kin,
+            "__dict__",
+            {
+                "_q": q,
+                "n": JeT.shape[0],
+                "independent": c.independent,
+                "dependent": c.dependent,
+                "_Gv_inv": None,
+                "_n_task": c.n_task,
+                "_JeT": JeT,
+                "_JBT": JBT,
+                "_order": c.order,
+                "_walk": (points, poses),
+            },
+        )
+        return kin
+
+    @cached_property
+    def _chain(self) -> tuple[list[int], list[float], list[float]]:
+        points = self.__dict__["_walk"][0]
+        return list(self.__dict__["_order"]), points[0].tolist(), points[1].tolist()
+
+    @cached_property
+    def _xe(self) -> list[float]:
+        out: list[float] = self.__dict__["_walk"][1][0].tolist()
+        return out
+
+    @cached_property
+    def _xb(self) -> list[float]:
+        out: list[float] = self.__dict__["_walk"][1][1].tolist()
+        return out
+
+    @cached_property
+    def _Je(self) -> list[list[float]]:
+        out: list[list[float]] = self.__dict__["_JeT"].T.tolist()
+        return out
+
+    @cached_property
+    def _JB(self) -> list[list[float]]:
+        out: list[list[float]] = self.__dict__["_JBT"].T.tolist()
+        return out
 
     @property
     def q(self) -> FloatArray:  # noqa: D102 - documented on the class
@@ -359,34 +415,55 @@ def walk(c: Chain, q: Sequence[Any], cos: Callable[[Any], Any], sin: Callable[[A
     (paper order) as a float, with ``math.cos``/``math.sin``, or as an (N,)
     array, with ``numpy.cos``/``numpy.sin``, for a batch. The row of joint
     ``j`` in :math:`J_e^T` is :math:`\sigma_j (y_j - y_E,\ x_E - x_j,\ 1)`,
-    and likewise in :math:`J_B^T` about B for the clamp joints.
+    and likewise in :math:`J_B^T` about B for the clamp joints. The formulas
+    are :func:`walk_steps`'s, which the compiled control step
+    (:mod:`dualarm_alloc.allocators.planar_step`) runs as they are.
     """
-    px, py, phi = 0.0, c.clamp_hand, 0.0
+    return walk_steps(c.order, c.lengths, c.n_clamp, c.clamp_hand, c.b_offset, q, cos, sin)
+
+
+def walk_steps(
+    order: Any,
+    lengths: Any,
+    n_clamp: int,
+    clamp_hand: float,
+    b_offset: float,
+    q: Any,
+    cos: Callable[[Any], Any],
+    sin: Callable[[Any], Any],
+) -> Walk:
+    """:func:`walk` on the chain's plain values (``order[k]``: the k-th joint from O).
+
+    Written in the subset of Python that numba compiles (``order`` and
+    ``lengths`` may be tuples or arrays, ``cos``/``sin`` compiled functions),
+    so that one source serves floats, batch columns and compiled code.
+    """
+    n = len(order)
+    px, py, phi = 0.0, clamp_hand, 0.0
     xs: list[Any] = []
     ys: list[Any] = []
-    ca: Any = 1.0
-    sa: Any = 0.0
-    for j, length in c.clamp_steps:  # counter-clockwise: angles add
+    ca, sa = 1.0, 0.0
+    for k in range(n_clamp):  # counter-clockwise: angles add
         xs.append(px)
         ys.append(py)
-        phi = phi + q[j]
+        phi = phi + q[order[k]]
         ca, sa = cos(phi), sin(phi)
-        px = px + length * ca
-        py = py + length * sa
-    pb, bx, by = phi, xs[-1] + c.b_offset * ca, ys[-1] + c.b_offset * sa
-    for j, length in c.task_steps:  # the task arm turns the other way
+        px = px + lengths[k] * ca
+        py = py + lengths[k] * sa
+    pb, bx, by = phi, xs[n_clamp - 1] + b_offset * ca, ys[n_clamp - 1] + b_offset * sa
+    for k in range(n_clamp, n):  # the task arm turns the other way
         xs.append(px)
         ys.append(py)
-        phi = phi - q[j]
-        px = px + length * cos(phi)
-        py = py + length * sin(phi)
-    JeT: list[Any] = [None] * len(xs)
-    JBT: list[Any] = [(0.0, 0.0, 0.0)] * len(xs)
-    for (j, _), x, y in zip(c.clamp_steps, xs, ys, strict=False):  # the first nc points
-        JeT[j] = (y - py, px - x, 1.0)
-        JBT[j] = (y - by, bx - x, 1.0)
-    for (j, _), x, y in zip(c.task_steps, xs[c.n_clamp :], ys[c.n_clamp :], strict=True):
-        JeT[j] = (py - y, x - px, -1.0)
+        phi = phi - q[order[k]]
+        px = px + lengths[k] * cos(phi)
+        py = py + lengths[k] * sin(phi)
+    JeT = [(0.0, 0.0, 0.0)] * n
+    JBT = [(0.0, 0.0, 0.0)] * n
+    for k in range(n_clamp):
+        JeT[order[k]] = (ys[k] - py, px - xs[k], 1.0)
+        JBT[order[k]] = (ys[k] - by, bx - xs[k], 1.0)
+    for k in range(n_clamp, n):
+        JeT[order[k]] = (py - ys[k], xs[k] - px, -1.0)
     return xs, ys, (px, py, phi + math.pi), (bx, by, pb), JeT, JBT
 
 

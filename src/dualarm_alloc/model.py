@@ -281,6 +281,17 @@ class DualArm(Robot):
         dep = set(self.dependent or ())
         return tuple(i for i in range(self.n_joints) if i not in dep)
 
+    @cached_property
+    def _walk_arrays(self) -> tuple[Any, FloatArray, Any]:
+        """The chain's joint order, link lengths and dependent joints, for compiled code."""
+        c = self.chain
+        order = np.array(c.order, dtype=np.int64)
+        lengths = np.array(c.lengths, dtype=float)
+        dependent = np.array(c.dependent, dtype=np.int64)
+        for a in (order, lengths, dependent):
+            a.setflags(write=False)
+        return order, lengths, dependent
+
     # -- kinematics ----------------------------------------------------------
 
     def kinematics(

@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any, TypeVar, cast
 
-__all__ = ["COMPILED", "jit"]
+__all__ = ["COMPILED", "jit", "jitable"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -24,8 +24,23 @@ except ImportError:  # pragma: no cover - exercised only without the extra
         """The function itself (numba is not installed)."""
         return fn
 
+    def jitable(fn: F) -> F:
+        """The function itself (numba is not installed)."""
+        return fn
+
 else:
+    from numba.extending import register_jitable as _register_jitable
+
     COMPILED = True
+
+    def jitable(fn: F) -> F:
+        """``fn`` unchanged for Python, and callable from compiled code.
+
+        For the plain-float helpers of the core (:func:`dualarm_alloc._small.cond3`),
+        which must not import numba themselves.
+        """
+        _register_jitable(fn)
+        return fn
 
     def jit(fn: F) -> F:
         """``fn`` compiled in nopython mode, cached on disk."""

@@ -131,19 +131,8 @@ def allocate_qp(
         if isinstance(out, AllocationResult):
             return out
         q = out
-    kin = q if isinstance(q, Kinematics) else robot.kinematics(q)
-    # The result's wrenches are what the audit finds: refuse where it is singular.
-    require_auditable(robot, kin)
-    t_start = perf_counter()
-    n = kin.n
-    fe = check.vector("f_e", f_e, robot.dim)
-    wd = check.vector("w_d", w_d, robot.dim)
-    if options.dims and options.dims != {robot.dim}:  # found once, with the options
-        check_dimension(options, robot.dim)
-    W = None if weight is None else check.spd("weight", weight, n)
     limits, thrusters, statics = options.limits, options.thrusters, options.statics
     order = options.order
-    bounds = torque_bounds(limits, n, tau_prev)
     simple = (
         options.task_band is None
         and options.clamp_limits is None
@@ -154,13 +143,42 @@ def allocate_qp(
     )
     backend = options.backend
     be = backend if isinstance(backend, Backend) else get_backend(backend)
-    if isinstance(be, NativeBackend) and simple and statics == "loop":
+    native_loop = isinstance(be, NativeBackend) and simple and statics == "loop"
+    # A planar robot from q: the walk, its checks and the solve in one compiled call.
+    from_q = native_loop and robot.dim == 3 and not isinstance(q, Kinematics)
+    if from_q:
+        qv = check.vector("q", q, robot.n_joints)
+    else:
+        kin = q if isinstance(q, Kinematics) else robot.kinematics(q)
+        # The result's wrenches are what the audit finds: refuse where it is singular.
+        require_auditable(robot, kin)
+    t_start = perf_counter()
+    n = robot.n_joints
+    fe = check.vector("f_e", f_e, robot.dim)
+    wd = check.vector("w_d", w_d, robot.dim)
+    if options.dims and options.dims != {robot.dim}:  # found once, with the options
+        check_dimension(options, robot.dim)
+    W = None if weight is None else check.spd("weight", weight, n)
+    bounds = torque_bounds(limits, n, tau_prev)
+    if native_loop:
         # One compiled call: the packed default-order problem of any shape. It finds
         # for itself whether the unconstrained optimum is within the limits.
-        solved = _loop_native(kin, fe, wd, thrusters, W, bounds)
+        if from_q:
+            from .planar_step import planar_step  # numba loads on first use
+
+            kin, solved = planar_step(
+                cast("DualArm", robot),
+                qv,
+                fe,
+                wd,
+                *_loop_args(n, fe.shape[0], thrusters, W, bounds),
+            )
+        else:
+            solved = _loop_native(kin, fe, wd, thrusters, W, bounds)
         if solved is not None:
-            tau, u, x, bound = solved  # clipped onto their boxes by the kernel
+            x, tau, bound = solved  # clipped onto their boxes by the kernel
             d = fe.shape[0]
+            u = None if thrusters is None else x[2 * d :]
             needed = bound or not options.skip_unconstrained
             return _result(
                 robot,
@@ -309,8 +327,8 @@ def _loop_native(
     thrusters: Thrusters | None,
     weight: FloatArray | None,
     bounds: tuple[FloatArray, FloatArray] | None,
-) -> tuple[FloatArray, FloatArray | None, FloatArray, bool] | None:
-    """The default-order strict loop-statics optimum ``(tau, u, x, bound)`` in one call.
+) -> tuple[FloatArray, FloatArray, bool] | None:
+    """The default-order strict loop-statics optimum ``(x, tau, bound)`` in one call.
 
     ``x = (w_e, s_r, u)``; ``bound`` is False when no limit was needed.
 
@@ -318,36 +336,56 @@ def _loop_native(
     its fallbacks then take the problem, and report why).
     """
     n, d = kin.n, kin._JeT.shape[1]
-    if bounds is None:
-        bounds = _unbounded(n)
-    if thrusters is None:
-        Bu, u_lo, u_hi, LcT = _no_thrusters(d)
-    else:
-        Bu = np.ascontiguousarray(thrusters.matrix(kin))
-        u_lo, u_hi, LcT = thrusters.u_min, thrusters.u_max, thrusters._cost_LT
+    box, thrust, LwT, max_iter = _loop_args(n, d, thrusters, weight, bounds, kin)
     global _SOLVE_LOOP
     if _SOLVE_LOOP is None:  # numba loads on first use, not with the package
         from .loop_statics import solve_loop
 
         _SOLVE_LOOP = solve_loop
-    LwT = _identity(n) if weight is None else np.linalg.cholesky(weight).T.copy()
     status, x, tau, bound = _SOLVE_LOOP(
         kin._JeT,
         kin._JBT,
-        Bu,
+        thrust[0],
         f_e,
         w_d,
-        bounds[0],
-        bounds[1],
-        u_lo,
-        u_hi,
+        box[0],
+        box[1],
+        *thrust[1:3],
         LwT,
-        LcT,
-        NativeBackend.iterations(2 * n + 3 * d),
+        thrust[3],
+        max_iter,
     )
     if status != 0:  # 0: the kernels' OPTIMAL (a non-finite torque is not)
         return None
-    return tau, (None if thrusters is None else x[2 * d :]), x, bool(bound)
+    return x, tau, bool(bound)
+
+
+def _loop_args(
+    n: int,
+    d: int,
+    thrusters: Thrusters | None,
+    weight: FloatArray | None,
+    bounds: tuple[FloatArray, FloatArray] | None,
+    kin: Kinematics | None = None,
+) -> tuple[
+    tuple[FloatArray, FloatArray],
+    tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+    FloatArray,
+    int,
+]:
+    """The compiled loop solve's arguments after ``f_e`` and ``w_d``.
+
+    The torque box, ``(B_u, u_min, u_max, L_C^T)``, ``L_W^T`` and the
+    iteration limit; ``kin`` turns vehicle-fixed thrusters into world axes.
+    """
+    box = _unbounded(n) if bounds is None else bounds
+    if thrusters is None:
+        thrust = _no_thrusters(d)
+    else:
+        Bu = thrusters.B_u if kin is None else np.ascontiguousarray(thrusters.matrix(kin))
+        thrust = (Bu, thrusters.u_min, thrusters.u_max, thrusters._cost_LT)
+    LwT = _identity(n) if weight is None else np.linalg.cholesky(weight).T.copy()
+    return box, thrust, LwT, NativeBackend.iterations(2 * n + 3 * d)
 
 
 def _box_active(name: str, v: FloatArray, lo: FloatArray, hi: FloatArray) -> tuple[str, ...]:

@@ -1,0 +1,191 @@
+r"""A planar robot's control step from ``q`` in one compiled call.
+
+For a :class:`~dualarm_alloc.DualArm` of any joint count, given the joint
+angles, :func:`step_kernel` walks the chain (:func:`~dualarm_alloc.kinematics.walk_steps`,
+the one walk of the planar model, compiled as it is written), checks the
+conditions the step needs (``G_v``'s, as :func:`~dualarm_alloc.kinematics.compute_kinematics`
+does, and the audit's, as :func:`~dualarm_alloc.statics.require_auditable`
+does) and solves the default-order loop-statics problem
+(:func:`~.loop_statics.solve_loop`) without returning to Python in between.
+:func:`planar_step` is its one entry point: it hands the walk back as a
+:class:`~dualarm_alloc.kinematics.Kinematics`, whose other arrays are made
+only when read, and raises the typed errors of the conditions.
+
+It serves ``method="qp"`` with the native backend and the options the
+compiled loop solve takes (thrusters, any torque box and rate bound, an
+effort weight); everything else goes through the general path, which gives
+the same answer.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .._small import adjugate3, cond3
+from .._svd import statics_condition
+from .._validate import FloatArray, well_conditioned
+from ..exceptions import SingularConfigurationError
+from ..kinematics import (
+    AUDIT_CONDITION_LIMIT,
+    G_V_CONDITION_LIMIT,
+    Kinematics,
+    walk_steps,
+)
+from ._jit import jit, jitable
+from .loop_statics import solve_loop
+
+if TYPE_CHECKING:
+    from ..model import DualArm
+
+__all__ = ["planar_step", "step_kernel"]
+
+#: Status of :func:`step_kernel` where ``G_v`` or the audit is singular (the
+#: solve is skipped); 0-3 are the kernels' own.
+SINGULAR = -1
+
+jitable(adjugate3)
+_walk = jitable(walk_steps)
+_cond3 = jitable(cond3)
+
+
+@jit
+def step_kernel(
+    order: Any,
+    lengths: Any,
+    n_clamp: int,
+    clamp_hand: float,
+    b_offset: float,
+    dependent: Any,
+    q: Any,
+    f_e: Any,
+    w_d: Any,
+    tau_lo: Any,
+    tau_hi: Any,
+    Bu: Any,
+    u_lo: Any,
+    u_hi: Any,
+    LwT: Any,
+    LcT: Any,
+    max_iter: int,
+    gv_limit: float,
+) -> Any:
+    """``(status, x, tau, bound, points, poses, J_e^T, J_B^T, gv_cond, audit_cond)``.
+
+    ``points`` (2, n): the joints from O; ``poses`` (2, 3): the poses of E
+    and B. ``status`` is :data:`SINGULAR` where ``G_v``'s condition exceeds
+    ``gv_limit`` or the audit's exceeds :data:`~dualarm_alloc.kinematics.AUDIT_CONDITION_LIMIT`
+    (``x`` and ``tau`` are then zeros), else :func:`~.loop_statics.solve_loop`'s.
+    """
+    n = q.shape[0]
+    xs, ys, xe, xb, rows_e, rows_b = _walk(
+        order, lengths, n_clamp, clamp_hand, b_offset, q, math.cos, math.sin
+    )
+    points = np.empty((2, n))
+    JeT = np.empty((n, 3))
+    JBT = np.empty((n, 3))
+    for k in range(n):
+        points[0, k] = xs[k]
+        points[1, k] = ys[k]
+        JeT[k, 0], JeT[k, 1], JeT[k, 2] = rows_e[k]
+        JBT[k, 0], JBT[k, 1], JBT[k, 2] = rows_b[k]
+    poses = np.empty((2, 3))
+    poses[0, 0], poses[0, 1], poses[0, 2] = xe
+    poses[1, 0], poses[1, 1], poses[1, 2] = xb
+    d0, d1, d2 = dependent[0], dependent[1], dependent[2]
+    gv_cond = _cond3(
+        (
+            (JeT[d0, 0], JeT[d1, 0], JeT[d2, 0]),
+            (JeT[d0, 1], JeT[d1, 1], JeT[d2, 1]),
+            (JeT[d0, 2], JeT[d1, 2], JeT[d2, 2]),
+        )
+    )
+    audit_cond = np.inf
+    if gv_cond <= gv_limit:
+        if n == 6 and n_clamp == 3:  # block triangular: the two 3 x 3 diagonal blocks
+            a = _cond3(
+                (
+                    (JeT[0, 0], JeT[0, 1], JeT[0, 2]),
+                    (JeT[1, 0], JeT[1, 1], JeT[1, 2]),
+                    (JeT[2, 0], JeT[2, 1], JeT[2, 2]),
+                )
+            )
+            b = _cond3(
+                (
+                    (JBT[3, 0], JBT[3, 1], JBT[3, 2]),
+                    (JBT[4, 0], JBT[4, 1], JBT[4, 2]),
+                    (JBT[5, 0], JBT[5, 1], JBT[5, 2]),
+                )
+            )
+            audit_cond = max(a, b)
+        else:
+            audit_cond = statics_condition(JeT, JBT)
+    if not (gv_cond <= gv_limit and audit_cond <= AUDIT_CONDITION_LIMIT):
+        zeros = np.zeros(6 + Bu.shape[1])
+        return SINGULAR, zeros, np.zeros(n), False, points, poses, JeT, JBT, gv_cond, audit_cond
+    status, x, tau, bound = solve_loop(
+        JeT, JBT, Bu, f_e, w_d, tau_lo, tau_hi, u_lo, u_hi, LwT, LcT, max_iter
+    )
+    return status, x, tau, bound, points, poses, JeT, JBT, gv_cond, audit_cond
+
+
+def planar_step(
+    robot: DualArm,
+    q: FloatArray,
+    f_e: FloatArray,
+    w_d: FloatArray,
+    bounds: tuple[FloatArray, FloatArray],
+    thrust: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+    LwT: FloatArray,
+    max_iter: int,
+) -> tuple[Kinematics, tuple[FloatArray, FloatArray, bool] | None]:
+    """The kinematics at ``q`` and the default-order loop optimum ``(x, tau, bound)``.
+
+    ``q``, ``f_e``, ``w_d`` are validated float vectors; ``bounds`` the
+    torque box, ``thrust`` ``(B_u, u_min, u_max, L_C^T)`` (``m = 0``
+    columns without thrusters), ``LwT`` the effort weight's factor. The
+    optimum is ``None`` where the kernels cannot prove one (the general
+    path then takes the problem and reports why).
+
+    Raises
+    ------
+    SingularConfigurationError
+        If ``G_v`` or the audit is singular at ``q`` (as ``robot.kinematics``
+        and :func:`~dualarm_alloc.statics.require_auditable` raise).
+    """
+    c = robot.chain
+    order, lengths, dependent = robot._walk_arrays
+    Bu, u_lo, u_hi, LcT = thrust
+    out = step_kernel(
+        order,
+        lengths,
+        c.n_clamp,
+        c.clamp_hand,
+        c.b_offset,
+        dependent,
+        q,
+        f_e,
+        w_d,
+        bounds[0],
+        bounds[1],
+        Bu,
+        u_lo,
+        u_hi,
+        LwT,
+        LcT,
+        max_iter,
+        G_V_CONDITION_LIMIT,
+    )
+    status, x, tau, bound, points, poses, JeT, JBT, gv_cond, audit_cond = out
+    if not gv_cond <= G_V_CONDITION_LIMIT:
+        raise SingularConfigurationError(
+            "G_v", gv_cond if math.isfinite(gv_cond) else math.inf, G_V_CONDITION_LIMIT
+        )
+    kin = Kinematics.from_walk(q, c, points, poses, JeT, JBT)
+    kin.__dict__["_audit_cond"] = audit_cond
+    well_conditioned(audit_cond, "[J_e^T, -J_B^T]", AUDIT_CONDITION_LIMIT)
+    if status != 0:  # 0: the kernels' OPTIMAL (a non-finite torque is not)
+        return kin, None
+    return kin, (x, tau, bool(bound))

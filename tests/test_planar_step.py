@@ -1,0 +1,158 @@
+"""The compiled control step of a planar robot from q (allocators.planar_step).
+
+Checked against the path it replaces: the float walk (``robot.kinematics``),
+then the loop solve on that prepared kinematics; the reference cascade
+itself is in test_properties (its cases come from q).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import EXAMPLE_F_E, EXAMPLE_Q, EXAMPLE_W_D
+from dualarm_alloc import (
+    DualArm,
+    InputError,
+    Limits,
+    SingularConfigurationError,
+    Thrusters,
+    allocate,
+)
+from dualarm_alloc.allocators.planar_step import planar_step
+from dualarm_alloc.kinematics import Kinematics
+
+R = DualArm.paper()
+R45 = DualArm(
+    clamp_hand=0.1,
+    clamp_links=(0.30, 0.25, 0.20, 0.15),
+    platform=0.25,
+    task_links=(0.30, 0.20, 0.15),
+    task_hand=0.1,
+)
+THR = Thrusters.planar(300.0, 60.0, cost=1e2)
+
+
+def _configurations(robot: DualArm, count: int, seed: int = 3) -> list[np.ndarray]:
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < count:
+        q = rng.uniform(-2.0, 2.0, robot.n_joints)
+        try:
+            robot.kinematics(q)
+        except SingularConfigurationError:
+            continue
+        out.append(q)
+    return out
+
+
+def _from_q(robot: DualArm, q: np.ndarray) -> Kinematics:
+    """The kinematics the compiled step builds at ``q`` (no limit, no thrusters)."""
+    from dualarm_alloc.allocators.qp import _loop_args
+
+    fe, wd = np.array(EXAMPLE_F_E), np.array(EXAMPLE_W_D)
+    kin, _ = planar_step(robot, q, fe, wd, *_loop_args(robot.n_joints, 3, None, None, None))
+    return kin
+
+
+@pytest.mark.parametrize("robot", [R, R45], ids=["3+3", "4+5"])
+def test_the_compiled_walk_gives_the_float_walk(robot: DualArm) -> None:
+    for q in _configurations(robot, 20):
+        got, want = _from_q(robot, q), robot.kinematics(q)
+        for name in ("q", "x_e", "x_b", "p_e", "p_b", "J_e", "J_B", "joints", "G_u", "G_v"):
+            np.testing.assert_allclose(
+                getattr(got, name), getattr(want, name), rtol=0, atol=1e-13, err_msg=name
+            )
+        np.testing.assert_allclose(got.Gamma, want.Gamma, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(got.J_b, want.J_b, rtol=1e-9, atol=1e-12)
+        assert got.independent == want.independent and got.dependent == want.dependent
+        # Gamma spans null(J_e): an independent check of the lists made from the arrays.
+        np.testing.assert_allclose(got.J_e @ got.Gamma, 0.0, atol=1e-12)
+        if robot.n_joints == 6:
+            for a, b in zip(got.blocks, want.blocks, strict=True):
+                np.testing.assert_allclose(a, b, rtol=1e-10, atol=1e-12)
+
+
+def test_the_walk_matches_finite_differences_of_the_pose() -> None:
+    q = _configurations(R45, 1, seed=11)[0]
+    kin = _from_q(R45, q)
+    h = 1e-6
+    for j in range(R45.n_joints):
+        dq = np.zeros(R45.n_joints)
+        dq[j] = h
+        fd = (R45.task_pose(q + dq) - R45.task_pose(q - dq)) / (2 * h)
+        np.testing.assert_allclose(kin.J_e[:, j], fd, atol=1e-7)
+
+
+CASES = [
+    (R, dict(limits=Limits(15.0), thrusters=THR)),
+    (R, dict(limits=Limits(tau_max=[30, 8, 20, 12, 25, 9], tau_min=-5.0), thrusters=THR)),
+    (R45, dict(limits=Limits(12.0))),
+    (R45, dict(limits=Limits(12.0), thrusters=Thrusters.planar(40.0, 5.0))),
+    (R45, dict(limits=Limits(40.0))),  # nothing binds
+]
+
+
+@pytest.mark.parametrize(("robot", "options"), CASES)
+def test_from_q_equals_from_prepared_kinematics(robot: DualArm, options: dict) -> None:
+    rng = np.random.default_rng(5)
+    for q in _configurations(robot, 10):
+        f_e = rng.uniform(-60, 60, 3)
+        w_d = rng.uniform(-150, 150, 3)
+        a = allocate(robot, q, f_e, w_d, "qp", **options)
+        b = allocate(robot, robot.kinematics(q), f_e, w_d, "qp", **options)
+        assert (a.status, a.solver, a.active) == (b.status, b.solver, b.active)
+        np.testing.assert_allclose(a.tau, b.tau, rtol=0, atol=1e-9)
+        if b.u is not None:
+            np.testing.assert_allclose(a.u, b.u, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(a.audit.w_e, b.audit.w_e, rtol=0, atol=1e-8)
+        np.testing.assert_allclose(a.audit.w_O, b.audit.w_O, rtol=0, atol=1e-8)
+        lo, hi = options["limits"].bounds(robot.n_joints)
+        assert np.all(a.tau <= hi) and np.all(a.tau >= lo)
+
+
+def test_rate_bound_and_weight_from_q() -> None:
+    lim = Limits(20.0, rate=3.0)
+    prev = np.array([5.0, -2.0, 1.0, 10.0, -8.0, 3.0])
+    W = np.diag([1.0, 2.0, 3.0, 1.0, 0.5, 2.0])
+    q = np.array(EXAMPLE_Q)
+    a = allocate(
+        R, q, EXAMPLE_F_E, EXAMPLE_W_D, "qp", limits=lim, thrusters=THR, tau_prev=prev, weight=W
+    )
+    b = allocate(
+        R,
+        R.kinematics(q),
+        EXAMPLE_F_E,
+        EXAMPLE_W_D,
+        "qp",
+        limits=lim,
+        thrusters=THR,
+        tau_prev=prev,
+        weight=W,
+    )
+    np.testing.assert_allclose(a.tau, b.tau, rtol=0, atol=1e-9)
+    assert np.all(np.abs(a.tau - prev) <= 3.0 + 1e-12)
+
+
+def test_singular_configurations_from_q_are_typed_errors() -> None:
+    opts = dict(limits=Limits(20.0), thrusters=THR)
+    q = np.array([0.3, -0.4, 0.5, np.pi / 2, 0.0, 0.2])  # clamp arm straight: G_v
+    with pytest.raises(SingularConfigurationError) as info:
+        allocate(R, q, EXAMPLE_F_E, EXAMPLE_W_D, "qp", **opts)
+    assert info.value.matrix == "G_v" and info.value.condition > info.value.limit
+    q = np.array(EXAMPLE_Q)
+    q[1] = 0.0  # J1, J2, J3 collinear: G_v is fine, the audit is not
+    with pytest.raises(SingularConfigurationError, match=r"\[J_e\^T, -J_B\^T\]"):
+        allocate(R, q, EXAMPLE_F_E, EXAMPLE_W_D, "qp", **opts)
+    q45 = np.zeros(R45.n_joints)
+    q45[R45.n_task] = np.pi / 2  # every link along +y
+    with pytest.raises(SingularConfigurationError):
+        allocate(R45, q45, EXAMPLE_F_E, EXAMPLE_W_D, "qp", limits=Limits(20.0))
+
+
+@pytest.mark.parametrize(
+    "q", [[0.1] * 5, [0.1, np.nan, 0, 0, 0, 0], [0.1, np.inf, 0, 0, 0, 0], "abc"]
+)
+def test_bad_q_is_an_input_error(q: object) -> None:
+    with pytest.raises(InputError, match="q"):
+        allocate(R, q, EXAMPLE_F_E, EXAMPLE_W_D, "qp", limits=Limits(20.0), thrusters=THR)
