@@ -156,3 +156,50 @@ def test_singular_configurations_from_q_are_typed_errors() -> None:
 def test_bad_q_is_an_input_error(q: object) -> None:
     with pytest.raises(InputError, match="q"):
         allocate(R, q, EXAMPLE_F_E, EXAMPLE_W_D, "qp", limits=Limits(20.0), thrusters=THR)
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [("f_e", [np.nan, 0.0, 0.0]), ("w_d", [0.0, np.inf, 0.0]), ("q", [1e13, 0, 0, 0, 0, 0])],
+)
+def test_a_bad_entry_is_found_by_the_compiled_step_and_named(field: str, value: list) -> None:
+    args = {"q": np.array(EXAMPLE_Q), "f_e": np.array(EXAMPLE_F_E), "w_d": np.array(EXAMPLE_W_D)}
+    args[field] = np.array(value, dtype=float)  # float64 of the right shape: checked compiled
+    with pytest.raises(InputError, match=field):
+        allocate(R, args["q"], args["f_e"], args["w_d"], "qp", limits=Limits(20.0), thrusters=THR)
+
+
+def test_results_of_the_compiled_step_are_read_only() -> None:
+    res = allocate(
+        R, np.array(EXAMPLE_Q), EXAMPLE_F_E, EXAMPLE_W_D, "qp", limits=Limits(15.0), thrusters=THR
+    )
+    assert res.solver == "native"
+    assert not res.tau.flags.writeable and not res.u.flags.writeable
+    with pytest.raises(ValueError):
+        res.tau[0] = 0.0
+
+
+def test_where_the_kernel_cannot_prove_the_general_path_answers(monkeypatch) -> None:
+    import dualarm_alloc.allocators.planar_step as ps
+    import dualarm_alloc.allocators.qp as qp
+
+    real_kernel, real_build = ps.step_kernel, qp.build_problem
+    built = []
+
+    def stuck(*args):
+        out = real_kernel(*args)
+        return (2, *out[1:])  # the kernels' ITERATION_LIMIT, the walk kept
+
+    def spy(*args, **kwargs):
+        built.append(1)
+        return real_build(*args, **kwargs)
+
+    q = np.array(EXAMPLE_Q)
+    opts = dict(limits=Limits(15.0), thrusters=THR)
+    fast = allocate(R, q, EXAMPLE_F_E, EXAMPLE_W_D, "qp", **opts)
+    monkeypatch.setattr(ps, "step_kernel", stuck)
+    monkeypatch.setattr(qp, "build_problem", spy)
+    slow = allocate(R, q, EXAMPLE_F_E, EXAMPLE_W_D, "qp", **opts)
+    assert built and slow.solver == "native"  # the packed problem, solved from Python
+    np.testing.assert_allclose(slow.tau, fast.tau, atol=1e-9)
+    assert slow.status == fast.status

@@ -495,7 +495,7 @@ def test_native_solver_takes_thrusters_and_falls_back_when_it_cannot_prove(monke
         return kernels.ITERATION_LIMIT, np.zeros(n), np.zeros(args[0].shape[0]), 0, True
 
     monkeypatch.setattr(
-        qp, "_SOLVE_LOOP", lambda *a: (kernels.ITERATION_LIMIT, None, a[5] * 0, True)
+        qp, "_SOLVE_LOOP", lambda *a: (kernels.ITERATION_LIMIT, None, a[5] * 0, True, 0)
     )
     monkeypatch.setattr(kernels, "solve_packed", stuck)
     slow = allocate(ROBOT, kin, EXAMPLE_F_E, EXAMPLE_W_D, "qp", limits=lim, thrusters=thr)

@@ -126,9 +126,9 @@ _F64 = np.dtype(np.float64)
 
 
 def step_floats(
-    q: Any, f_e: Any, w_d: Any, n: int
+    q: Any, f_e: Any, w_d: Any, n: int, d: int = 3
 ) -> tuple[list[float], list[float], list[float]] | None:
-    """``q``, ``f_e``, ``w_d`` as lists when all three are finite float64 vectors of sizes n, 3, 3.
+    """``q``, ``f_e``, ``w_d`` as lists when all three are finite float64 vectors of sizes n, d, d.
 
     One check for the three inputs of a control step; ``None`` for anything
     else, which the caller then checks one by one with :func:`floats` (and
@@ -142,13 +142,47 @@ def step_floats(
         and f_e.dtype is _F64
         and w_d.dtype is _F64
         and q.shape == (n,)
-        and f_e.shape == (3,)
-        and w_d.shape == (3,)
+        and f_e.shape == (d,)
+        and w_d.shape == (d,)
     ):
         a, b, c = q.tolist(), f_e.tolist(), w_d.tolist()
         if _in_range(a + b + c):
             return a, b, c
     return None
+
+
+def step_arrays(
+    q: Any, f_e: Any, w_d: Any, n: int, d: int
+) -> tuple[FloatArray, FloatArray, FloatArray, bool]:
+    """The three inputs of a control step as float64 vectors: ``(q, f_e, w_d, checked)``.
+
+    Copies, as :func:`vector` makes. Float64 arrays of the right shapes are
+    taken as they are, with ``checked`` False: their entries are still to be
+    checked (the compiled step does it, with :func:`in_range`'s rule, and
+    calls :func:`vector` for the error). Anything else is checked here field
+    by field, with its errors.
+    """
+    if (
+        type(q) is np.ndarray
+        and type(f_e) is np.ndarray
+        and type(w_d) is np.ndarray
+        and q.dtype is _F64
+        and f_e.dtype is _F64
+        and w_d.dtype is _F64
+        and q.shape == (n,)
+        and f_e.shape == (d,)
+        and w_d.shape == (d,)
+    ):
+        return q.copy(), f_e.copy(), w_d.copy(), False
+    return vector("q", q, n), vector("f_e", f_e, d), vector("w_d", w_d, d), True
+
+
+def in_range(v: Any) -> bool:
+    """Every entry of ``v`` finite and within :data:`MAX_MAGNITUDE` (plain loop, compilable)."""
+    for i in range(len(v)):
+        if not abs(v[i]) <= MAX_MAGNITUDE:  # NaN fails too
+            return False
+    return True
 
 
 def _in_range(values: list[float]) -> bool:

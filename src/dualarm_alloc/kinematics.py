@@ -143,20 +143,14 @@ class Kinematics:
         )
 
     @classmethod
-    def from_walk(
-        cls,
-        q: FloatArray,
-        c: Chain,
-        points: FloatArray,
-        poses: FloatArray,
-        JeT: FloatArray,
-        JBT: FloatArray,
-    ) -> Kinematics:
+    def from_walk(cls, q: FloatArray, c: Chain, walk: FloatArray) -> Kinematics:
         """The kinematics of a compiled walk (:mod:`dualarm_alloc.allocators.planar_step`).
 
-        ``points`` (2, n): the joints from O; ``poses`` (2, 3): the poses of
-        E and B; ``JeT``, ``JBT`` (n, 3). ``G_v``'s condition was checked by
-        the caller. The lists of the float path are made when first read.
+        ``walk`` is one flat array (one array crosses back from compiled code
+        faster than six): :math:`J_e^T` and :math:`J_B^T` (n x 3 each, row
+        by row), the joints' x and y from O (n each), then the poses of E and
+        B. ``G_v``'s condition was checked by the caller. Every part is made
+        from it when first read.
         """
         kin = cls.__new__(cls)
         object.__setattr__(
@@ -164,42 +158,46 @@ class Kinematics:
             "__dict__",
             {
                 "_q": q,
-                "n": JeT.shape[0],
+                "n": q.shape[0],
                 "independent": c.independent,
                 "dependent": c.dependent,
                 "_Gv_inv": None,
                 "_n_task": c.n_task,
-                "_JeT": JeT,
-                "_JBT": JBT,
                 "_order": c.order,
-                "_walk": (points, poses),
+                "_walkbuf": walk,
             },
         )
         return kin
 
+    def _walk_part(self, start: int, stop: int) -> FloatArray:
+        """``walk[start * n : stop * n]`` of :meth:`from_walk` (poses past ``8 n``)."""
+        n = self.n
+        part: FloatArray = self.__dict__["_walkbuf"][start * n : stop * n]
+        return part
+
     @cached_property
     def _chain(self) -> tuple[list[int], list[float], list[float]]:
-        points = self.__dict__["_walk"][0]
-        return list(self.__dict__["_order"]), points[0].tolist(), points[1].tolist()
+        xs, ys = self._walk_part(6, 7).tolist(), self._walk_part(7, 8).tolist()
+        return list(self.__dict__["_order"]), xs, ys
 
     @cached_property
     def _xe(self) -> list[float]:
-        out: list[float] = self.__dict__["_walk"][1][0].tolist()
+        out: list[float] = self.__dict__["_walkbuf"][8 * self.n : 8 * self.n + 3].tolist()
         return out
 
     @cached_property
     def _xb(self) -> list[float]:
-        out: list[float] = self.__dict__["_walk"][1][1].tolist()
+        out: list[float] = self.__dict__["_walkbuf"][8 * self.n + 3 :].tolist()
         return out
 
     @cached_property
     def _Je(self) -> list[list[float]]:
-        out: list[list[float]] = self.__dict__["_JeT"].T.tolist()
+        out: list[list[float]] = self._JeT.T.tolist()
         return out
 
     @cached_property
     def _JB(self) -> list[list[float]]:
-        out: list[list[float]] = self.__dict__["_JBT"].T.tolist()
+        out: list[list[float]] = self._JBT.T.tolist()
         return out
 
     @property
@@ -252,12 +250,16 @@ class Kinematics:
     @cached_property
     def _JeT(self) -> FloatArray:
         """``J_e^T`` as a C-contiguous array, for the compiled kernels."""
+        if "_walkbuf" in self.__dict__:
+            return self._walk_part(0, 3).reshape(self.n, 3)
         rows = self.__dict__.get("_rows")  # the walk's rows of J_e^T and J_B^T, when kept
         return np.array(rows[0] if rows else list(zip(*self._Je, strict=True)), dtype=float)
 
     @cached_property
     def _JBT(self) -> FloatArray:
         """``J_B^T`` as a C-contiguous array, for the compiled kernels."""
+        if "_walkbuf" in self.__dict__:
+            return self._walk_part(3, 6).reshape(self.n, 3)
         rows = self.__dict__.get("_rows")
         return np.array(rows[1] if rows else list(zip(*self._JB, strict=True)), dtype=float)
 

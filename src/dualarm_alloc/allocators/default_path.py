@@ -26,7 +26,7 @@ if TYPE_CHECKING:
     from ..limits import Limits
     from ..model import DualArm
 
-__all__ = ["BOXLS_CONDITION_LIMIT", "STATUS_TOL", "default_step"]
+__all__ = ["BOXLS_CONDITION_LIMIT", "STATUSES", "STATUS_TOL", "default_step", "level_status"]
 
 #: A level residual (N, N·m) above this, relative to max(1, |target|), sets
 #: the status ``task_degraded`` or ``compensation_partial``.
@@ -38,6 +38,34 @@ STATUS_TOL = 1e-6
 #: residuals agree to 1e-12 up to a block condition of 3e5, to 3e-9 at 2.5e6,
 #: and fail at 6e6.
 BOXLS_CONDITION_LIMIT = 1e5
+
+
+#: :func:`level_status`'s codes.
+STATUSES = (Status.OPTIMAL, Status.TASK_DEGRADED, Status.COMPENSATION_PARTIAL)
+
+
+def level_status(task: Any, comp: Any, f_e: Any, w_d: Any) -> int:
+    """The status of the task and compensation residuals: an index into :data:`STATUSES`.
+
+    A level is missed where its residual's norm exceeds :data:`STATUS_TOL`
+    relative to ``max(1, |target|_inf)``; squared norms against squared
+    tolerances, no square roots. Plain loops: written once for lists and for
+    arrays, and compiled where the compiled step calls it.
+    """
+    tol_t = 1.0
+    tol_c = 1.0
+    t2 = 0.0
+    c2 = 0.0
+    for i in range(len(f_e)):
+        tol_t = max(tol_t, abs(f_e[i]))
+        tol_c = max(tol_c, abs(w_d[i]))
+        t2 += task[i] * task[i]
+        c2 += comp[i] * comp[i]
+    if t2 > (STATUS_TOL * tol_t) ** 2:
+        return 1
+    if c2 > (STATUS_TOL * tol_c) ** 2:
+        return 2
+    return 0
 
 
 def _within(x: list[float], lo: list[float], hi: list[float]) -> bool:
@@ -178,14 +206,7 @@ def _step_33(
     tau = tau_t + tau_c
     elapsed = perf_counter() - t_start
     task = [w_e[0] - f[0], w_e[1] - f[1], w_e[2] - f[2]]
-    status = Status.OPTIMAL
-    if solved:  # squared norms against squared tolerances: no square roots
-        tol_t = STATUS_TOL * max(1.0, abs(f[0]), abs(f[1]), abs(f[2]))
-        tol_c = STATUS_TOL * max(1.0, abs(d[0]), abs(d[1]), abs(d[2]))
-        if task[0] * task[0] + task[1] * task[1] + task[2] * task[2] > tol_t * tol_t:
-            status = Status.TASK_DEGRADED
-        elif s[0] * s[0] + s[1] * s[1] + s[2] * s[2] > tol_c * tol_c:
-            status = Status.COMPENSATION_PARTIAL
+    status = STATUSES[level_status(task, s, f, d)] if solved else Status.OPTIMAL
     return AllocationResult._deferred(
         _ro(tau),
         _part,

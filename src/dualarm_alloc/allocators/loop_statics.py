@@ -26,8 +26,11 @@ from typing import Any
 
 import numpy as np
 
-from ._jit import jit
+from ._jit import jit, jitable
+from .default_path import level_status
 from .hierarchy._kernels import solve_packed
+
+_level_status = jitable(level_status)
 
 __all__ = ["loop_matrices", "solve_loop"]
 
@@ -85,7 +88,10 @@ def solve_loop(
     LcT: Any,
     max_iter: int,
 ) -> Any:
-    """The strict default-order loop-statics optimum: ``(status, x, tau, bound)``.
+    """The strict default-order loop-statics optimum: ``(status, x, tau, bound, level)``.
+
+    ``level`` is :func:`~.default_path.level_status` of the task and
+    compensation residuals ``x``'s own wrenches give.
 
     ``tau`` is clipped onto its box and ``u`` (in ``x``) onto its own: the
     solver's answer holds them to rounding, and no torque leaves its bound.
@@ -143,4 +149,7 @@ def solve_loop(
         x[2 * d + k] = min(max(x[2 * d + k], u_lo[k]), u_hi[k])
     if status == 0 and not finite:
         status = 3  # the kernels' NUMERICAL
-    return status, x, tau, bound
+    task = np.empty(d)
+    for j in range(d):
+        task[j] = x[j] - f_e[j]
+    return status, x, tau, bound, _level_status(task, x[d : 2 * d], f_e, w_d)

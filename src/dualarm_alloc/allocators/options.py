@@ -69,6 +69,9 @@ class QPOptions:
     #: The wrench dimensions the band, thrusters and polygons are written in (empty:
     #: none of them); a robot of another dimension is refused by :func:`check_dimension`.
     dims: frozenset[int] = field(default=frozenset(), init=False, repr=False, compare=False)
+    #: The default-order strict problem without bands, polygons or row weights:
+    #: the shape the compiled loop solve takes and the unconstrained optimum solves.
+    simple: bool = field(default=False, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         # The default problem first: the per-call cost of allocate() is this check.
@@ -77,6 +80,16 @@ class QPOptions:
         _check_flags(self)
         object.__setattr__(self, "default_path", _is_default(self))
         object.__setattr__(self, "dims", _dims(self))
+        object.__setattr__(
+            self,
+            "simple",
+            self.task_band is None
+            and self.clamp_limits is None
+            and self.contact_limits is None
+            and self.order == DEFAULT_ORDER
+            and not self.row_weights
+            and self.priority == "strict",
+        )
 
     @classmethod
     def from_kwargs(cls, options: Mapping[str, Any]) -> QPOptions:

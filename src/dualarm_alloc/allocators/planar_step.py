@@ -26,8 +26,8 @@ import numpy as np
 
 from .._small import adjugate3, cond3
 from .._svd import statics_condition
-from .._validate import FloatArray, well_conditioned
-from ..exceptions import SingularConfigurationError
+from .._validate import FloatArray, in_range, vector, well_conditioned
+from ..exceptions import InputError, SingularConfigurationError
 from ..kinematics import (
     AUDIT_CONDITION_LIMIT,
     G_V_CONDITION_LIMIT,
@@ -45,8 +45,11 @@ __all__ = ["planar_step", "step_kernel"]
 #: Status of :func:`step_kernel` where ``G_v`` or the audit is singular (the
 #: solve is skipped); 0-3 are the kernels' own.
 SINGULAR = -1
+#: Status of :func:`step_kernel` for a non-finite or too large input.
+BAD_INPUT = -2
 
 jitable(adjugate3)
+_in_range = jitable(in_range)
 _walk = jitable(walk_steps)
 _cond3 = jitable(cond3)
 
@@ -71,29 +74,36 @@ def step_kernel(
     LcT: Any,
     max_iter: int,
     gv_limit: float,
+    checked: bool,
 ) -> Any:
-    """``(status, x, tau, bound, points, poses, J_e^T, J_B^T, gv_cond, audit_cond)``.
+    """``(status, x, tau, bound, level, walk, gv_cond, audit_cond)``.
 
-    ``points`` (2, n): the joints from O; ``poses`` (2, 3): the poses of E
-    and B. ``status`` is :data:`SINGULAR` where ``G_v``'s condition exceeds
+    ``status`` is :data:`BAD_INPUT` (nothing computed) unless ``checked`` or
+    every entry of ``q``, ``f_e`` and ``w_d`` is in range
+    (:func:`~dualarm_alloc._validate.in_range`). ``walk`` is the flat array
+    of :meth:`~dualarm_alloc.kinematics.Kinematics.from_walk`.
+    ``status`` is :data:`SINGULAR` where ``G_v``'s condition exceeds
     ``gv_limit`` or the audit's exceeds :data:`~dualarm_alloc.kinematics.AUDIT_CONDITION_LIMIT`
-    (``x`` and ``tau`` are then zeros), else :func:`~.loop_statics.solve_loop`'s.
+    (``x`` and ``tau`` are then zeros), else :func:`~.loop_statics.solve_loop`'s,
+    as is ``level``.
     """
     n = q.shape[0]
+    if not (checked or (_in_range(q) and _in_range(f_e) and _in_range(w_d))):
+        return BAD_INPUT, np.zeros(0), np.zeros(0), False, 0, np.zeros(0), 0.0, 0.0
     xs, ys, xe, xb, rows_e, rows_b = _walk(
         order, lengths, n_clamp, clamp_hand, b_offset, q, math.cos, math.sin
     )
-    points = np.empty((2, n))
-    JeT = np.empty((n, 3))
-    JBT = np.empty((n, 3))
+    walk = np.empty(8 * n + 6)
+    JeT = walk[: 3 * n].reshape((n, 3))
+    JBT = walk[3 * n : 6 * n].reshape((n, 3))
     for k in range(n):
-        points[0, k] = xs[k]
-        points[1, k] = ys[k]
+        walk[6 * n + k] = xs[k]
+        walk[7 * n + k] = ys[k]
         JeT[k, 0], JeT[k, 1], JeT[k, 2] = rows_e[k]
         JBT[k, 0], JBT[k, 1], JBT[k, 2] = rows_b[k]
-    poses = np.empty((2, 3))
-    poses[0, 0], poses[0, 1], poses[0, 2] = xe
-    poses[1, 0], poses[1, 1], poses[1, 2] = xb
+    for r in range(3):
+        walk[8 * n + r] = xe[r]
+        walk[8 * n + 3 + r] = xb[r]
     d0, d1, d2 = dependent[0], dependent[1], dependent[2]
     gv_cond = _cond3(
         (
@@ -124,11 +134,11 @@ def step_kernel(
             audit_cond = statics_condition(JeT, JBT)
     if not (gv_cond <= gv_limit and audit_cond <= AUDIT_CONDITION_LIMIT):
         zeros = np.zeros(6 + Bu.shape[1])
-        return SINGULAR, zeros, np.zeros(n), False, points, poses, JeT, JBT, gv_cond, audit_cond
-    status, x, tau, bound = solve_loop(
+        return SINGULAR, zeros, np.zeros(n), False, 0, walk, gv_cond, audit_cond
+    status, x, tau, bound, level = solve_loop(
         JeT, JBT, Bu, f_e, w_d, tau_lo, tau_hi, u_lo, u_hi, LwT, LcT, max_iter
     )
-    return status, x, tau, bound, points, poses, JeT, JBT, gv_cond, audit_cond
+    return status, x, tau, bound, level, walk, gv_cond, audit_cond
 
 
 def planar_step(
@@ -140,10 +150,12 @@ def planar_step(
     thrust: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
     LwT: FloatArray,
     max_iter: int,
-) -> tuple[Kinematics, tuple[FloatArray, FloatArray, bool] | None]:
-    """The kinematics at ``q`` and the default-order loop optimum ``(x, tau, bound)``.
+    checked: bool = False,
+) -> tuple[Kinematics, tuple[FloatArray, FloatArray, bool, int] | None]:
+    """The kinematics at ``q`` and the default-order loop optimum ``(x, tau, bound, level)``.
 
-    ``q``, ``f_e``, ``w_d`` are validated float vectors; ``bounds`` the
+    ``q``, ``f_e``, ``w_d`` are float64 vectors of the right sizes, their
+    entries checked here unless ``checked``; ``bounds`` the
     torque box, ``thrust`` ``(B_u, u_min, u_max, L_C^T)`` (``m = 0``
     columns without thrusters), ``LwT`` the effort weight's factor. The
     optimum is ``None`` where the kernels cannot prove one (the general
@@ -151,6 +163,8 @@ def planar_step(
 
     Raises
     ------
+    InputError
+        For a non-finite or too large entry of ``q``, ``f_e`` or ``w_d``.
     SingularConfigurationError
         If ``G_v`` or the audit is singular at ``q`` (as ``robot.kinematics``
         and :func:`~dualarm_alloc.statics.require_auditable` raise).
@@ -177,15 +191,21 @@ def planar_step(
         LcT,
         max_iter,
         G_V_CONDITION_LIMIT,
+        checked,
     )
-    status, x, tau, bound, points, poses, JeT, JBT, gv_cond, audit_cond = out
+    status, x, tau, bound, level, walk, gv_cond, audit_cond = out
+    if status == BAD_INPUT:  # the typed error of the first bad field
+        vector("q", q)
+        vector("f_e", f_e)
+        vector("w_d", w_d)
+        raise InputError("q", "an entry is out of range")  # pragma: no cover - found above
     if not gv_cond <= G_V_CONDITION_LIMIT:
         raise SingularConfigurationError(
             "G_v", gv_cond if math.isfinite(gv_cond) else math.inf, G_V_CONDITION_LIMIT
         )
-    kin = Kinematics.from_walk(q, c, points, poses, JeT, JBT)
+    kin = Kinematics.from_walk(q, c, walk)
     kin.__dict__["_audit_cond"] = audit_cond
     well_conditioned(audit_cond, "[J_e^T, -J_B^T]", AUDIT_CONDITION_LIMIT)
     if status != 0:  # 0: the kernels' OPTIMAL (a non-finite torque is not)
         return kin, None
-    return kin, (x, tau, bool(bound))
+    return kin, (x, tau, bool(bound), int(level))

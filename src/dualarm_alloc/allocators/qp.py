@@ -28,7 +28,6 @@ built or solved (``AllocationResult.solver is None``).
 from __future__ import annotations
 
 import functools
-import math
 from collections.abc import Sequence
 from time import perf_counter
 from typing import TYPE_CHECKING, Any, cast
@@ -49,9 +48,9 @@ from .backends import available_backends, get_backend
 from .backends.base import Backend
 from .backends.native_ import NATIVE_SOLVER, NativeBackend
 from .closed_form import exact_torque, paper_torque
-from .default_path import STATUS_TOL, default_step
+from .default_path import STATUS_TOL, STATUSES, default_step, level_status
 from .hierarchy import HierarchySolution, solve_strict, solve_weighted
-from .options import DEFAULT_ORDER, DEFAULT_PRIORITY_WEIGHTS, QPOptions, check_dimension
+from .options import DEFAULT_PRIORITY_WEIGHTS, QPOptions, check_dimension
 from .problem import build_problem
 
 if TYPE_CHECKING:
@@ -132,30 +131,22 @@ def allocate_qp(
             return out
         q = out
     limits, thrusters, statics = options.limits, options.thrusters, options.statics
-    order = options.order
-    simple = (
-        options.task_band is None
-        and options.clamp_limits is None
-        and options.contact_limits is None
-        and order == DEFAULT_ORDER
-        and not options.row_weights
-        and options.priority == "strict"
-    )
+    order, simple = options.order, options.simple
     backend = options.backend
-    be = backend if isinstance(backend, Backend) else get_backend(backend)
-    native_loop = isinstance(be, NativeBackend) and simple and statics == "loop"
+    be = get_backend(backend) if backend is None or isinstance(backend, str) else backend
+    native_loop = simple and statics == "loop" and isinstance(be, NativeBackend)
     # A planar robot from q: the walk, its checks and the solve in one compiled call.
     from_q = native_loop and robot.dim == 3 and not isinstance(q, Kinematics)
+    n = robot.n_joints
     if from_q:
-        qv = check.vector("q", q, robot.n_joints)
+        qv, fe, wd, checked = check.step_arrays(q, f_e, w_d, n, robot.dim)
     else:
         kin = q if isinstance(q, Kinematics) else robot.kinematics(q)
         # The result's wrenches are what the audit finds: refuse where it is singular.
         require_auditable(robot, kin)
+        fe = check.vector("f_e", f_e, robot.dim)
+        wd = check.vector("w_d", w_d, robot.dim)
     t_start = perf_counter()
-    n = robot.n_joints
-    fe = check.vector("f_e", f_e, robot.dim)
-    wd = check.vector("w_d", w_d, robot.dim)
     if options.dims and options.dims != {robot.dim}:  # found once, with the options
         check_dimension(options, robot.dim)
     W = None if weight is None else check.spd("weight", weight, n)
@@ -164,19 +155,23 @@ def allocate_qp(
         # One compiled call: the packed default-order problem of any shape. It finds
         # for itself whether the unconstrained optimum is within the limits.
         if from_q:
-            from .planar_step import planar_step  # numba loads on first use
+            global _PLANAR_STEP
+            if _PLANAR_STEP is None:  # numba loads on first use, not with the package
+                from .planar_step import planar_step
 
-            kin, solved = planar_step(
+                _PLANAR_STEP = planar_step
+            kin, solved = _PLANAR_STEP(
                 cast("DualArm", robot),
                 qv,
                 fe,
                 wd,
                 *_loop_args(n, fe.shape[0], thrusters, W, bounds),
+                checked,
             )
         else:
             solved = _loop_native(kin, fe, wd, thrusters, W, bounds)
         if solved is not None:
-            x, tau, bound = solved  # clipped onto their boxes by the kernel
+            x, tau, bound, level = solved  # clipped onto their boxes by the kernel
             d = fe.shape[0]
             u = None if thrusters is None else x[2 * d :]
             needed = bound or not options.skip_unconstrained
@@ -190,12 +185,11 @@ def allocate_qp(
                 thrusters,
                 statics,
                 W,
-                None,
+                STATUSES[level],
                 perf_counter() - t_start,
                 NATIVE_SOLVER if needed else None,
                 (),
                 order,
-                levels=(x[:d] - fe, x[d : 2 * d]),
                 box=bounds if needed else None,
             )
 
@@ -297,6 +291,7 @@ def allocate_qp(
 
 
 _SOLVE_LOOP: Any = None
+_PLANAR_STEP: Any = None
 
 
 @functools.cache
@@ -327,10 +322,11 @@ def _loop_native(
     thrusters: Thrusters | None,
     weight: FloatArray | None,
     bounds: tuple[FloatArray, FloatArray] | None,
-) -> tuple[FloatArray, FloatArray, bool] | None:
-    """The default-order strict loop-statics optimum ``(x, tau, bound)`` in one call.
+) -> tuple[FloatArray, FloatArray, bool, int] | None:
+    """The default-order strict loop-statics optimum ``(x, tau, bound, level)`` in one call.
 
-    ``x = (w_e, s_r, u)``; ``bound`` is False when no limit was needed.
+    ``x = (w_e, s_r, u)``; ``bound`` is False when no limit was needed;
+    ``level`` indexes :data:`~.default_path.STATUSES`.
 
     ``None`` where the kernel cannot prove an answer (the general driver and
     its fallbacks then take the problem, and report why).
@@ -342,7 +338,7 @@ def _loop_native(
         from .loop_statics import solve_loop
 
         _SOLVE_LOOP = solve_loop
-    status, x, tau, bound = _SOLVE_LOOP(
+    status, x, tau, bound, level = _SOLVE_LOOP(
         kin._JeT,
         kin._JBT,
         thrust[0],
@@ -357,7 +353,7 @@ def _loop_native(
     )
     if status != 0:  # 0: the kernels' OPTIMAL (a non-finite torque is not)
         return None
-    return x, tau, bool(bound)
+    return x, tau, bool(bound), int(level)
 
 
 def _loop_args(
@@ -396,10 +392,6 @@ def _box_active(name: str, v: FloatArray, lo: FloatArray, hi: FloatArray) -> tup
     return tuple(up + down)
 
 
-def _norm(v: FloatArray) -> float:
-    return math.hypot(*v.tolist())
-
-
 def _result(
     robot: Robot,
     kin: Kinematics,
@@ -416,30 +408,21 @@ def _result(
     active: tuple[str, ...],
     order: Sequence[str],
     task_band: ArrayLike | None = None,
-    levels: tuple[FloatArray, FloatArray] | None = None,
     box: tuple[FloatArray, FloatArray] | None = None,
 ) -> AllocationResult:
     """The QP's result; the audit, residuals, levels and ``active`` are built when first read.
 
-    ``status`` is found from ``levels`` (the task and compensation residuals
-    the solver's own variables give) where they are passed, else from the
-    audit. ``active`` names the active constraints; with ``box`` (the torque
-    box) they are named when first read instead, from the torque and thrust
-    bounds that ``tau`` and ``u`` meet.
+    ``status`` is found from the audit where it is not given. ``active``
+    names the active constraints; with ``box`` (the torque box) they are
+    named when first read instead, from the torque and thrust bounds that
+    ``tau`` and ``u`` meet.
     """
     parts = _Parts(
         robot, kin, tau, u, f_e, w_d, thrusters, statics, weight, active, box, order, task_band
     )
     if status is None:
-        task_vec, comp_vec = levels if levels is not None else parts.level_vectors()[:2]
-        tol_t = STATUS_TOL * max(1.0, *map(abs, f_e.tolist()))
-        tol_c = STATUS_TOL * max(1.0, *map(abs, w_d.tolist()))
-        if _norm(task_vec) > tol_t:
-            status = Status.TASK_DEGRADED
-        elif _norm(comp_vec) > tol_c:
-            status = Status.COMPENSATION_PARTIAL
-        else:
-            status = Status.OPTIMAL
+        task, comp = parts.level_vectors()[:2]
+        status = STATUSES[level_status(task.tolist(), comp.tolist(), f_e.tolist(), w_d.tolist())]
     return AllocationResult._deferred(tau, _Parts.make, parts, "qp", status, elapsed, solver, u)
 
 

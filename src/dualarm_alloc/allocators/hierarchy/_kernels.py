@@ -413,13 +413,16 @@ def _drop(W: Any, side: Any, inW: Any, nW: int, worst: int) -> int:
 def _keep_independent(Cz: Any, W: Any, side: Any, nW: int) -> int:
     """Drop working-set rows dependent on the earlier ones (in ``y``); the new count."""
     nz = Cz.shape[1]
-    basis = np.zeros((nz, nz))
+    basis = np.empty((max(nz, 1), nz))  # orthonormal rows of the kept ones
     nb = 0
     out = 0
     for i in range(nW):
-        v = Cz[W[i], :].copy()
+        if nb == nz:
+            break
+        v = basis[nb]  # the candidate, orthogonalised in place
         norm0 = 0.0
         for c in range(nz):
+            v[c] = Cz[W[i], c]
             norm0 += v[c] * v[c]
         norm0 = math.sqrt(norm0)
         for _ in range(2):  # Gram-Schmidt, twice
@@ -433,9 +436,9 @@ def _keep_independent(Cz: Any, W: Any, side: Any, nW: int) -> int:
         for c in range(nz):
             s += v[c] * v[c]
         s = math.sqrt(s)
-        if nb < nz and norm0 > 0.0 and s > RANK_TOL * max(1.0, norm0):
+        if norm0 > 0.0 and s > RANK_TOL * max(1.0, norm0):
             for c in range(nz):
-                basis[nb, c] = v[c] / s
+                v[c] /= s
             nb += 1
             W[out] = W[i]
             side[out] = side[i]
