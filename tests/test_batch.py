@@ -121,3 +121,37 @@ def test_closed_forms_in_batch_for_another_shape(method) -> None:
         np.testing.assert_allclose(res.tau[k], ref.tau, atol=1e-9 * scale)
         np.testing.assert_allclose(res.w_e[k], ref.audit.w_e, atol=1e-8 * scale)
         np.testing.assert_allclose(res.s[k], ref.audit.s, atol=1e-8 * scale)
+
+
+def test_batch_kinematics_with_dependent_joints_apart() -> None:
+    """Dependent joints that are not adjacent: G_v is gathered, not sliced; same as the scalar."""
+    from conftest import random_configs
+
+    robot = DualArm(
+        clamp_hand=0.1,
+        clamp_links=(0.3, 0.25),
+        platform=0.25,
+        task_links=(0.3, 0.2),
+        task_hand=0.1,
+        dependent=(0, 2, 4),
+    )
+    Q = np.array(random_configs(robot, 8, seed=5))
+    kin = batch_kinematics(robot, Q)
+    for k, q in enumerate(Q):
+        ref = robot.kinematics(q)
+        np.testing.assert_allclose(kin["Gamma"][k], ref.Gamma, atol=1e-10)
+    rng = np.random.default_rng(6)
+    F, D = rng.normal(0, 40, (8, 3)), rng.normal(0, 120, (8, 3))
+    res = allocate_batch(robot, Q, F, D, method="paper")
+    for k in range(len(Q)):
+        np.testing.assert_allclose(
+            res.tau[k],
+            allocate(robot, Q[k], F[k], D[k], "paper").tau,
+            atol=1e-9 * max(1.0, float(np.abs(D[k]).max())),
+        )
+    from dualarm_alloc import SingularConfigurationError
+
+    Q[3] = 0.0
+    Q[3, robot.n_task] = np.pi / 2  # every link along +y: any three columns of J_e are dependent
+    with pytest.raises(SingularConfigurationError, match=r"G_v \(row 3\)"):
+        batch_kinematics(robot, Q, nullspace=False)

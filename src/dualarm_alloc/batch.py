@@ -35,7 +35,8 @@ if TYPE_CHECKING:
 
 __all__ = ["BatchResult", "allocate_batch", "batch_kinematics"]
 
-_STATUS_CODES = (Status.OPTIMAL, Status.TASK_DEGRADED, Status.COMPENSATION_PARTIAL)
+#: The batch status: a fixed-width string array (an object array costs more to fill).
+_STATUS_DTYPE = np.dtype(f"U{max(len(s.value) for s in Status)}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -49,7 +50,7 @@ class BatchResult:
     w_e, s, w_O : (N, 3) ndarray
         Audited contact wrench at E, platform wrench left, clamp wrench at O.
     status : (N,) ndarray of str
-        :class:`Status` values.
+        :class:`Status` values (a fixed-width string array).
     method : str
         The method.
     elapsed : float
@@ -125,8 +126,10 @@ def batch_kinematics(
             B[r, j] = JBT[j][r]
     J_e, J_B = E.transpose(2, 0, 1), B.transpose(2, 0, 1)
     dep, ind = list(c.dependent), list(c.independent)
+    # G_v's columns: a view where the dependent joints are adjacent (the default).
+    cols = slice(dep[0], dep[0] + 3) if dep == list(range(dep[0], dep[0] + 3)) else dep
     if not nullspace:  # G_v's inverse is needed for Gamma only; its condition always
-        _check_cond(J_e[:, :, dep], "G_v", G_V_CONDITION_LIMIT)
+        _check_cond(J_e[:, :, cols], "G_v", G_V_CONDITION_LIMIT)
     out = {
         "x_e": np.column_stack(np.broadcast_arrays(*x_e)),
         "x_b": np.column_stack(np.broadcast_arrays(*x_b)),
@@ -163,6 +166,24 @@ def _inv3(M: FloatArray, inverse: bool = True) -> tuple[FloatArray | None, Float
         for k, v in enumerate(adj):
             out[:, k // 3, k % 3] = v * r
     return out, cond
+
+
+def _solve3(M: FloatArray, rhs: FloatArray, name: str, limit: float) -> FloatArray:
+    """``M^-1 rhs`` row by row, ``M`` (N, 3, 3), by the adjugate of :func:`_inv3`.
+
+    The inverse is never stored: each entry of the solution is one adjugate
+    row times ``rhs``, over ``det``. Raises as :func:`_inv`.
+    """
+    entries = [[M[:, i, j] for j in range(3)] for i in range(3)]
+    with np.errstate(all="ignore"):
+        adj, det, fa, fc = adjugate3(entries)
+        check.well_conditioned(np.sqrt(fa) * np.sqrt(fc) / np.abs(det), name, limit)
+        r0, r1, r2 = rhs[:, 0], rhs[:, 1], rhs[:, 2]
+        r = 1.0 / det
+        out = np.empty((M.shape[0], 3))
+        for i in range(3):
+            out[:, i] = (adj[3 * i] * r0 + adj[3 * i + 1] * r1 + adj[3 * i + 2] * r2) * r
+    return out
 
 
 def _check_cond(M: FloatArray, name: str, limit: float) -> None:
@@ -290,8 +311,9 @@ def allocate_batch(
         raise InputError("options", f"method {method!r} takes no options, got {sorted(options)}")
     kin = batch_kinematics(robot, Q, nullspace=False)
     J_e, J_B = kin["J_e"], kin["J_B"]
-    JeT_f = task_torque(J_e, F)
-    status = np.full(Q.shape[0], Status.OPTIMAL.value, dtype=object)
+    status = np.full(Q.shape[0], Status.OPTIMAL.value, dtype=_STATUS_DTYPE)
+    if method in ("none", "qp"):
+        JeT_f = task_torque(J_e, F)
     if method == "none":
         tau = JeT_f
     elif method == "exact":
@@ -349,11 +371,12 @@ def _audit_batch(
     rhs = tau + np.einsum("nij,ni->nj", J_B, D)
     if robot._is_33:
         name = "[J_e^T, -J_B^T]"
-        At = _inv(np.transpose(J_e[:, :, :3], (0, 2, 1)), name, AUDIT_CONDITION_LIMIT)
-        w_e = _mv(At, rhs[:, :3])
+        w_e = _solve3(
+            np.transpose(J_e[:, :, :3], (0, 2, 1)), rhs[:, :3], name, AUDIT_CONDITION_LIMIT
+        )
         r2 = np.einsum("nij,ni->nj", J_e[:, :, 3:], w_e) - rhs[:, 3:]
-        Bt = _inv(np.transpose(J_B[:, :, 3:], (0, 2, 1)), name, AUDIT_CONDITION_LIMIT)
-        return w_e, _mv(Bt, r2)
+        s = _solve3(np.transpose(J_B[:, :, 3:], (0, 2, 1)), r2, name, AUDIT_CONDITION_LIMIT)
+        return w_e, s
     if "kins" in kin:  # spatial: the scalar audit, row by row (the same numerics)
         from .statics import audit
 
@@ -396,7 +419,7 @@ def _loop(
     tau = np.empty((N, robot.n_joints))
     d = robot.dim
     w_e, s, w_O = np.empty((N, d)), np.empty((N, d)), np.empty((N, d))
-    status = np.empty(N, dtype=object)
+    status = np.empty(N, dtype=_STATUS_DTYPE)
     for k in range(N):
         r = allocate(robot, Q[k], F[k], D[k], method=method, limits=limits, **options)
         tau[k], w_e[k], w_O[k] = r.tau, r.audit.w_e, r.audit.w_O

@@ -93,7 +93,8 @@ def paper_torque(
     """
     v = _tmv(J_B, w_d)  # J_B^T w_d
     JA = J_e if weight is None else J_e @ weight
-    G = JA @ np.swapaxes(J_e, -1, -2)  # J_e A J_e^T, SPD
+    # J_e A J_e^T, SPD; einsum for a batch, where matmul's stacked 3 x 3 products are slow.
+    G = JA @ J_e.T if J_e.ndim == 2 else np.einsum("nik,njk->nij", JA, J_e)
     b = _mv(JA, v)
     if b.ndim == 1:
         y = lu_solve(G, b)
