@@ -203,3 +203,30 @@ def test_where_the_kernel_cannot_prove_the_general_path_answers(monkeypatch) -> 
     assert built and slow.solver == "native"  # the packed problem, solved from Python
     np.testing.assert_allclose(slow.tau, fast.tau, atol=1e-9)
     assert slow.status == fast.status
+
+
+def test_a_subclass_with_its_own_kinematics_is_not_walked_by_the_compiled_step() -> None:
+    """The compiled step runs the chain's walk; a robot that computes its kinematics
+    otherwise gets them called, through the general path."""
+    calls = []
+
+    class Logged(DualArm):
+        def kinematics(self, q, **kwargs):  # type: ignore[override]
+            calls.append(1)
+            return super().kinematics(q, **kwargs)
+
+    geometry = dict(
+        clamp_hand=0.1,
+        clamp_links=(0.3, 0.25),
+        platform=0.25,
+        task_links=(0.3, 0.2),
+        task_hand=0.1,
+    )
+    logged, plain = Logged(**geometry), DualArm(**geometry)
+    assert plain._walks_chain and not logged._walks_chain
+    q = np.array(EXAMPLE_Q)
+    opts = dict(limits=Limits(15.0), thrusters=THR)
+    res = allocate(logged, q, EXAMPLE_F_E, EXAMPLE_W_D, "qp", **opts)
+    ref = allocate(plain, q, EXAMPLE_F_E, EXAMPLE_W_D, "qp", **opts)
+    assert calls and res.solver == ref.solver == "native"
+    np.testing.assert_allclose(res.tau, ref.tau, rtol=0, atol=1e-9)

@@ -151,6 +151,21 @@ def step_floats(
     return None
 
 
+def wrenches(f_e: Any, w_d: Any, d: int) -> tuple[FloatArray, FloatArray]:
+    """:func:`vector` of ``f_e`` and ``w_d`` (size ``d``), in one check for float64 arrays."""
+    if (
+        type(f_e) is np.ndarray
+        and type(w_d) is np.ndarray
+        and f_e.dtype is _F64
+        and w_d.dtype is _F64
+        and f_e.shape == (d,)
+        and w_d.shape == (d,)
+        and _in_range(f_e.tolist() + w_d.tolist())
+    ):
+        return f_e.copy(), w_d.copy()
+    return vector("f_e", f_e, d), vector("w_d", w_d, d)
+
+
 def step_arrays(
     q: Any, f_e: Any, w_d: Any, n: int, d: int
 ) -> tuple[FloatArray, FloatArray, FloatArray, bool]:

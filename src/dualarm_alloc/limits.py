@@ -228,7 +228,8 @@ class Thrusters:
     frame: str = "world"
 
     def __post_init__(self) -> None:
-        B = check.matrix("thrusters.B_u", self.B_u, (None, None))
+        # C-contiguous: the compiled kernels take it as it is.
+        B = np.ascontiguousarray(check.matrix("thrusters.B_u", self.B_u, (None, None)))
         if B.shape[0] not in (3, 6):
             raise InputError(
                 "thrusters.B_u", f"expected 3 (planar) or 6 (spatial) rows, got {B.shape[0]}"

@@ -56,6 +56,9 @@ class Robot(abc.ABC):
     dependent: Any
     #: Three task and three clamp joints on a planar robot (the paper's shape).
     _is_33: bool
+    #: Its kinematics are the planar chain's walk, which the compiled step from
+    #: ``q`` runs itself (:mod:`dualarm_alloc.allocators.planar_step`).
+    _walks_chain: ClassVar[bool] = False
 
     @property
     @abc.abstractmethod
@@ -280,6 +283,11 @@ class DualArm(Robot):
         """The joints that are not dependent, in paper order."""
         dep = set(self.dependent or ())
         return tuple(i for i in range(self.n_joints) if i not in dep)
+
+    @cached_property
+    def _walks_chain(self) -> bool:  # type: ignore[override]
+        """The chain's own walk: not a subclass with kinematics of its own."""
+        return type(self).kinematics is DualArm.kinematics
 
     @cached_property
     def _walk_arrays(self) -> tuple[Any, FloatArray, Any]:

@@ -329,7 +329,9 @@ class AllocationResult:
         ``"residuals"``, ``"s_r"``, ``"levels"`` and ``"active"``. This keeps
         a QP allocation's cost to what the caller reads.
         """
-        _freeze(tau, u)
+        tau.setflags(write=False)
+        if u is not None:
+            u.setflags(write=False)
         self = object.__new__(cls)
         self._tau = tau
         self._audit = self._residuals = self._s_r = self._levels = self._active = _UNSET

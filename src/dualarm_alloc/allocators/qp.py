@@ -136,7 +136,7 @@ def allocate_qp(
     be = get_backend(backend) if backend is None or isinstance(backend, str) else backend
     native_loop = simple and statics == "loop" and isinstance(be, NativeBackend)
     # A planar robot from q: the walk, its checks and the solve in one compiled call.
-    from_q = native_loop and robot.dim == 3 and not isinstance(q, Kinematics)
+    from_q = native_loop and robot._walks_chain and not isinstance(q, Kinematics)
     n = robot.n_joints
     if from_q:
         qv, fe, wd, checked = check.step_arrays(q, f_e, w_d, n, robot.dim)
@@ -144,8 +144,7 @@ def allocate_qp(
         kin = q if isinstance(q, Kinematics) else robot.kinematics(q)
         # The result's wrenches are what the audit finds: refuse where it is singular.
         require_auditable(robot, kin)
-        fe = check.vector("f_e", f_e, robot.dim)
-        wd = check.vector("w_d", w_d, robot.dim)
+        fe, wd = check.wrenches(f_e, w_d, robot.dim)
     t_start = perf_counter()
     if options.dims and options.dims != {robot.dim}:  # found once, with the options
         check_dimension(options, robot.dim)
@@ -378,7 +377,10 @@ def _loop_args(
     if thrusters is None:
         thrust = _no_thrusters(d)
     else:
-        Bu = thrusters.B_u if kin is None else np.ascontiguousarray(thrusters.matrix(kin))
+        if kin is None or thrusters.frame == "world":
+            Bu = thrusters.B_u
+        else:
+            Bu = np.ascontiguousarray(thrusters.matrix(kin))
         thrust = (Bu, thrusters.u_min, thrusters.u_max, thrusters._cost_LT)
     LwT = _identity(n) if weight is None else np.linalg.cholesky(weight).T.copy()
     return box, thrust, LwT, NativeBackend.iterations(2 * n + 3 * d)
