@@ -576,7 +576,40 @@ def solve_packed(
             return status, x, slack, iters, bound
         x = x + _mv(Z, y)
         if k < breaks.shape[0] - 2:
-            Z = _mm(Z, _nullspace(Rz))
-            Cz = _mm(Cn, Z)
+            selection, keep = _unit_rows(Rz)
+            if selection:  # null(Rz): the other coordinates, exactly
+                Z = Z[:, keep]
+                Cz = Cz[:, keep]
+            else:
+                Z = _mm(Z, _nullspace(Rz))
+                Cz = _mm(Cn, Z)
             nW = _keep_independent(Cz, W, side, nW)
     return OPTIMAL, x, slack, iters, bound
+
+
+@_jit
+def _unit_rows(Rz: Any) -> Any:
+    """``(True, keep)`` where every row of ``Rz`` has one non-zero entry at most.
+
+    Such a level (the task and compensation levels of the loop statics,
+    ``w_e = f_e`` and ``s_r = 0``) fixes its coordinates: its null space is
+    spanned by the unit vectors of the others, ``keep``. An entry at most
+    :data:`RANK_TOL` of the largest counts as zero, as the pivoted QR of
+    :func:`_nullspace` would count it. ``(False, ...)`` otherwise.
+    """
+    r, nz = Rz.shape
+    big = 0.0
+    for i in range(r):
+        for c in range(nz):
+            big = max(big, abs(Rz[i, c]))
+    fixed = np.zeros(nz, dtype=np.bool_)
+    for i in range(r):
+        col = -1
+        for c in range(nz):
+            if Rz[i, c] != 0.0:
+                if col >= 0:
+                    return False, np.zeros(0, dtype=np.int64)
+                col = c
+        if col >= 0 and abs(Rz[i, col]) > RANK_TOL * big:
+            fixed[col] = True
+    return True, np.flatnonzero(~fixed)
