@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import EXAMPLE_F_E, EXAMPLE_Q, EXAMPLE_W_D
+from conftest import EXAMPLE_F_E, EXAMPLE_Q, EXAMPLE_W_D, robot_45
 from dualarm_alloc import (
     DualArm,
     InputError,
@@ -23,13 +23,7 @@ from dualarm_alloc.allocators.planar_step import planar_step
 from dualarm_alloc.kinematics import Kinematics
 
 R = DualArm.paper()
-R45 = DualArm(
-    clamp_hand=0.1,
-    clamp_links=(0.30, 0.25, 0.20, 0.15),
-    platform=0.25,
-    task_links=(0.30, 0.20, 0.15),
-    task_hand=0.1,
-)
+R45 = robot_45()
 THR = Thrusters.planar(300.0, 60.0, cost=1e2)
 
 

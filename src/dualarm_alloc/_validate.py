@@ -125,6 +125,11 @@ def floats(field: str, value: Any, size: int) -> list[float]:
 _F64 = np.dtype(np.float64)
 
 
+def _f64_vector(v: Any, n: int) -> bool:
+    """``v`` is a float64 ndarray of shape ``(n,)`` (its entries not yet checked)."""
+    return type(v) is np.ndarray and v.dtype is _F64 and v.shape == (n,)
+
+
 def step_floats(
     q: Any, f_e: Any, w_d: Any, n: int, d: int = 3
 ) -> tuple[list[float], list[float], list[float]] | None:
@@ -134,17 +139,7 @@ def step_floats(
     else, which the caller then checks one by one with :func:`floats` (and
     its errors).
     """
-    if (
-        type(q) is np.ndarray
-        and type(f_e) is np.ndarray
-        and type(w_d) is np.ndarray
-        and q.dtype is _F64
-        and f_e.dtype is _F64
-        and w_d.dtype is _F64
-        and q.shape == (n,)
-        and f_e.shape == (d,)
-        and w_d.shape == (d,)
-    ):
+    if _f64_vector(q, n) and _f64_vector(f_e, d) and _f64_vector(w_d, d):
         a, b, c = q.tolist(), f_e.tolist(), w_d.tolist()
         if _in_range(a + b + c):
             return a, b, c
@@ -153,15 +148,7 @@ def step_floats(
 
 def wrenches(f_e: Any, w_d: Any, d: int) -> tuple[FloatArray, FloatArray]:
     """:func:`vector` of ``f_e`` and ``w_d`` (size ``d``), in one check for float64 arrays."""
-    if (
-        type(f_e) is np.ndarray
-        and type(w_d) is np.ndarray
-        and f_e.dtype is _F64
-        and w_d.dtype is _F64
-        and f_e.shape == (d,)
-        and w_d.shape == (d,)
-        and _in_range(f_e.tolist() + w_d.tolist())
-    ):
+    if _f64_vector(f_e, d) and _f64_vector(w_d, d) and _in_range(f_e.tolist() + w_d.tolist()):
         return f_e.copy(), w_d.copy()
     return vector("f_e", f_e, d), vector("w_d", w_d, d)
 
@@ -177,17 +164,7 @@ def step_arrays(
     calls :func:`vector` for the error). Anything else is checked here field
     by field, with its errors.
     """
-    if (
-        type(q) is np.ndarray
-        and type(f_e) is np.ndarray
-        and type(w_d) is np.ndarray
-        and q.dtype is _F64
-        and f_e.dtype is _F64
-        and w_d.dtype is _F64
-        and q.shape == (n,)
-        and f_e.shape == (d,)
-        and w_d.shape == (d,)
-    ):
+    if _f64_vector(q, n) and _f64_vector(f_e, d) and _f64_vector(w_d, d):
         return q.copy(), f_e.copy(), w_d.copy(), False
     return vector("q", q, n), vector("f_e", f_e, d), vector("w_d", w_d, d), True
 
