@@ -147,21 +147,28 @@ def batch_kinematics(
     return out
 
 
-def _inv3(M: FloatArray, inverse: bool = True) -> tuple[FloatArray | None, FloatArray]:
-    """Batched 3 x 3 inverses by :func:`~dualarm_alloc._small.adjugate3`, and their conditions.
+def _adjugate(M: FloatArray) -> tuple[tuple[FloatArray, ...], FloatArray, FloatArray]:
+    """``(adjugate entries, det, condition)`` of every (3, 3) matrix of ``M`` (N, 3, 3).
 
-    Elementwise over the batch, the formula of one matrix on (N,) columns: a
-    tenth of the time of ``np.linalg.inv``, which calls LAPACK once per
-    matrix. Singular rows give non-finite entries and an infinite or NaN
-    condition. ``inverse=False`` returns the conditions alone.
+    :func:`~dualarm_alloc._small.adjugate3` on (N,) columns, elementwise over
+    the batch: the formula of one matrix. Singular rows give an infinite or
+    NaN condition.
     """
     entries = [[M[:, i, j] for j in range(3)] for i in range(3)]
     with np.errstate(all="ignore"):
         adj, det, fa, fc = adjugate3(entries)
-        cond = np.sqrt(fa) * np.sqrt(fc) / np.abs(det)
-        if not inverse:
-            return None, cond
-        out = np.empty((M.shape[0], 3, 3))
+        return adj, det, np.sqrt(fa) * np.sqrt(fc) / np.abs(det)
+
+
+def _inv3(M: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Batched 3 x 3 inverses by :func:`_adjugate`, and their conditions.
+
+    A tenth of the time of ``np.linalg.inv``, which calls LAPACK once per
+    matrix. Singular rows give non-finite entries.
+    """
+    adj, det, cond = _adjugate(M)
+    out = np.empty((M.shape[0], 3, 3))
+    with np.errstate(all="ignore"):
         r = 1.0 / det
         for k, v in enumerate(adj):
             out[:, k // 3, k % 3] = v * r
@@ -169,18 +176,17 @@ def _inv3(M: FloatArray, inverse: bool = True) -> tuple[FloatArray | None, Float
 
 
 def _solve3(M: FloatArray, rhs: FloatArray, name: str, limit: float) -> FloatArray:
-    """``M^-1 rhs`` row by row, ``M`` (N, 3, 3), by the adjugate of :func:`_inv3`.
+    """``M^-1 rhs`` row by row, ``M`` (N, 3, 3), by :func:`_adjugate`.
 
     The inverse is never stored: each entry of the solution is one adjugate
     row times ``rhs``, over ``det``. Raises as :func:`_inv`.
     """
-    entries = [[M[:, i, j] for j in range(3)] for i in range(3)]
+    adj, det, cond = _adjugate(M)
+    check.well_conditioned(cond, name, limit)
+    r0, r1, r2 = rhs[:, 0], rhs[:, 1], rhs[:, 2]
+    out = np.empty((M.shape[0], 3))
     with np.errstate(all="ignore"):
-        adj, det, fa, fc = adjugate3(entries)
-        check.well_conditioned(np.sqrt(fa) * np.sqrt(fc) / np.abs(det), name, limit)
-        r0, r1, r2 = rhs[:, 0], rhs[:, 1], rhs[:, 2]
         r = 1.0 / det
-        out = np.empty((M.shape[0], 3))
         for i in range(3):
             out[:, i] = (adj[3 * i] * r0 + adj[3 * i + 1] * r1 + adj[3 * i + 2] * r2) * r
     return out
@@ -188,7 +194,7 @@ def _solve3(M: FloatArray, rhs: FloatArray, name: str, limit: float) -> FloatArr
 
 def _check_cond(M: FloatArray, name: str, limit: float) -> None:
     """The condition test of :func:`_inv` without the inverses."""
-    check.well_conditioned(_inv3(M, inverse=False)[1], name, limit)
+    check.well_conditioned(_adjugate(M)[2], name, limit)
 
 
 def _inv(M: FloatArray, name: str, limit: float) -> FloatArray:
@@ -202,7 +208,7 @@ def _inv(M: FloatArray, name: str, limit: float) -> FloatArray:
     """
     inv, cond = _inv3(M)
     check.well_conditioned(cond, name, limit)
-    return cast(FloatArray, inv)  # asked for, so made
+    return inv
 
 
 def _mv(M: FloatArray, v: FloatArray) -> FloatArray:

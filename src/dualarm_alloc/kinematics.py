@@ -358,8 +358,6 @@ class Chain(NamedTuple):
     n_task: int
     dependent: tuple[int, ...]
     independent: tuple[int, ...]
-    clamp_steps: tuple[tuple[int, float], ...]  # (joint, outboard length) from O
-    task_steps: tuple[tuple[int, float], ...]  # the same on, from the platform to E
 
     @property
     def n(self) -> int:
@@ -386,7 +384,6 @@ def make_chain(
     order = (*range(nt, nt + nc), *range(nt - 1, -1, -1))
     dep = set(dependent)
     lengths = (*clamp_links, platform, *reversed(task_links), task_hand)
-    steps = tuple(zip(order, lengths, strict=True))
     return Chain(
         order=order,
         sign=(1.0,) * nc + (-1.0,) * nt,
@@ -397,8 +394,6 @@ def make_chain(
         n_task=nt,
         dependent=tuple(dependent),
         independent=tuple(i for i in range(nc + nt) if i not in dep),
-        clamp_steps=steps[:nc],
-        task_steps=steps[nc:],
     )
 
 

@@ -267,7 +267,10 @@ class Thrusters:
         return int(self.B_u.shape[1])
 
     def matrix(self, kin: Kinematics) -> FloatArray:
-        """``B_u`` in world axes at this configuration (the vehicle's attitude turns it)."""
+        """``B_u`` in world axes at this configuration (the vehicle's attitude turns it).
+
+        C-contiguous, as the compiled kernels take it.
+        """
         if self.frame == "world":
             out: FloatArray = self.B_u
             return out

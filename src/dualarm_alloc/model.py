@@ -160,6 +160,12 @@ class DualArm(Robot):
     _is_33: bool = field(init=False, repr=False, compare=False)
     chain: Chain = field(init=False, repr=False, compare=False)
     dim: ClassVar[int] = 3
+    _walks_chain: ClassVar[bool] = True
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """A subclass with kinematics of its own is not walked by the compiled step."""
+        super().__init_subclass__(**kwargs)
+        cls._walks_chain = cls.kinematics is DualArm.kinematics
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -283,11 +289,6 @@ class DualArm(Robot):
         """The joints that are not dependent, in paper order."""
         dep = set(self.dependent or ())
         return tuple(i for i in range(self.n_joints) if i not in dep)
-
-    @cached_property
-    def _walks_chain(self) -> bool:  # type: ignore[override]
-        """The chain's own walk: not a subclass with kinematics of its own."""
-        return type(self).kinematics is DualArm.kinematics
 
     @cached_property
     def _walk_arrays(self) -> tuple[Any, FloatArray, Any]:

@@ -55,6 +55,18 @@ _cond3 = jitable(cond3)
 
 
 @jit
+def _rows_cond(M: Any, i: int, j: int, k: int) -> float:
+    """:func:`~dualarm_alloc._small.cond3` of rows ``i``, ``j``, ``k`` of ``M`` (n x 3)."""
+    return _cond3(
+        (
+            (M[i, 0], M[i, 1], M[i, 2]),
+            (M[j, 0], M[j, 1], M[j, 2]),
+            (M[k, 0], M[k, 1], M[k, 2]),
+        )
+    )
+
+
+@jit
 def step_kernel(
     order: Any,
     lengths: Any,
@@ -104,32 +116,12 @@ def step_kernel(
     for r in range(3):
         walk[8 * n + r] = xe[r]
         walk[8 * n + 3 + r] = xb[r]
-    d0, d1, d2 = dependent[0], dependent[1], dependent[2]
-    gv_cond = _cond3(
-        (
-            (JeT[d0, 0], JeT[d1, 0], JeT[d2, 0]),
-            (JeT[d0, 1], JeT[d1, 1], JeT[d2, 1]),
-            (JeT[d0, 2], JeT[d1, 2], JeT[d2, 2]),
-        )
-    )
+    # cond3 is a transpose's too: G_v's from J_e^T's dependent rows.
+    gv_cond = _rows_cond(JeT, dependent[0], dependent[1], dependent[2])
     audit_cond = np.inf
     if gv_cond <= gv_limit:
         if n == 6 and n_clamp == 3:  # block triangular: the two 3 x 3 diagonal blocks
-            a = _cond3(
-                (
-                    (JeT[0, 0], JeT[0, 1], JeT[0, 2]),
-                    (JeT[1, 0], JeT[1, 1], JeT[1, 2]),
-                    (JeT[2, 0], JeT[2, 1], JeT[2, 2]),
-                )
-            )
-            b = _cond3(
-                (
-                    (JBT[3, 0], JBT[3, 1], JBT[3, 2]),
-                    (JBT[4, 0], JBT[4, 1], JBT[4, 2]),
-                    (JBT[5, 0], JBT[5, 1], JBT[5, 2]),
-                )
-            )
-            audit_cond = max(a, b)
+            audit_cond = max(_rows_cond(JeT, 0, 1, 2), _rows_cond(JBT, 3, 4, 5))
         else:
             audit_cond = statics_condition(JeT, JBT)
     if not (gv_cond <= gv_limit and audit_cond <= AUDIT_CONDITION_LIMIT):

@@ -377,10 +377,7 @@ def _loop_args(
     if thrusters is None:
         thrust = _no_thrusters(d)
     else:
-        if kin is None or thrusters.frame == "world":
-            Bu = thrusters.B_u
-        else:
-            Bu = np.ascontiguousarray(thrusters.matrix(kin))
+        Bu = thrusters.B_u if kin is None else thrusters.matrix(kin)
         thrust = (Bu, thrusters.u_min, thrusters.u_max, thrusters._cost_LT)
     LwT = _identity(n) if weight is None else np.linalg.cholesky(weight).T.copy()
     return box, thrust, LwT, NativeBackend.iterations(2 * n + 3 * d)

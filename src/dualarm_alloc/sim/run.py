@@ -169,6 +169,35 @@ class _Record:
         if self.progress is not None:
             self.progress(self.r, self.N)
 
+    def add_step(
+        self,
+        robot: Any,
+        kin: Any,
+        res: Any,
+        tau_pd: FloatArray,
+        q: FloatArray,
+        f_e: FloatArray,
+        w_d: FloatArray,
+        w_d_estimate: FloatArray | None,
+        **measured: Any,
+    ) -> None:
+        """:meth:`add` of a control step: the torque applied, its audit, what was ``measured``.
+
+        The torque applied is the allocation's plus the PD's ``tau_pd``.
+        """
+        tau = res.tau + tau_pd
+        self.add(
+            f_e=f_e,
+            w_e_audit=audit(robot, kin, tau, w_d).w_e,
+            w_d=w_d,
+            w_d_estimate=w_d_estimate,
+            tau=tau,
+            tau_pd=tau_pd,
+            q=q,
+            u=res.u,
+            **measured,
+        )
+
     def result(self, friction: bool, simulated: float, wall: float, method: str) -> SimResult:
         """The rows written, as a :class:`SimResult` (``slip`` only with friction).
 
@@ -443,7 +472,6 @@ def simulate(
         if recording:
             assert kin is not None
             pd = KP * (q_ref - q) + KD * (qd_ref - qd)
-            tau = res.tau + pd
             mj.mj_forward(m, d)
             if sim.contact == "weld":
                 F = weld_wrench(mj, m, d, sim.weld_e, d.site_xpos[sim.site_e], sim.task_hand)
@@ -454,20 +482,20 @@ def simulate(
                 w_e = np.array([f[0], f[1], 0.0])
                 tip = d.site_xpos[sim.site_e][:2]
                 slip = float(abs((tip - tip0) @ tangent))
-            rec.add(
+            rec.add_step(
+                rob,
+                kin,
+                res,
+                pd,
+                q,
+                f_e,
+                w_d,
+                w_told,
                 t=t,
                 drift=float(np.hypot(*(b_pose[:2] - B_ref[k, :2]))),
                 drift_angle=float(b_pose[2] - B_ref[k, 2]),
                 w_e=w_e,
                 slip=slip,
-                f_e=f_e,
-                w_e_audit=audit(rob, kin, tau, w_d).w_e,
-                w_d=w_d,
-                w_d_estimate=w_told,
-                tau=tau,
-                tau_pd=pd,
-                q=q,
-                u=res.u,
             )
         _advance(mj, m, d, observer, known, k, t)
     return rec.result(contact == "friction", steps * h, perf_counter() - wall, method)
@@ -613,7 +641,6 @@ def _simulate_spatial(
             raise SimulationError(f"{type(exc).__name__}: {exc}", k, t) from exc
         d.ctrl[sim.actuators] = q_ref
         pd = KP_SPATIAL * (q_ref - q) + KD_SPATIAL * (qd_ref - qd)
-        tau = res.tau + pd
         qfrc = np.zeros(m.nv)
         qfrc[jd] = res.tau + KD_SPATIAL * qd_ref
         push = w_d.copy()
@@ -635,20 +662,20 @@ def _simulate_spatial(
                 w_e = sim.contact_wrench()
                 dp = d.xpos[sim.tool] - tip0
                 slip = float(np.linalg.norm(dp - (dp @ n0) * n0))
-            rec.add(
+            rec.add_step(
+                rob,
+                kin,
+                res,
+                pd,
+                q,
+                f_e,
+                w_d,
+                w_told,
                 t=t,
                 drift=float(np.linalg.norm(b - B_ref[k])),
                 drift_angle=rotation_angle(R_v @ R_plan[i].T),
                 w_e=w_e,
                 slip=slip,
-                f_e=f_e,
-                w_e_audit=audit(rob, kin, tau, w_d).w_e,
-                w_d=w_d,
-                w_d_estimate=w_told,
-                tau=tau,
-                tau_pd=pd,
-                q=q,
-                u=res.u,
             )
         _advance(mj, m, d, observer, known, k, t)
     return rec.result(contact == "friction", steps * h, perf_counter() - wall, method)
