@@ -95,3 +95,112 @@ def test_the_interpreted_build_gives_the_compiled_numbers() -> None:
     assert compiled is False and solver == res.solver == "native"
     np.testing.assert_allclose(tau, res.tau, rtol=0, atol=1e-12)
     np.testing.assert_allclose(u, res.u, rtol=0, atol=1e-12)
+
+
+def _kkt_gap(
+    A: np.ndarray, b: np.ndarray, C: np.ndarray, lo: np.ndarray, hi: np.ndarray, x: np.ndarray
+) -> float:
+    """How far ``x`` is from a KKT point of ``min |A x - b|^2`` over ``lo <= C x <= hi``.
+
+    The multipliers come from scipy's NNLS on the rows active at ``x`` (each
+    side's outward normal), independently of the solver under test.
+    """
+    from scipy.optimize import nnls
+
+    v = C @ x
+    tol = 1e-9 * np.maximum(1.0, np.abs(v))
+    normals = [C[j] for j in np.flatnonzero(np.abs(v - hi) <= tol)]
+    normals += [-C[j] for j in np.flatnonzero(np.abs(v - lo) <= tol)]
+    g = A.T @ (A @ x - b)  # the gradient (halved); -g = sum lam_j n_j, lam >= 0
+    if not normals:
+        return float(np.linalg.norm(g))
+    _, gap = nnls(np.array(normals).T, -g)
+    return float(gap)
+
+
+def test_the_dual_method_meets_kkt_and_a_second_solver() -> None:
+    """``solve_dual`` on random strictly convex problems: feasible, KKT (scipy's NNLS), and
+    the same optimum as scipy's ``lsq_linear`` where the rows are a box."""
+    from scipy.optimize import lsq_linear
+
+    from dualarm_alloc.allocators.hierarchy._kernels import OPTIMAL, solve_dual
+
+    rng = np.random.default_rng(11)
+    bound_rows = 0
+    for trial in range(300):
+        n = int(rng.integers(1, 7))
+        A = rng.normal(size=(n + int(rng.integers(0, 5)), n))
+        b = rng.normal(size=A.shape[0]) * 5.0
+        if trial % 2:  # a box: the second solver is lsq_linear
+            C = np.eye(n)
+            lo = -rng.uniform(0.0, 1.0, n)
+            hi = rng.uniform(0.0, 1.0, n)
+        else:  # general rows around a feasible point
+            C = rng.normal(size=(int(rng.integers(1, 12)), n))
+            x_in = rng.normal(size=n)
+            lo = C @ x_in - rng.uniform(0.0, 1.0, C.shape[0])
+            hi = C @ x_in + rng.uniform(0.0, 1.0, C.shape[0])
+            lo[rng.random(C.shape[0]) < 0.3] = -np.inf
+        status, x, active = solve_dual(A, b, C, lo, hi, 200)
+        assert status == OPTIMAL
+        v = C @ x
+        assert np.all(v >= lo - 1e-9 * np.maximum(1, np.abs(lo)))
+        assert np.all(v <= hi + 1e-9 * np.maximum(1, np.abs(hi)))
+        assert _kkt_gap(A, b, C, lo, hi, x) <= 1e-8 * max(1.0, np.linalg.norm(A.T @ b))
+        bound_rows += active
+        if trial % 2:
+            ref = lsq_linear(A, b, bounds=(lo, hi), tol=1e-14, method="bvls").x
+            np.testing.assert_allclose(x, ref, atol=1e-9)
+    assert bound_rows > 100  # the rows did bind
+
+
+def test_the_dual_method_reports_contradiction_and_rank_deficiency() -> None:
+    from dualarm_alloc.allocators.hierarchy._kernels import INFEASIBLE, NUMERICAL, solve_dual
+
+    A, b = np.eye(2), np.zeros(2)
+    # x1 >= 1 and x1 + x2 <= 0 and x2 >= 0: no point.
+    C = np.array([[1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    lo = np.array([1.0, -np.inf, 0.0])
+    hi = np.array([np.inf, 0.0, np.inf])
+    assert solve_dual(A, b, C, lo, hi, 50)[0] == INFEASIBLE
+    # A zero row whose bounds exclude 0.
+    Z = np.zeros((1, 2))
+    assert solve_dual(A, b, Z, np.array([1.0]), np.array([2.0]), 50)[0] == INFEASIBLE
+    assert solve_dual(A, b, Z, np.array([-1.0]), np.array([2.0]), 50)[0] == 0
+    # A semidefinite objective is not this method's: NUMERICAL, for the caller to route.
+    assert solve_dual(np.array([[1.0, 1.0]]), np.ones(1), C, lo, hi, 50)[0] == NUMERICAL
+
+
+def test_met_priorities_shortcut_agrees_with_the_whole_cascade() -> None:
+    """Where the task and compensation can be met exactly, ``solve_loop`` solves the effort
+    over the thrust alone (the dual method); the primal cascade over all of ``(w_e, s_r, u)``
+    must find the same optimum, and where they cannot be met the shortcut must say so."""
+    from conftest import random_configs, robot_33
+    from dualarm_alloc.allocators import loop_statics as L
+
+    robot = robot_33()
+    thr = Thrusters.planar(300.0, 60.0, cost=1e2)
+    rng = np.random.default_rng(5)
+    met = unmet = 0
+    for q in random_configs(robot, 60, seed=9):
+        kin = robot.kinematics(q)
+        f_e = rng.normal(size=3) * 40.0
+        w_d = rng.normal(size=3) * 120.0
+        lim = np.full(6, rng.uniform(5.0, 60.0))
+        Bu, LwT = thr.matrix(kin), np.eye(6)
+        T, t0, E, e = L.loop_matrices(kin._JeT, kin._JBT, Bu, w_d, LwT, thr._cost_LT)
+        box = (-lim, lim, thr.u_min, thr.u_max)
+        s1, x1, _ = L._attained(T, t0, E, e, f_e, *box, 200)
+        s2, x2, _ = L._cascade(T, t0, E, e, Bu, f_e, w_d, *box, 200)
+        assert s2 == 0
+        attainable = np.allclose(x2[:3], f_e, atol=1e-8) and np.allclose(x2[3:6], 0, atol=1e-8)
+        if s1 == 0:
+            met += 1
+            assert attainable
+            effort = [np.sum((E @ x - e) ** 2) for x in (x1, x2)]
+            assert effort[0] <= effort[1] * (1 + 1e-9) + 1e-12
+            np.testing.assert_allclose(T @ x1, T @ x2, atol=1e-7 * max(1.0, lim[0]))
+        else:
+            unmet += 1
+            assert not attainable
+    assert met > 10 and unmet > 10

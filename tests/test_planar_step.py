@@ -163,6 +163,17 @@ def test_a_bad_entry_is_found_by_the_compiled_step_and_named(field: str, value: 
         allocate(R, args["q"], args["f_e"], args["w_d"], "qp", limits=Limits(20.0), thrusters=THR)
 
 
+@pytest.mark.parametrize(("field", "value"), [("f_e", [0.0, np.nan, 0.0]), ("w_d", [1e13, 0, 0])])
+def test_a_bad_wrench_with_prepared_kinematics_is_found_by_the_compiled_solve(
+    field: str, value: list
+) -> None:
+    args = {"f_e": np.array(EXAMPLE_F_E), "w_d": np.array(EXAMPLE_W_D)}
+    args[field] = np.array(value, dtype=float)
+    kin = R.kinematics(EXAMPLE_Q)
+    with pytest.raises(InputError, match=field):
+        allocate(R, kin, args["f_e"], args["w_d"], "qp", limits=Limits(20.0), thrusters=THR)
+
+
 def test_results_of_the_compiled_step_are_read_only() -> None:
     res = allocate(
         R, np.array(EXAMPLE_Q), EXAMPLE_F_E, EXAMPLE_W_D, "qp", limits=Limits(15.0), thrusters=THR

@@ -153,6 +153,13 @@ def wrenches(f_e: Any, w_d: Any, d: int) -> tuple[FloatArray, FloatArray]:
     return vector("f_e", f_e, d), vector("w_d", w_d, d)
 
 
+def wrench_arrays(f_e: Any, w_d: Any, d: int) -> tuple[FloatArray, FloatArray, bool]:
+    """:func:`step_arrays` without ``q``: ``(f_e, w_d, checked)``."""
+    if _f64_vector(f_e, d) and _f64_vector(w_d, d):
+        return f_e.copy(), w_d.copy(), False
+    return vector("f_e", f_e, d), vector("w_d", w_d, d), True
+
+
 def step_arrays(
     q: Any, f_e: Any, w_d: Any, n: int, d: int
 ) -> tuple[FloatArray, FloatArray, FloatArray, bool]:
@@ -167,6 +174,11 @@ def step_arrays(
     if _f64_vector(q, n) and _f64_vector(f_e, d) and _f64_vector(w_d, d):
         return q.copy(), f_e.copy(), w_d.copy(), False
     return vector("q", q, n), vector("f_e", f_e, d), vector("w_d", w_d, d), True
+
+
+#: The status a compiled call returns where :func:`in_range` fails for an input
+#: (nothing computed; the caller raises :func:`vector`'s error).
+BAD_INPUT = -2
 
 
 def in_range(v: Any) -> bool:

@@ -13,10 +13,23 @@ and the effort level asks :math:`\tau^T W \tau + u^T C u` small, i.e. the
 rows :math:`[L_W^T T;\ 0\ 0\ L_C^T]\, x = [-L_W^T t_0;\ 0]` with
 :math:`W = L_W L_W^T`, :math:`C = L_C L_C^T`. :func:`loop_matrices` writes
 these rows once, for :func:`~dualarm_alloc.allocators.problem.build_problem`
-and for :func:`solve_loop`, which packs the default-order strict problem
-(torque box, thrust box, task, compensation, effort) and solves it with
-the native kernels in one compiled call, for any joint count and wrench
-dimension.
+and for :func:`solve_loop`, which solves the default-order strict problem
+(torque box, thrust box, task, compensation, effort) in one compiled call,
+for any joint count and wrench dimension, in two stages:
+
+1. :func:`_attained`: where the task and compensation can be met exactly
+   (``w_e = f_e``, ``s_r = 0`` with some thrust in its box keeping the
+   torque in its own), the strict optimum is the effort's over ``u`` alone,
+   a strictly convex problem that the dual active-set method
+   (:func:`~.hierarchy._kernels.solve_dual`) solves from the unconstrained
+   minimum, or proves infeasible. Without thrusters it is the check that
+   the torque of ``(f_e, 0)`` is within its box.
+2. :func:`_cascade` otherwise: the whole lexicographic problem over
+   ``(w_e, s_r, u)`` by the primal kernels (:func:`~.hierarchy._kernels.solve_packed`),
+   whose first two levels are semidefinite.
+
+Both are exact; stage 1 is what a controller meets most of the time, and
+costs a few microseconds where it does not apply.
 """
 
 from __future__ import annotations
@@ -26,11 +39,13 @@ from typing import Any
 
 import numpy as np
 
+from .._validate import BAD_INPUT, in_range
 from ._jit import jit, jitable
 from .default_path import level_status
-from .hierarchy._kernels import solve_packed
+from .hierarchy._kernels import solve_dual, solve_packed
 
 _level_status = jitable(level_status)
+_in_range = jitable(in_range)
 
 __all__ = ["loop_matrices", "solve_loop"]
 
@@ -87,8 +102,14 @@ def solve_loop(
     LwT: Any,
     LcT: Any,
     max_iter: int,
+    checked: bool,
 ) -> Any:
     """The strict default-order loop-statics optimum: ``(status, x, tau, bound, level)``.
+
+    ``status`` is :data:`~dualarm_alloc._validate.BAD_INPUT` (nothing
+    solved) unless ``checked`` or every entry of ``f_e`` and ``w_d`` is in
+    range (:func:`~dualarm_alloc._validate.in_range`). The two stages are
+    in the module docstring.
 
     ``level`` is :func:`~.default_path.level_status` of the task and
     compensation residuals ``x``'s own wrenches give.
@@ -98,16 +119,108 @@ def solve_loop(
     A non-finite torque is reported as the kernels' NUMERICAL status.
 
     Hard rows: ``tau_lo <= tau(x) <= tau_hi`` and ``u_lo <= u <= u_hi``;
-    levels: ``w_e = f_e``, ``s_r = 0``, the effort rows. The start
-    ``x0 = (0, -w_d - B_u u0, u0)``, ``u0`` the thrust in its box nearest
-    0, has ``tau = 0``: it is feasible whenever the torque box holds 0, and
-    phase 1 finds a feasible point otherwise. ``bound`` is False when no
-    limit was needed (see :func:`~.hierarchy._kernels.solve_packed`).
+    levels: ``w_e = f_e``, ``s_r = 0``, the effort rows. ``bound`` is
+    False when no limit was needed.
     """
-    n, d = JeT.shape
-    m = Bu.shape[1]
-    N = 2 * d + m
+    if not (checked or (_in_range(f_e) and _in_range(w_d))):
+        return BAD_INPUT, np.zeros(0), np.zeros(0), False, 0
     T, t0, E, e = loop_matrices(JeT, JBT, Bu, w_d, LwT, LcT)
+    status, x, bound = _attained(T, t0, E, e, f_e, tau_lo, tau_hi, u_lo, u_hi, max_iter)
+    if status != 0:
+        status, x, bound = _cascade(
+            T, t0, E, e, Bu, f_e, w_d, tau_lo, tau_hi, u_lo, u_hi, max_iter
+        )
+    return _finish(status, x, T, t0, f_e, w_d, tau_lo, tau_hi, u_lo, u_hi, bound)
+
+
+@jit
+def _attained(
+    T: Any,
+    t0: Any,
+    E: Any,
+    e: Any,
+    f_e: Any,
+    tau_lo: Any,
+    tau_hi: Any,
+    u_lo: Any,
+    u_hi: Any,
+    max_iter: int,
+) -> Any:
+    """The optimum where the task and compensation are met exactly: ``(status, x, bound)``.
+
+    Where some thrust ``u`` within its box keeps the torque of ``w_e = f_e``,
+    ``s_r = 0`` within its own, both levels reach residual zero, their
+    minimisers are exactly those points, and the strict optimum is the
+    effort level's over ``u`` alone: a problem in ``m`` variables, not
+    ``2 d + m``. Status 0 gives that optimum; any other (the kernels'
+    INFEASIBLE where no such ``u`` exists) leaves the problem to
+    :func:`_cascade`.
+    """
+    n, N = T.shape
+    d = f_e.shape[0]
+    m = N - 2 * d
+    x = np.zeros(N)
+    tau_c = t0.copy()  # the torque of (f_e, 0, 0)
+    for j in range(d):
+        x[j] = f_e[j]
+        for i in range(n):
+            tau_c[i] += T[i, j] * f_e[j]
+    if m == 0:
+        for i in range(n):
+            if not tau_lo[i] <= tau_c[i] <= tau_hi[i]:
+                return 1, x, True  # the kernels' INFEASIBLE
+        return 0, x, False
+    C = np.empty((n + m, m))
+    lo = np.empty(n + m)
+    hi = np.empty(n + m)
+    for i in range(n):
+        for k in range(m):
+            C[i, k] = T[i, 2 * d + k]
+        lo[i] = tau_lo[i] - tau_c[i]
+        hi[i] = tau_hi[i] - tau_c[i]
+    C[n:, :] = 0.0
+    for k in range(m):
+        C[n + k, k] = 1.0
+        lo[n + k] = u_lo[k]
+        hi[n + k] = u_hi[k]
+    r = E.shape[0]
+    A = np.empty((r, m))
+    b = e.copy()
+    for i in range(r):
+        for k in range(m):
+            A[i, k] = E[i, 2 * d + k]
+        for j in range(d):
+            b[i] -= E[i, j] * f_e[j]
+    status, u, active = solve_dual(A, b, C, lo, hi, max_iter)
+    x[2 * d :] = u
+    return status, x, active > 0
+
+
+@jit
+def _cascade(
+    T: Any,
+    t0: Any,
+    E: Any,
+    e: Any,
+    Bu: Any,
+    f_e: Any,
+    w_d: Any,
+    tau_lo: Any,
+    tau_hi: Any,
+    u_lo: Any,
+    u_hi: Any,
+    max_iter: int,
+) -> Any:
+    """The whole default-order cascade over ``x = (w_e, s_r, u)``: ``(status, x, bound)``.
+
+    The start ``x0 = (0, -w_d - B_u u0, u0)``, ``u0`` the thrust in its box
+    nearest 0, has ``tau = 0``: it is feasible whenever the torque box holds
+    0, and phase 1 finds a feasible point otherwise. ``bound`` is False
+    when no limit was needed (see :func:`~.hierarchy._kernels.solve_packed`).
+    """
+    n, N = T.shape
+    d = f_e.shape[0]
+    m = N - 2 * d
     C = np.zeros((n + m, N))
     lo = np.empty(n + m)
     hi = np.empty(n + m)
@@ -137,6 +250,27 @@ def solve_loop(
             s += Bu[j, k] * x0[2 * d + k]
         x0[d + j] = -w_d[j] - s
     status, x, _, _, bound = solve_packed(C, lo, hi, A, b, breaks, x0, max_iter)
+    return status, x, bound
+
+
+@jit
+def _finish(
+    status: int,
+    x: Any,
+    T: Any,
+    t0: Any,
+    f_e: Any,
+    w_d: Any,
+    tau_lo: Any,
+    tau_hi: Any,
+    u_lo: Any,
+    u_hi: Any,
+    bound: bool,
+) -> Any:
+    """``(status, x, tau, bound, level)`` of :func:`solve_loop` from the solver's ``x``."""
+    n, N = T.shape
+    d = f_e.shape[0]
+    m = N - 2 * d
     tau = t0.copy()
     finite = True
     for i in range(n):

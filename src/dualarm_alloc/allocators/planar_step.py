@@ -26,7 +26,7 @@ import numpy as np
 
 from .._small import adjugate3, cond3
 from .._svd import statics_condition
-from .._validate import FloatArray, in_range, vector, well_conditioned
+from .._validate import BAD_INPUT, FloatArray, in_range, vector, well_conditioned
 from ..exceptions import InputError, SingularConfigurationError
 from ..kinematics import (
     AUDIT_CONDITION_LIMIT,
@@ -43,10 +43,9 @@ if TYPE_CHECKING:
 __all__ = ["planar_step", "step_kernel"]
 
 #: Status of :func:`step_kernel` where ``G_v`` or the audit is singular (the
-#: solve is skipped); 0-3 are the kernels' own.
+#: solve is skipped); 0-3 are the kernels' own, and :data:`~dualarm_alloc._validate.BAD_INPUT`
+#: for a non-finite or too large input.
 SINGULAR = -1
-#: Status of :func:`step_kernel` for a non-finite or too large input.
-BAD_INPUT = -2
 
 jitable(adjugate3)
 _in_range = jitable(in_range)
@@ -90,8 +89,8 @@ def step_kernel(
 ) -> Any:
     """``(status, x, tau, bound, level, walk, gv_cond, audit_cond)``.
 
-    ``status`` is :data:`BAD_INPUT` (nothing computed) unless ``checked`` or
-    every entry of ``q``, ``f_e`` and ``w_d`` is in range
+    ``status`` is :data:`~dualarm_alloc._validate.BAD_INPUT` (nothing
+    computed) unless ``checked`` or every entry of ``q``, ``f_e`` and ``w_d`` is in range
     (:func:`~dualarm_alloc._validate.in_range`). ``walk`` is the flat array
     of :meth:`~dualarm_alloc.kinematics.Kinematics.from_walk`.
     ``status`` is :data:`SINGULAR` where ``G_v``'s condition exceeds
@@ -128,7 +127,7 @@ def step_kernel(
         zeros = np.zeros(6 + Bu.shape[1])
         return SINGULAR, zeros, np.zeros(n), False, 0, walk, gv_cond, audit_cond
     status, x, tau, bound, level = solve_loop(
-        JeT, JBT, Bu, f_e, w_d, tau_lo, tau_hi, u_lo, u_hi, LwT, LcT, max_iter
+        JeT, JBT, Bu, f_e, w_d, tau_lo, tau_hi, u_lo, u_hi, LwT, LcT, max_iter, True
     )
     return status, x, tau, bound, level, walk, gv_cond, audit_cond
 

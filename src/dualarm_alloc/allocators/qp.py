@@ -38,7 +38,7 @@ from numpy.typing import ArrayLike
 from .. import _validate as check
 from .._small import readonly
 from .._validate import FloatArray
-from ..exceptions import SolverError
+from ..exceptions import InputError, SolverError
 from ..kinematics import Kinematics
 from ..limits import Limits, Thrusters, torque_bounds
 from ..result import AllocationResult, Audit, LevelResidual, Residuals, Status, residuals
@@ -144,7 +144,10 @@ def allocate_qp(
         kin = q if isinstance(q, Kinematics) else robot.kinematics(q)
         # The result's wrenches are what the audit finds: refuse where it is singular.
         require_auditable(robot, kin)
-        fe, wd = check.wrenches(f_e, w_d, robot.dim)
+        if native_loop:  # the compiled solve checks the entries
+            fe, wd, checked = check.wrench_arrays(f_e, w_d, robot.dim)
+        else:
+            fe, wd = check.wrenches(f_e, w_d, robot.dim)
     t_start = perf_counter()
     if options.dims and options.dims != {robot.dim}:  # found once, with the options
         check_dimension(options, robot.dim)
@@ -168,7 +171,7 @@ def allocate_qp(
                 checked,
             )
         else:
-            solved = _loop_native(kin, fe, wd, thrusters, W, bounds)
+            solved = _loop_native(kin, fe, wd, thrusters, W, bounds, checked)
         if solved is not None:
             x, tau, bound, level = solved  # clipped onto their boxes by the kernel
             d = fe.shape[0]
@@ -321,11 +324,15 @@ def _loop_native(
     thrusters: Thrusters | None,
     weight: FloatArray | None,
     bounds: tuple[FloatArray, FloatArray] | None,
+    checked: bool = False,
 ) -> tuple[FloatArray, FloatArray, bool, int] | None:
     """The default-order strict loop-statics optimum ``(x, tau, bound, level)`` in one call.
 
     ``x = (w_e, s_r, u)``; ``bound`` is False when no limit was needed;
-    ``level`` indexes :data:`~.default_path.STATUSES`.
+    ``level`` indexes :data:`~.default_path.STATUSES`. The entries of the
+    float64 vectors ``f_e`` and ``w_d`` are checked in the call unless
+    ``checked``, with the :class:`~dualarm_alloc.InputError` of
+    :func:`~dualarm_alloc._validate.vector`.
 
     ``None`` where the kernel cannot prove an answer (the general driver and
     its fallbacks then take the problem, and report why).
@@ -349,7 +356,12 @@ def _loop_native(
         LwT,
         thrust[3],
         max_iter,
+        checked,
     )
+    if status == check.BAD_INPUT:  # the typed error of the first bad field
+        check.vector("f_e", f_e)
+        check.vector("w_d", w_d)
+        raise InputError("f_e", "an entry is out of range")  # pragma: no cover - found above
     if status != 0:  # 0: the kernels' OPTIMAL (a non-finite torque is not)
         return None
     return x, tau, bool(bound), int(level)

@@ -613,3 +613,178 @@ def _unit_rows(Rz: Any) -> Any:
         if col >= 0 and abs(Rz[i, col]) > RANK_TOL * big:
             fixed[col] = True
     return True, np.flatnonzero(~fixed)
+
+
+@_jit
+def _back(R: Any, y: Any, k: int) -> Any:
+    """``x`` with ``R[:k, :k] x = y[:k]``, ``R`` upper triangular."""
+    x = np.zeros(k)
+    for i in range(k - 1, -1, -1):
+        s = y[i]
+        for j in range(i + 1, k):
+            s -= R[i, j] * x[j]
+        x[i] = s / R[i, i]
+    return x
+
+
+@_jit
+def _forward_t(R: Any, y: Any, k: int) -> Any:
+    """``x`` with ``R[:k, :k]^T x = y[:k]``, ``R`` upper triangular."""
+    x = np.zeros(k)
+    for i in range(k):
+        s = y[i]
+        for j in range(i):
+            s -= R[j, i] * x[j]
+        x[i] = s / R[i, i]
+    return x
+
+
+@_jit
+def solve_dual(A: Any, b: Any, C: Any, lo: Any, hi: Any, max_iter: int) -> Any:
+    r"""``min |A x - b|`` over ``lo <= C x <= hi``, ``A`` of full column rank.
+
+    Returns ``(status, x, active)``.
+
+    The dual active-set method of Goldfarb and Idnani (Math. Programming
+    27, 1983): from the unconstrained minimum, the most violated row
+    (relative to its norm) enters, and the step along the primal direction
+    :math:`z` and the dual direction :math:`r` of the working set (both
+    from a QR of :math:`R^{-T} N`, :math:`R` of ``A = Q R``, :math:`N` the
+    working normals) either makes it active or drops the working row whose
+    multiplier reaches zero first. Every iterate is optimal for the rows of
+    its working set, with multipliers of the right sign, so the first
+    iterate that violates no row is the optimum; a violated row that no
+    step can satisfy proves the rows contradictory. No feasible start is
+    needed, and the objective's strict convexity makes the answer unique.
+
+    ``status``: :data:`OPTIMAL`, :data:`INFEASIBLE`, :data:`ITERATION_LIMIT`,
+    or :data:`NUMERICAL` where ``A`` is rank deficient (the caller then
+    needs a method for semidefinite levels). ``active`` counts the rows in
+    the final working set: 0 when the unconstrained minimum held them all.
+    A row with ``lo == hi`` is an equality, never dropped.
+    """
+    r, n = A.shape
+    p = C.shape[0]
+    x = np.zeros(n)
+    if r < n:
+        return NUMERICAL, x, 0
+    R, V, beta, _, rk = _qr(A, False)
+    if rk < n:
+        return NUMERICAL, x, 0
+    t = b.copy()
+    _apply_qt(V, beta, n, t)
+    x = _back(R, t, n)
+    norms = np.zeros(p)
+    for j in range(p):
+        s = 0.0
+        for c in range(n):
+            s += C[j, c] * C[j, c]
+        norms[j] = math.sqrt(s)
+        if s == 0.0 and not (
+            lo[j] - FEAS_TOL * max(1.0, abs(lo[j]))
+            <= 0.0
+            <= hi[j] + FEAS_TOL * max(1.0, abs(hi[j]))
+        ):
+            return INFEASIBLE, x, 0  # a zero row whose bounds exclude 0
+    act = np.zeros(n, dtype=np.int64)  # working rows
+    sgn = np.zeros(n, dtype=np.int64)  # +1: c x >= lo, -1: c x <= hi, 0: equality
+    lam = np.zeros(n)  # their multipliers (>= 0 for the inequalities)
+    Nt = np.zeros((n, n))  # columns R^{-T} (sgn c_j)
+    inW = np.zeros(p, dtype=np.bool_)
+    q = 0
+    it = 0
+    while it < max_iter:
+        # The most violated row outside the working set.
+        best, worst, s_best = -1, 0.0, 0
+        for j in range(p):
+            if inW[j] or norms[j] == 0.0:
+                continue
+            v = 0.0
+            for c in range(n):
+                v += C[j, c] * x[c]
+            if v < lo[j] - FEAS_TOL * max(1.0, abs(lo[j])):
+                viol, sd = (lo[j] - v) / norms[j], 1
+            elif v > hi[j] + FEAS_TOL * max(1.0, abs(hi[j])):
+                viol, sd = (v - hi[j]) / norms[j], -1
+            else:
+                continue
+            if viol > worst:
+                best, worst, s_best = j, viol, sd
+        if best < 0:
+            return OPTIMAL, x, q
+        eq = lo[best] == hi[best]
+        nplus = np.empty(n)
+        for c in range(n):
+            nplus[c] = s_best * C[best, c]
+        bound = lo[best] if s_best > 0 else -hi[best]
+        ntil = _forward_t(R, nplus, n)
+        nnorm = 0.0
+        for c in range(n):
+            nnorm += ntil[c] * ntil[c]
+        nnorm = math.sqrt(nnorm)
+        lam_plus = 0.0
+        while it < max_iter:
+            it += 1
+            # r: the least-squares coefficients of ntil on the working columns;
+            # rho = ntil - Nt r, and z = R^{-1} rho the primal direction.
+            rho = ntil.copy()
+            rr = np.zeros(q)
+            if q:
+                Rq, Vq, bq, _, rkq = _qr(Nt[:, :q].copy(), False)
+                if rkq < q:
+                    return NUMERICAL, x, q
+                _apply_qt(Vq, bq, q, rho)
+                rr = _back(Rq, rho, q)
+                for i in range(q):
+                    rho[i] = 0.0
+                for j in range(q - 1, -1, -1):  # rho <- Q rho
+                    d = 0.0
+                    for i in range(j, n):
+                        d += Vq[i, j] * rho[i]
+                    d *= bq[j]
+                    for i in range(j, n):
+                        rho[i] -= d * Vq[i, j]
+            rnorm2 = 0.0
+            for c in range(n):
+                rnorm2 += rho[c] * rho[c]
+            full = math.sqrt(rnorm2) > 1e-12 * nnorm
+            z = _back(R, rho, n) if full else np.zeros(n)
+            # The dual step: the first inequality multiplier to reach zero.
+            t1, k = np.inf, -1
+            for i in range(q):
+                if sgn[i] != 0 and rr[i] > 1e-12 * nnorm:
+                    ratio = lam[i] / rr[i]
+                    if ratio < t1:
+                        t1, k = ratio, i
+            # The primal step: the entering row made active.
+            t2 = np.inf
+            if full:
+                sp = -bound
+                for c in range(n):
+                    sp += nplus[c] * x[c]
+                t2 = max(0.0, -sp / rnorm2)  # nplus . z = |rho|^2
+            step = min(t1, t2)
+            if step == np.inf:
+                return INFEASIBLE, x, q
+            for c in range(n):
+                x[c] += step * z[c]
+            for i in range(q):
+                lam[i] -= step * rr[i]
+            lam_plus += step
+            if full and t2 <= t1:  # the entering row is active: into the working set
+                act[q] = best
+                sgn[q] = 0 if eq else s_best
+                lam[q] = lam_plus
+                Nt[:, q] = ntil
+                inW[best] = True
+                q += 1
+                break
+            # A multiplier reached zero: that row leaves the working set.
+            inW[act[k]] = False
+            for i in range(k, q - 1):
+                act[i] = act[i + 1]
+                sgn[i] = sgn[i + 1]
+                lam[i] = lam[i + 1]
+                Nt[:, i] = Nt[:, i + 1]
+            q -= 1
+    return ITERATION_LIMIT, x, q

@@ -184,4 +184,5 @@ def warm_up() -> None:
         np.eye(2),
         np.eye(1),
         50,
+        False,
     )
