@@ -155,3 +155,24 @@ def test_batch_kinematics_with_dependent_joints_apart() -> None:
     Q[3, robot.n_task] = np.pi / 2  # every link along +y: any three columns of J_e are dependent
     with pytest.raises(SingularConfigurationError, match=r"G_v \(row 3\)"):
         batch_kinematics(robot, Q, nullspace=False)
+
+
+@pytest.mark.parametrize("method", ["exact", "paper", "none", "qp"])
+def test_a_batch_in_chunks_is_the_batch_at_once(method, monkeypatch) -> None:
+    """Rows computed ``CHUNK_ROWS`` at a time give what the whole batch gives at once, and a
+    singular row past the first chunk is named by its row in the whole batch."""
+    import dualarm_alloc.batch as bm
+    from dualarm_alloc import SingularConfigurationError
+
+    Q, F, D = batch(57, 40)
+    opts = {"limits": Limits(20.0)} if method == "qp" else {}
+    whole = allocate_batch(ROBOT, Q, F, D, method=method, **opts)
+    monkeypatch.setattr(bm, "CHUNK_ROWS", 7)  # 40 rows: five full chunks and one of five
+    parts = allocate_batch(ROBOT, Q, F, D, method=method, **opts)
+    for name in ("tau", "w_e", "s", "w_O"):
+        np.testing.assert_array_equal(getattr(parts, name), getattr(whole, name))
+    assert parts.status.tolist() == whole.status.tolist()
+    Q[23] = np.array([0.3, -0.4, 0.5, np.pi / 2, 1e-9, 0.2])  # clamping elbow straight
+    with pytest.raises(SingularConfigurationError, match=r"G_v \(row 23\)") as info:
+        allocate_batch(ROBOT, Q, F, D, method=method, **opts)
+    assert info.value.row == 23 and info.value.matrix == "G_v"

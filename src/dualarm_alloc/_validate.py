@@ -263,7 +263,6 @@ def well_conditioned(cond: Any, name: str, limit: float) -> None:
     if np.any(bad):
         row = int(np.flatnonzero(bad)[0]) if c.ndim else None
         value = float(c.ravel()[row or 0])
-        where = "" if row is None else f" (row {row})"
         raise SingularConfigurationError(
-            f"{name}{where}", value if math.isfinite(value) else math.inf, limit
+            name, value if math.isfinite(value) else math.inf, limit, row
         )

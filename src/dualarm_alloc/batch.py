@@ -6,7 +6,10 @@ kinematics, batched 3 x 3 inverses, and the QP's two box least squares solved
 by enumerating the :math:`3^3` active sets of each (free, at lower, at upper)
 and keeping, per configuration, the one that satisfies the KKT conditions;
 a strictly convex problem has exactly one such point. Other QP options fall
-back to one :func:`allocate` call per configuration.
+back to one :func:`allocate` call per configuration. A planar batch is
+computed :data:`CHUNK_ROWS` rows at a time, so that every step's arrays
+stay in the cache; the rows do not depend on each other, and the answer is
+the same to the bit.
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ from . import _validate as check
 from ._small import adjugate3
 from ._validate import FloatArray
 from .allocators.closed_form import exact_torque, paper_torque, task_torque
-from .exceptions import InputError
+from .exceptions import InputError, SingularConfigurationError
 from .kinematics import AUDIT_CONDITION_LIMIT, G_V_CONDITION_LIMIT, walk
 from .limits import Limits
 from .model import as_robot
@@ -35,6 +38,10 @@ if TYPE_CHECKING:
 
 __all__ = ["BatchResult", "allocate_batch", "batch_kinematics"]
 
+#: Rows a vectorised batch computes at a time. Each numpy step then works on
+#: arrays of 64 kB that stay in the cache, where the whole batch's would
+#: stream from memory: twice as fast at 1e5 rows (the benchmark report).
+CHUNK_ROWS = 8192
 #: The batch status: a fixed-width string array (an object array costs more to fill).
 _STATUS_DTYPE = np.dtype(f"U{max(len(s.value) for s in Status)}")
 
@@ -315,6 +322,38 @@ def allocate_batch(
         return _loop(robot, Q, F, D, method, limits, options, t0)
     if options:
         raise InputError("options", f"method {method!r} takes no options, got {sorted(options)}")
+    N, chunk = Q.shape[0], CHUNK_ROWS if robot.dim == 3 else Q.shape[0]
+    if N <= chunk:
+        return BatchResult(
+            *_vectorised(robot, Q, F, D, method, limits), method, perf_counter() - t0
+        )
+    tau = np.empty((N, robot.n_joints))
+    w_e, s, w_O = np.empty_like(F), np.empty_like(F), np.empty_like(F)
+    status = np.empty(N, dtype=_STATUS_DTYPE)
+    for start in range(0, N, chunk):
+        rows = slice(start, start + chunk)
+        try:
+            parts = _vectorised(robot, Q[rows], F[rows], D[rows], method, limits)
+        except SingularConfigurationError as exc:  # the row in the whole batch
+            if exc.row is None:  # pragma: no cover - batch conditions always name a row
+                raise
+            raise SingularConfigurationError(
+                exc.matrix, exc.condition, exc.limit, exc.row + start
+            ) from None
+        for out, part in zip((tau, w_e, s, w_O, status), parts, strict=True):
+            out[rows] = part
+    return BatchResult(tau, w_e, s, w_O, status, method, perf_counter() - t0)
+
+
+def _vectorised(
+    robot: Robot,
+    Q: FloatArray,
+    F: FloatArray,
+    D: FloatArray,
+    method: str,
+    limits: Limits | None,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, Any]:
+    """``(tau, w_e, s, w_O, status)`` of checked rows, every step one numpy operation."""
     kin = batch_kinematics(robot, Q, nullspace=False)
     J_e, J_B = kin["J_e"], kin["J_B"]
     status = np.full(Q.shape[0], Status.OPTIMAL.value, dtype=_STATUS_DTYPE)
@@ -350,7 +389,7 @@ def allocate_batch(
     else:
         w_e, s = _audit_batch(robot, kin, tau, D)
     w_O = _clamp_batch(kin, w_e, s, D)
-    return BatchResult(tau, w_e, s, w_O, status, method, perf_counter() - t0)
+    return tau, w_e, s, w_O, status
 
 
 def _spatial_kinematics(robot: Robot, Q: FloatArray) -> dict[str, FloatArray]:

@@ -98,16 +98,25 @@ class SingularConfigurationError(AllocationError, np.linalg.LinAlgError):
         Name of the matrix (``"G_v"``, ``"J_e"``, ...).
     condition : float
         Its 2-norm condition number (``inf`` when exactly singular).
+    limit : float
+        The condition number above which it counts as singular.
+    row : int or None
+        In a batch, the first row where it is singular; ``None`` for one
+        configuration.
     """
 
-    def __init__(self, matrix: str, condition: float, limit: float) -> None:
+    def __init__(
+        self, matrix: str, condition: float, limit: float, row: int | None = None
+    ) -> None:
+        where = "" if row is None else f" (row {row})"
         super().__init__(
-            f"{matrix} is singular at this configuration: condition number "
+            f"{matrix}{where} is singular at this configuration: condition number "
             f"{condition:.3g} exceeds the limit {limit:.3g}"
         )
         self.matrix = matrix
         self.condition = condition
         self.limit = limit
+        self.row = row
 
 
 class BackendNotFound(AllocationError, ImportError):
