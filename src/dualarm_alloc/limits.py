@@ -24,17 +24,19 @@ if TYPE_CHECKING:
 __all__ = ["Limits", "Thrusters", "WrenchLimits", "torque_bounds"]
 
 
-def _per_joint(field: str, value: Any, n: int) -> FloatArray:
-    arr = check.real_array(field, value)
-    if arr.ndim == 0:
-        return np.full(n, float(arr))
-    if arr.shape != (n,):
-        raise InputError(field, f"expected a scalar or shape ({n},), got {arr.shape}")
-    return arr
+def _per_joint(field: str, value: float | FloatArray, n: int) -> FloatArray:
+    """``n`` bounds from a value :func:`_scalar_or_vector` checked (a float or a 1-D array)."""
+    if isinstance(value, float):
+        return np.full(n, value)
+    if value.shape != (n,):
+        raise InputError(field, f"expected a scalar or shape ({n},), got {value.shape}")
+    return value.copy()
 
 
 def _scalar_or_vector(field: str, value: Any) -> float | FloatArray:
     """A real scalar, or a read-only 1-D array, checked without knowing the joint count."""
+    if type(value) in (float, int) and abs(value) <= check.MAX_MAGNITUDE:  # NaN fails too
+        return float(value)
     arr = check.real_array(field, value)
     if arr.ndim == 0:
         return float(arr)
@@ -74,7 +76,7 @@ class Limits:
         hi = _scalar_or_vector("limits.tau_max", self.tau_max)
         object.__setattr__(self, "tau_max", hi)
         if self.tau_min is None:
-            if np.any(np.asarray(hi) < 0):
+            if hi < 0 if isinstance(hi, float) else np.any(hi < 0):
                 raise InputError(
                     "limits.tau_max",
                     f"must be non-negative when tau_min is not given (the box is "
@@ -243,8 +245,8 @@ class Thrusters:
         m = B.shape[1]
         if m == 0:
             raise InputError("thrusters.B_u", "needs at least one thruster column")
-        lo = _per_joint("thrusters.u_min", self.u_min, m)
-        hi = _per_joint("thrusters.u_max", self.u_max, m)
+        lo = _per_joint("thrusters.u_min", _scalar_or_vector("thrusters.u_min", self.u_min), m)
+        hi = _per_joint("thrusters.u_max", _scalar_or_vector("thrusters.u_max", self.u_max), m)
         if np.any(lo > hi):
             raise InputError("thrusters.u_min", f"above u_max: {lo} > {hi}")
         c = np.asarray(self.cost, dtype=float)

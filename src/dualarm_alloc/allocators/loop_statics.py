@@ -17,14 +17,14 @@ and for :func:`solve_loop`, which solves the default-order strict problem
 (torque box, thrust box, task, compensation, effort) in one compiled call,
 for any joint count and wrench dimension, in two stages:
 
-1. :func:`_attained`: where the task and compensation can be met exactly
+1. ``_attained``: where the task and compensation can be met exactly
    (``w_e = f_e``, ``s_r = 0`` with some thrust in its box keeping the
    torque in its own), the strict optimum is the effort's over ``u`` alone,
    a strictly convex problem that the dual active-set method
    (:func:`~.hierarchy._kernels.solve_dual`) solves from the unconstrained
    minimum, or proves infeasible. Without thrusters it is the check that
    the torque of ``(f_e, 0)`` is within its box.
-2. :func:`_cascade` otherwise: the whole lexicographic problem over
+2. ``_cascade`` otherwise: the whole lexicographic problem over
    ``(w_e, s_r, u)`` by the primal kernels (:func:`~.hierarchy._kernels.solve_packed`),
    whose first two levels are semidefinite.
 
