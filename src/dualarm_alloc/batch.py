@@ -40,7 +40,7 @@ __all__ = ["BatchResult", "allocate_batch", "batch_kinematics"]
 
 #: Rows a vectorised batch computes at a time. Each numpy step then works on
 #: arrays of 64 kB that stay in the cache, where the whole batch's would
-#: stream from memory: twice as fast at 1e5 rows (the benchmark report).
+#: stream from memory (the benchmark report has the times).
 CHUNK_ROWS = 8192
 #: The batch status: a fixed-width string array (an object array costs more to fill).
 _STATUS_DTYPE = np.dtype(f"U{max(len(s.value) for s in Status)}")

@@ -28,8 +28,8 @@ for any joint count and wrench dimension, in two stages:
    ``(w_e, s_r, u)`` by the primal kernels (:func:`~.hierarchy._kernels.solve_packed`),
    whose first two levels are semidefinite.
 
-Both are exact; stage 1 is what a controller meets most of the time, and
-costs a few microseconds where it does not apply.
+Both are exact; stage 1 is what a controller meets most of the time, and costs
+little where it does not apply (the benchmark report has the times).
 """
 
 from __future__ import annotations
