@@ -30,7 +30,8 @@ def _per_joint(field: str, value: float | FloatArray, n: int) -> FloatArray:
         return np.full(n, value)
     if value.shape != (n,):
         raise InputError(field, f"expected a scalar or shape ({n},), got {value.shape}")
-    return value.copy()
+    out: FloatArray = value.copy()
+    return out
 
 
 def _scalar_or_vector(field: str, value: Any) -> float | FloatArray:
