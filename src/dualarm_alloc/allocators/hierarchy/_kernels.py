@@ -153,16 +153,66 @@ def _qr(A: Any, pivot: bool) -> Any:
 
 
 @_jit
-def _apply_qt(V: Any, beta: Any, k: int, b: Any) -> None:
-    """``b <- Q^T b`` in place, with the first ``k`` reflectors."""
+def _reflect(V: Any, beta: Any, k: int, b: Any, transpose: bool) -> None:
+    """``b <- Q^T b`` (``transpose``) or ``b <- Q b`` in place, ``Q`` of the first ``k`` reflectors."""
     m = b.shape[0]
-    for j in range(k):
+    for jj in range(k):
+        j = jj if transpose else k - 1 - jj
         d = 0.0
         for i in range(j, m):
             d += V[i, j] * b[i]
         d *= beta[j]
         for i in range(j, m):
             b[i] -= d * V[i, j]
+
+
+@_jit
+def _apply_qt(V: Any, beta: Any, k: int, b: Any) -> None:
+    """``b <- Q^T b`` in place, with the first ``k`` reflectors."""
+    _reflect(V, beta, k, b, True)
+
+
+@_jit
+def _apply_q(V: Any, beta: Any, k: int, b: Any) -> None:
+    """``b <- Q b`` in place, with the first ``k`` reflectors (:func:`_apply_qt` undone)."""
+    _reflect(V, beta, k, b, False)
+
+
+@_jit
+def _back(R: Any, y: Any, k: int) -> Any:
+    """``x`` with ``R[:k, :k] x = y[:k]``, ``R`` upper triangular."""
+    x = np.zeros(k)
+    for i in range(k - 1, -1, -1):
+        s = y[i]
+        for j in range(i + 1, k):
+            s -= R[i, j] * x[j]
+        x[i] = s / R[i, i]
+    return x
+
+
+@_jit
+def _forward_t(R: Any, y: Any, k: int) -> Any:
+    """``x`` with ``R[:k, :k]^T x = y[:k]``, ``R`` upper triangular."""
+    x = np.zeros(k)
+    for i in range(k):
+        s = y[i]
+        for j in range(i):
+            s -= R[j, i] * x[j]
+        x[i] = s / R[i, i]
+    return x
+
+
+@_jit
+def _row_norms(C: Any) -> Any:
+    """The Euclidean norm of every row of ``C``."""
+    p, n = C.shape
+    norms = np.zeros(p)
+    for j in range(p):
+        s = 0.0
+        for c in range(n):
+            s += C[j, c] * C[j, c]
+        norms[j] = math.sqrt(s)
+    return norms
 
 
 @_jit
@@ -176,7 +226,7 @@ def _null_columns(V: Any, beta: Any, k: int) -> Any:
     N = np.zeros((m, m - k))
     for c in range(m - k):
         N[k + c, c] = 1.0
-    for j in range(k - 1, -1, -1):
+    for j in range(k - 1, -1, -1):  # the reflectors in turn, on every column
         for c in range(m - k):
             d = 0.0
             for i in range(j, m):
@@ -210,36 +260,16 @@ def _lstsq(B: Any, rhs: Any) -> Any:
     t = np.empty(r)
     for i in range(r):
         t[i] = rhs[perm[i]]
-    if rk < r:
+    w = np.zeros(rk)
+    if rk < r:  # L tall: the least squares by its QR
         R2, V2, beta2, _, rk2 = _qr(L, False)
         _apply_qt(V2, beta2, rk2, t)
-        U = R2
-        n_back = rk2
-    else:
-        U = L
-        n_back = rk
-    w = np.zeros(rk)
-    if rk < r:
-        for i in range(n_back - 1, -1, -1):  # U upper triangular
-            s = t[i]
-            for j in range(i + 1, n_back):
-                s -= U[i, j] * w[j]
-            w[i] = s / U[i, i]
-    else:
-        for i in range(rk):  # L lower triangular (square)
-            s = t[i]
-            for j in range(i):
-                s -= U[i, j] * w[j]
-            w[i] = s / U[i, i]
+        w[:rk2] = _back(R2, t, rk2)
+    else:  # L square and lower triangular: L = R[:rk, :rk]^T
+        w[:] = _forward_t(R, t, rk)
     # v = Q_1 w: apply the reflectors of B^T's QR to (w, 0).
     v[:rk] = w
-    for j in range(rk - 1, -1, -1):
-        d = 0.0
-        for i in range(j, c):
-            d += V[i, j] * v[i]
-        d *= beta[j]
-        for i in range(j, c):
-            v[i] -= d * V[i, j]
+    _apply_q(V, beta, rk, v)
     return v
 
 
@@ -280,12 +310,7 @@ def _level(
     inW = np.zeros(p, dtype=np.bool_)
     for i in range(nW):
         inW[W[i]] = True
-    norms = np.zeros(p)
-    for j in range(p):
-        s = 0.0
-        for c in range(nz):
-            s += Cz[j, c] * Cz[j, c]
-        norms[j] = math.sqrt(s)
+    norms = _row_norms(Cz)
     it = 0
     added = 0
     while it < max_iter:
@@ -385,12 +410,7 @@ def _wrong_sign(Rz: Any, res: Any, Vm: Any, bm: Any, Rm: Any, nW: int, side: Any
         gmax = max(gmax, abs(g[c]))
     t = g.copy()
     _apply_qt(Vm, bm, nW, t)
-    lam = np.zeros(nW)
-    for i in range(nW - 1, -1, -1):
-        s = t[i]
-        for j in range(i + 1, nW):
-            s -= Rm[i, j] * lam[j]
-        lam[i] = s / Rm[i, i]
+    lam = _back(Rm, t, nW)
     worst, worst_v = -1, DUAL_TOL * gmax
     for i in range(nW):
         v = -side[i] * lam[i]  # upper rows need lam >= 0, lower rows lam <= 0
@@ -616,30 +636,6 @@ def _unit_rows(Rz: Any) -> Any:
 
 
 @_jit
-def _back(R: Any, y: Any, k: int) -> Any:
-    """``x`` with ``R[:k, :k] x = y[:k]``, ``R`` upper triangular."""
-    x = np.zeros(k)
-    for i in range(k - 1, -1, -1):
-        s = y[i]
-        for j in range(i + 1, k):
-            s -= R[i, j] * x[j]
-        x[i] = s / R[i, i]
-    return x
-
-
-@_jit
-def _forward_t(R: Any, y: Any, k: int) -> Any:
-    """``x`` with ``R[:k, :k]^T x = y[:k]``, ``R`` upper triangular."""
-    x = np.zeros(k)
-    for i in range(k):
-        s = y[i]
-        for j in range(i):
-            s -= R[j, i] * x[j]
-        x[i] = s / R[i, i]
-    return x
-
-
-@_jit
 def solve_dual(A: Any, b: Any, C: Any, lo: Any, hi: Any, max_iter: int) -> Any:
     r"""``min |A x - b|`` over ``lo <= C x <= hi``, ``A`` of full column rank.
 
@@ -674,13 +670,9 @@ def solve_dual(A: Any, b: Any, C: Any, lo: Any, hi: Any, max_iter: int) -> Any:
     t = b.copy()
     _apply_qt(V, beta, n, t)
     x = _back(R, t, n)
-    norms = np.zeros(p)
+    norms = _row_norms(C)
     for j in range(p):
-        s = 0.0
-        for c in range(n):
-            s += C[j, c] * C[j, c]
-        norms[j] = math.sqrt(s)
-        if s == 0.0 and not (
+        if norms[j] == 0.0 and not (
             lo[j] - FEAS_TOL * max(1.0, abs(lo[j]))
             <= 0.0
             <= hi[j] + FEAS_TOL * max(1.0, abs(hi[j]))
@@ -737,13 +729,7 @@ def solve_dual(A: Any, b: Any, C: Any, lo: Any, hi: Any, max_iter: int) -> Any:
                 rr = _back(Rq, rho, q)
                 for i in range(q):
                     rho[i] = 0.0
-                for j in range(q - 1, -1, -1):  # rho <- Q rho
-                    d = 0.0
-                    for i in range(j, n):
-                        d += Vq[i, j] * rho[i]
-                    d *= bq[j]
-                    for i in range(j, n):
-                        rho[i] -= d * Vq[i, j]
+                _apply_q(Vq, bq, q, rho)
             rnorm2 = 0.0
             for c in range(n):
                 rnorm2 += rho[c] * rho[c]
