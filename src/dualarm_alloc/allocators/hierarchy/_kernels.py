@@ -154,7 +154,7 @@ def _qr(A: Any, pivot: bool) -> Any:
 
 @_jit
 def _reflect(V: Any, beta: Any, k: int, b: Any, transpose: bool) -> None:
-    """``b <- Q^T b`` (``transpose``) or ``b <- Q b`` in place, ``Q`` of the first ``k`` reflectors."""
+    """``b <- Q^T b`` (``transpose``) or ``Q b`` in place, ``Q`` of the first ``k`` reflectors."""
     m = b.shape[0]
     for jj in range(k):
         j = jj if transpose else k - 1 - jj
