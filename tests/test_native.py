@@ -97,6 +97,15 @@ def test_the_interpreted_build_gives_the_compiled_numbers() -> None:
     np.testing.assert_allclose(u, res.u, rtol=0, atol=1e-12)
 
 
+def _row_scale(C: np.ndarray, x: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Per row, what rounding scales with: ``|C_j| max(1, |x|_inf) + |C_j x|``.
+
+    The solver's contract is a distance to each row's hyperplane within 1e-11 of
+    ``max(1, |x|_inf, |bound| / |C_j|)``; tests allow 1e-9 of this scale.
+    """
+    return np.linalg.norm(C, axis=1) * max(1.0, float(np.abs(x).max())) + np.abs(v)
+
+
 def _kkt_gap(
     A: np.ndarray, b: np.ndarray, C: np.ndarray, lo: np.ndarray, hi: np.ndarray, x: np.ndarray
 ) -> float:
@@ -108,7 +117,7 @@ def _kkt_gap(
     from scipy.optimize import nnls
 
     v = C @ x
-    tol = 1e-9 * np.maximum(1.0, np.abs(v))
+    tol = 1e-9 * _row_scale(C, x, v)
     normals = [C[j] for j in np.flatnonzero(np.abs(v - hi) <= tol)]
     normals += [-C[j] for j in np.flatnonzero(np.abs(v - lo) <= tol)]
     g = A.T @ (A @ x - b)  # the gradient (halved); -g = sum lam_j n_j, lam >= 0
@@ -144,8 +153,8 @@ def test_the_dual_method_meets_kkt_and_a_second_solver() -> None:
         status, x, active = solve_dual(A, b, C, lo, hi, 200)
         assert status == OPTIMAL
         v = C @ x
-        assert np.all(v >= lo - 1e-9 * np.maximum(1, np.abs(lo)))
-        assert np.all(v <= hi + 1e-9 * np.maximum(1, np.abs(hi)))
+        assert np.all(v >= lo - 1e-9 * _row_scale(C, x, v))
+        assert np.all(v <= hi + 1e-9 * _row_scale(C, x, v))
         assert _kkt_gap(A, b, C, lo, hi, x) <= 1e-8 * max(1.0, np.linalg.norm(A.T @ b))
         bound_rows += active
         if trial % 2:
@@ -204,3 +213,69 @@ def test_met_priorities_shortcut_agrees_with_the_whole_cascade() -> None:
             unmet += 1
             assert not attainable
     assert met > 10 and unmet > 10
+
+
+@pytest.mark.parametrize("family", ["duplicated", "equalities", "degenerate", "one-sided"])
+def test_the_dual_method_on_hard_rows(family: str) -> None:
+    """Badly scaled rows (norms 1e-3 to 1e3), duplicated and parallel rows, equalities,
+    degenerate vertices (every row through one point) and one-sided rows: a feasible problem is
+    always solved, to a feasible KKT point (scipy's NNLS gives the multipliers)."""
+    from dualarm_alloc.allocators.hierarchy._kernels import OPTIMAL, solve_dual
+
+    rng = np.random.default_rng(
+        ["duplicated", "equalities", "degenerate", "one-sided"].index(family)
+    )
+    for _ in range(1500):
+        n = int(rng.integers(1, 7))
+        A = rng.normal(size=(n + int(rng.integers(0, 4)), n)) * 10 ** rng.uniform(-3, 3)
+        b = rng.normal(size=A.shape[0]) * 10 ** rng.uniform(-2, 3)
+        p = int(rng.integers(2, 14))
+        C = rng.normal(size=(p, n)) * 10 ** rng.uniform(-3, 3, (p, 1))
+        if family == "duplicated":
+            C[1] = C[0] * rng.choice([1.0, -2.0, 3.0])
+        x_in = rng.normal(size=n) * 10 ** rng.uniform(-1, 2)
+        v = C @ x_in
+        lo = v - rng.uniform(0, 1, p) * 10 ** rng.uniform(-3, 1)
+        hi = v + rng.uniform(0, 1, p) * 10 ** rng.uniform(-3, 1)
+        if family == "equalities":
+            eq = rng.random(p) < 0.3
+            lo[eq] = hi[eq] = v[eq]
+        elif family == "degenerate":
+            hi = v.copy()
+        elif family == "one-sided":
+            lo[rng.random(p) < 0.4] = -np.inf
+            hi[rng.random(p) < 0.4] = np.inf
+        status, x, _ = solve_dual(A, b, C, lo, hi, 500)
+        assert status == OPTIMAL
+        cv = C @ x
+        assert np.max(np.maximum(lo - cv, cv - hi) / _row_scale(C, x, cv)) <= 1e-9
+        assert _kkt_gap(A, b, C, lo, hi, x) <= 1e-7 * max(1.0, np.linalg.norm(A.T @ b))
+
+
+def test_the_dual_method_finds_infeasibility_where_highs_does() -> None:
+    """Random bands on more rows than variables: INFEASIBLE exactly where scipy's HiGHS finds
+    no feasible point (a linear program, a second solver), OPTIMAL elsewhere."""
+    from scipy.optimize import linprog
+
+    from dualarm_alloc.allocators.hierarchy._kernels import INFEASIBLE, OPTIMAL, solve_dual
+
+    rng = np.random.default_rng(2)
+    seen = set()
+    for _ in range(600):
+        n = int(rng.integers(1, 6))
+        p = int(rng.integers(n + 1, 12))
+        A, b = rng.normal(size=(n + 2, n)), rng.normal(size=n + 2)
+        C = rng.normal(size=(p, n)) * 10 ** rng.uniform(-1, 1, (p, 1))
+        mid = rng.normal(size=p) * 2
+        lo, hi = mid - rng.uniform(0, 1, p), mid + rng.uniform(0, 1, p)
+        status = solve_dual(A, b, C, lo, hi, 500)[0]
+        lp = linprog(
+            np.zeros(n),
+            A_ub=np.vstack((C, -C)),
+            b_ub=np.concatenate((hi, -lo)),
+            bounds=[(None, None)] * n,
+            method="highs",
+        )
+        assert status == (OPTIMAL if lp.status == 0 else INFEASIBLE)
+        seen.add(status)
+    assert seen == {OPTIMAL, INFEASIBLE}

@@ -216,6 +216,15 @@ def _row_norms(C: Any) -> Any:
 
 
 @_jit
+def _dot(a: Any, b: Any) -> float:
+    """``a . b`` of two vectors."""
+    s = 0.0
+    for c in range(a.shape[0]):
+        s += a[c] * b[c]
+    return s
+
+
+@_jit
 def _null_columns(V: Any, beta: Any, k: int) -> Any:
     """Columns ``k:`` of the orthogonal ``Q`` (m x m) of the first ``k`` reflectors.
 
@@ -636,6 +645,27 @@ def _unit_rows(Rz: Any) -> Any:
 
 
 @_jit
+def _snap(Cn: Any, lon: Any, hin: Any, act: Any, sgn: Any, q: int, x: Any) -> None:
+    """Move ``x`` onto its ``q`` working rows by the least correction (in place).
+
+    The updates of the dual method drift off the working rows by rounding;
+    this puts them back exactly (to rounding once).
+    """
+    n = x.shape[0]
+    if q == 0:
+        return
+    M = np.empty((q, n))
+    gap = np.empty(q)
+    for i in range(q):
+        j = act[i]
+        M[i, :] = Cn[j, :]
+        gap[i] = (hin[j] if sgn[i] < 0 else lon[j]) - _dot(Cn[j], x)
+    dx = _lstsq(M, gap)
+    for c in range(n):
+        x[c] += dx[c]
+
+
+@_jit
 def solve_dual(A: Any, b: Any, C: Any, lo: Any, hi: Any, max_iter: int) -> Any:
     r"""``min |A x - b|`` over ``lo <= C x <= hi``, ``A`` of full column rank.
 
@@ -658,6 +688,12 @@ def solve_dual(A: Any, b: Any, C: Any, lo: Any, hi: Any, max_iter: int) -> Any:
     needs a method for semidefinite levels). ``active`` counts the rows in
     the final working set: 0 when the unconstrained minimum held them all.
     A row with ``lo == hi`` is an equality, never dropped.
+
+    Tolerances, on unit rows: a row holds within :data:`FEAS_TOL` of
+    ``max(1, |x|_inf, |bound|)``. The optimum is put back exactly onto its
+    working rows where the updates drifted off them. A row dependent on the
+    working rows and off by at most :data:`INFEAS_TOL` of that scale (a
+    degenerate vertex) holds; by more, it proves the rows contradictory.
     """
     r, n = A.shape
     p = C.shape[0]
@@ -670,45 +706,72 @@ def solve_dual(A: Any, b: Any, C: Any, lo: Any, hi: Any, max_iter: int) -> Any:
     t = b.copy()
     _apply_qt(V, beta, n, t)
     x = _back(R, t, n)
+    # Unit rows: violations are distances, comparable across rows.
     norms = _row_norms(C)
+    Cn = C.copy()
+    lon = lo.copy()
+    hin = hi.copy()
     for j in range(p):
-        if norms[j] == 0.0 and not (
-            lo[j] - FEAS_TOL * max(1.0, abs(lo[j]))
-            <= 0.0
-            <= hi[j] + FEAS_TOL * max(1.0, abs(hi[j]))
-        ):
-            return INFEASIBLE, x, 0  # a zero row whose bounds exclude 0
+        if norms[j] == 0.0:
+            if not (
+                lo[j] - FEAS_TOL * max(1.0, abs(lo[j]))
+                <= 0.0
+                <= hi[j] + FEAS_TOL * max(1.0, abs(hi[j]))
+            ):
+                return INFEASIBLE, x, 0  # a zero row whose bounds exclude 0
+            continue
+        for c in range(n):
+            Cn[j, c] = C[j, c] / norms[j]
+        lon[j] = lo[j] / norms[j]
+        hin[j] = hi[j] / norms[j]
     act = np.zeros(n, dtype=np.int64)  # working rows
     sgn = np.zeros(n, dtype=np.int64)  # +1: c x >= lo, -1: c x <= hi, 0: equality
     lam = np.zeros(n)  # their multipliers (>= 0 for the inequalities)
     Nt = np.zeros((n, n))  # columns R^{-T} (sgn c_j)
     inW = np.zeros(p, dtype=np.bool_)
+    held = np.zeros(p, dtype=np.bool_)  # dependent rows off by rounding only
     q = 0
     it = 0
+    refined = False
     while it < max_iter:
-        # The most violated row outside the working set.
+        # The most violated row outside the working set, by more than rounding
+        # of a point of this size.
+        xmax = 1.0
+        for c in range(n):
+            xmax = max(xmax, abs(x[c]))
         best, worst, s_best = -1, 0.0, 0
         for j in range(p):
-            if inW[j] or norms[j] == 0.0:
+            if inW[j] or held[j] or norms[j] == 0.0:
                 continue
             v = 0.0
             for c in range(n):
-                v += C[j, c] * x[c]
-            if v < lo[j] - FEAS_TOL * max(1.0, abs(lo[j])):
-                viol, sd = (lo[j] - v) / norms[j], 1
-            elif v > hi[j] + FEAS_TOL * max(1.0, abs(hi[j])):
-                viol, sd = (v - hi[j]) / norms[j], -1
+                v += Cn[j, c] * x[c]
+            if v < lon[j] - FEAS_TOL * max(xmax, abs(lon[j])):
+                viol, sd = lon[j] - v, 1
+            elif v > hin[j] + FEAS_TOL * max(xmax, abs(hin[j])):
+                viol, sd = v - hin[j], -1
             else:
                 continue
             if viol > worst:
                 best, worst, s_best = j, viol, sd
         if best < 0:
+            if not refined:
+                refined = True
+                for i in range(q):  # drifted off a working row: onto them, check again
+                    j = act[i]
+                    target = hin[j] if sgn[i] < 0 else lon[j]
+                    if abs(_dot(Cn[j], x) - target) > FEAS_TOL * max(xmax, abs(target)):
+                        _snap(Cn, lon, hin, act, sgn, q, x)
+                        break
+                else:
+                    return OPTIMAL, x, q
+                continue
             return OPTIMAL, x, q
         eq = lo[best] == hi[best]
         nplus = np.empty(n)
         for c in range(n):
-            nplus[c] = s_best * C[best, c]
-        bound = lo[best] if s_best > 0 else -hi[best]
+            nplus[c] = s_best * Cn[best, c]
+        bound = lon[best] if s_best > 0 else -hin[best]
         ntil = _forward_t(R, nplus, n)
         nnorm = 0.0
         for c in range(n):
@@ -751,6 +814,13 @@ def solve_dual(A: Any, b: Any, C: Any, lo: Any, hi: Any, max_iter: int) -> Any:
                 t2 = max(0.0, -sp / rnorm2)  # nplus . z = |rho|^2
             step = min(t1, t2)
             if step == np.inf:
+                if lam_plus == 0.0:
+                    # Dependent on the working rows: off by their rounding only
+                    # (a degenerate vertex), it holds.
+                    _snap(Cn, lon, hin, act, sgn, q, x)
+                    if -bound + _dot(nplus, x) >= -INFEAS_TOL * max(xmax, abs(bound)):
+                        held[best] = True
+                        break
                 return INFEASIBLE, x, q
             for c in range(n):
                 x[c] += step * z[c]
@@ -764,6 +834,8 @@ def solve_dual(A: Any, b: Any, C: Any, lo: Any, hi: Any, max_iter: int) -> Any:
                 Nt[:, q] = ntil
                 inW[best] = True
                 q += 1
+                if step > 0.0:  # x moved: the held rows are checked again
+                    held[:] = False
                 break
             # A multiplier reached zero: that row leaves the working set.
             inW[act[k]] = False
