@@ -180,6 +180,24 @@ def test_the_dual_method_reports_contradiction_and_rank_deficiency() -> None:
     assert solve_dual(np.array([[1.0, 1.0]]), np.ones(1), C, lo, hi, 50)[0] == NUMERICAL
 
 
+def _primal_cascade(T, t0, E, e, Bu, f_e, w_d, tau_lo, tau_hi, u_lo, u_hi):
+    """The three default-order levels over ``x = (w_e, s_r, u)`` by the primal kernels alone."""
+    from dualarm_alloc.allocators.hierarchy._kernels import solve_packed
+
+    N = T.shape[1]
+    d, m = f_e.shape[0], N - 2 * f_e.shape[0]
+    C = np.vstack((T, np.hstack((np.zeros((m, 2 * d)), np.eye(m)))))
+    lo = np.concatenate((tau_lo - t0, u_lo))
+    hi = np.concatenate((tau_hi - t0, u_hi))
+    A = np.vstack((np.eye(2 * d, N), E))
+    b = np.concatenate((f_e, np.zeros(d), e))
+    breaks = np.array([0, d, 2 * d, A.shape[0]])
+    u0 = np.clip(0.0, u_lo, u_hi)
+    x0 = np.concatenate((np.zeros(d), -w_d - Bu @ u0, u0))
+    status, x, _, _, _ = solve_packed(C, lo, hi, A, b, breaks, x0, 500)
+    return status, x
+
+
 def test_met_priorities_shortcut_agrees_with_the_whole_cascade() -> None:
     """Where the task and compensation can be met exactly, ``solve_loop`` solves the effort
     over the thrust alone (the dual method); the primal cascade over all of ``(w_e, s_r, u)``
@@ -200,7 +218,7 @@ def test_met_priorities_shortcut_agrees_with_the_whole_cascade() -> None:
         T, t0, E, e = L.loop_matrices(kin._JeT, kin._JBT, Bu, w_d, LwT, thr._cost_LT)
         box = (-lim, lim, thr.u_min, thr.u_max)
         s1, x1, _ = L._attained(T, t0, E, e, f_e, *box, 200)
-        s2, x2, _ = L._cascade(T, t0, E, e, Bu, f_e, w_d, *box, 200)
+        s2, x2 = _primal_cascade(T, t0, E, e, Bu, f_e, w_d, *box)
         assert s2 == 0
         attainable = np.allclose(x2[:3], f_e, atol=1e-8) and np.allclose(x2[3:6], 0, atol=1e-8)
         if s1 == 0:
@@ -213,6 +231,38 @@ def test_met_priorities_shortcut_agrees_with_the_whole_cascade() -> None:
             unmet += 1
             assert not attainable
     assert met > 10 and unmet > 10
+
+
+def test_the_cascade_takes_the_effort_by_the_dual_method_exactly() -> None:
+    """Where the priorities cannot both be met, ``_cascade`` solves the task and compensation by
+    the primal kernels and the effort over the thrust by the dual method: the same optimum as
+    the primal kernels on all three levels."""
+    from conftest import random_configs, robot_33
+    from dualarm_alloc.allocators import loop_statics as L
+
+    robot = robot_33()
+    thr = Thrusters.planar(300.0, 60.0, cost=1e2)
+    rng = np.random.default_rng(8)
+    checked = 0
+    for q in random_configs(robot, 60, seed=4):
+        kin = robot.kinematics(q)
+        f_e, w_d = rng.normal(size=3) * 60.0, rng.normal(size=3) * 150.0
+        lim = np.full(6, rng.uniform(5.0, 40.0))
+        Bu = thr.matrix(kin)
+        T, t0, E, e = L.loop_matrices(kin._JeT, kin._JBT, Bu, w_d, np.eye(6), thr._cost_LT)
+        box = (-lim, lim, thr.u_min, thr.u_max)
+        if L._attained(T, t0, E, e, f_e, *box, 200)[0] == 0:
+            continue
+        s1, x1, _ = L._cascade(T, t0, E, e, Bu, f_e, w_d, *box, 200)
+        s2, x2 = _primal_cascade(T, t0, E, e, Bu, f_e, w_d, *box)
+        assert s1 == s2 == 0
+        scale = max(1.0, float(np.abs(x2).max()))
+        np.testing.assert_allclose(x1[:6], x2[:6], atol=1e-9 * scale)  # the two levels
+        effort = [np.sum((E @ x - e) ** 2) for x in (x1, x2)]
+        assert abs(effort[0] - effort[1]) <= 1e-9 * max(1.0, effort[1])
+        np.testing.assert_allclose(T @ x1, T @ x2, atol=1e-7 * max(1.0, lim[0]))
+        checked += 1
+    assert checked > 20
 
 
 @pytest.mark.parametrize("family", ["duplicated", "equalities", "degenerate", "one-sided"])

@@ -134,6 +134,67 @@ def solve_loop(
 
 
 @jit
+def _effort(
+    T: Any,
+    t0: Any,
+    E: Any,
+    e: Any,
+    w: Any,
+    tau_lo: Any,
+    tau_hi: Any,
+    u_lo: Any,
+    u_hi: Any,
+    max_iter: int,
+) -> Any:
+    """The effort level over the thrust alone, ``(w_e, s_r) = w`` held: ``(status, x, bound)``.
+
+    A strictly convex problem in ``m`` variables (the thrust cost is positive
+    definite), solved by :func:`~.hierarchy._kernels.solve_dual` from its
+    unconstrained minimum; the kernels' INFEASIBLE where no thrust in its box
+    keeps the torque of ``w`` within its own. Without thrusters it is the
+    check that the torque of ``w`` is within its box.
+    """
+    n, N = T.shape
+    d2 = w.shape[0]
+    m = N - d2
+    x = np.zeros(N)
+    tau_c = t0.copy()  # the torque of (w, 0)
+    for j in range(d2):
+        x[j] = w[j]
+        for i in range(n):
+            tau_c[i] += T[i, j] * w[j]
+    if m == 0:
+        for i in range(n):
+            if not tau_lo[i] <= tau_c[i] <= tau_hi[i]:
+                return 1, x, True  # the kernels' INFEASIBLE
+        return 0, x, False
+    C = np.empty((n + m, m))
+    lo = np.empty(n + m)
+    hi = np.empty(n + m)
+    for i in range(n):
+        for k in range(m):
+            C[i, k] = T[i, d2 + k]
+        lo[i] = tau_lo[i] - tau_c[i]
+        hi[i] = tau_hi[i] - tau_c[i]
+    C[n:, :] = 0.0
+    for k in range(m):
+        C[n + k, k] = 1.0
+        lo[n + k] = u_lo[k]
+        hi[n + k] = u_hi[k]
+    r = E.shape[0]
+    A = np.empty((r, m))
+    b = e.copy()
+    for i in range(r):
+        for k in range(m):
+            A[i, k] = E[i, d2 + k]
+        for j in range(d2):
+            b[i] -= E[i, j] * w[j]
+    status, u, active = solve_dual(A, b, C, lo, hi, max_iter)
+    x[d2:] = u
+    return status, x, active > 0
+
+
+@jit
 def _attained(
     T: Any,
     t0: Any,
@@ -150,50 +211,15 @@ def _attained(
 
     Where some thrust ``u`` within its box keeps the torque of ``w_e = f_e``,
     ``s_r = 0`` within its own, both levels reach residual zero, their
-    minimisers are exactly those points, and the strict optimum is the
-    effort level's over ``u`` alone: a problem in ``m`` variables, not
-    ``2 d + m``. Status 0 gives that optimum; any other (the kernels'
-    INFEASIBLE where no such ``u`` exists) leaves the problem to
-    :func:`_cascade`.
+    minimisers are exactly those points, and the strict optimum is
+    :func:`_effort` with ``(f_e, 0)`` held. Status 0 gives that optimum; any
+    other (the kernels' INFEASIBLE where no such ``u`` exists) leaves the
+    problem to :func:`_cascade`.
     """
-    n, N = T.shape
     d = f_e.shape[0]
-    m = N - 2 * d
-    x = np.zeros(N)
-    tau_c = t0.copy()  # the torque of (f_e, 0, 0)
-    for j in range(d):
-        x[j] = f_e[j]
-        for i in range(n):
-            tau_c[i] += T[i, j] * f_e[j]
-    if m == 0:
-        for i in range(n):
-            if not tau_lo[i] <= tau_c[i] <= tau_hi[i]:
-                return 1, x, True  # the kernels' INFEASIBLE
-        return 0, x, False
-    C = np.empty((n + m, m))
-    lo = np.empty(n + m)
-    hi = np.empty(n + m)
-    for i in range(n):
-        for k in range(m):
-            C[i, k] = T[i, 2 * d + k]
-        lo[i] = tau_lo[i] - tau_c[i]
-        hi[i] = tau_hi[i] - tau_c[i]
-    C[n:, :] = 0.0
-    for k in range(m):
-        C[n + k, k] = 1.0
-        lo[n + k] = u_lo[k]
-        hi[n + k] = u_hi[k]
-    r = E.shape[0]
-    A = np.empty((r, m))
-    b = e.copy()
-    for i in range(r):
-        for k in range(m):
-            A[i, k] = E[i, 2 * d + k]
-        for j in range(d):
-            b[i] -= E[i, j] * f_e[j]
-    status, u, active = solve_dual(A, b, C, lo, hi, max_iter)
-    x[2 * d :] = u
-    return status, x, active > 0
+    w = np.zeros(2 * d)
+    w[:d] = f_e
+    return _effort(T, t0, E, e, w, tau_lo, tau_hi, u_lo, u_hi, max_iter)
 
 
 @jit
@@ -212,6 +238,12 @@ def _cascade(
     max_iter: int,
 ) -> Any:
     """The whole default-order cascade over ``x = (w_e, s_r, u)``: ``(status, x, bound)``.
+
+    The task and compensation levels by the primal kernels
+    (:func:`~.hierarchy._kernels.solve_packed`, semidefinite levels); they fix
+    ``w_e`` and ``s_r`` (unit rows, strictly convex in them), so the effort is
+    :func:`_effort` with those held. Should that find no thrust (rounding at
+    the edge of the feasible set), the primal kernels take the effort too.
 
     The start ``x0 = (0, -w_d - B_u u0, u0)``, ``u0`` the thrust in its box
     nearest 0, has ``tau = 0``: it is feasible whenever the torque box holds
@@ -240,7 +272,6 @@ def _cascade(
         b[j] = f_e[j]
     A[2 * d :, :] = E
     b[2 * d :] = e
-    breaks = np.array([0, d, 2 * d, 2 * d + n + m], dtype=np.int64)
     x0 = np.zeros(N)
     for k in range(m):
         x0[2 * d + k] = min(max(0.0, u_lo[k]), u_hi[k])
@@ -249,6 +280,17 @@ def _cascade(
         for k in range(m):
             s += Bu[j, k] * x0[2 * d + k]
         x0[d + j] = -w_d[j] - s
+    if m:
+        two = np.array([0, d, 2 * d], dtype=np.int64)
+        status, x, _, _, bound = solve_packed(C, lo, hi, A, b, two, x0, max_iter)
+        if status != 0:
+            return status, x, bound
+        status, xe, bound_u = _effort(
+            T, t0, E, e, x[: 2 * d], tau_lo, tau_hi, u_lo, u_hi, max_iter
+        )
+        if status == 0:
+            return status, xe, bound or bound_u
+    breaks = np.array([0, d, 2 * d, 2 * d + n + m], dtype=np.int64)
     status, x, _, _, bound = solve_packed(C, lo, hi, A, b, breaks, x0, max_iter)
     return status, x, bound
 
