@@ -24,9 +24,11 @@ for any joint count and wrench dimension, in two stages:
    (:func:`~.hierarchy._kernels.solve_dual`) solves from the unconstrained
    minimum, or proves infeasible. Without thrusters it is the check that
    the torque of ``(f_e, 0)`` is within its box.
-2. ``_cascade`` otherwise: the whole lexicographic problem over
-   ``(w_e, s_r, u)`` by the primal kernels (:func:`~.hierarchy._kernels.solve_packed`),
-   whose first two levels are semidefinite.
+2. ``_cascade`` otherwise: the task and compensation levels, semidefinite,
+   by the primal kernels (:func:`~.hierarchy._kernels.solve_packed`) over
+   ``(w_e, s_r, u)``; they fix ``w_e`` and ``s_r``, and the effort over the
+   thrust is then the same strictly convex problem as in stage 1, with the
+   levels' optimum held.
 
 Both are exact; stage 1 is what a controller meets most of the time, and costs
 little where it does not apply (the benchmark report has the times).
