@@ -315,3 +315,28 @@ def test_backend_is_an_abstract_base() -> None:
         np.zeros(0),
     )
     assert Zero().solve(qp).x.shape == (2,)
+
+
+def test_every_error_pickles_with_its_message_and_fields() -> None:
+    """A worker process or a Dask task sends an error back by pickle: it must arrive whole."""
+    import pickle
+
+    from dualarm_alloc import exceptions as E
+
+    made = [
+        E.InputError("f_e", "contains NaN"),
+        E.GeometryError("links", "must be positive"),
+        E.URDFError("no joint named 'x'"),
+        E.UnreachablePoseError("too far", 1.5, (0.2, 1.0)),
+        E.ConvergenceError("no convergence", 1e-3, 50),
+        E.SingularConfigurationError("G_v", 1e9, 1e8, 17),
+        E.ExtraNotInstalled("simulation", "mujoco", "sim"),
+        E.InfeasibleError("contradict", diagnostic="tau[0] off by 3"),
+        E.SolverError("stalled", backend="daqp"),
+        E.BackendNotFound("no backend 'x'"),
+    ]
+    for exc in made:
+        back = pickle.loads(pickle.dumps(exc))
+        assert type(back) is type(exc) and str(back) == str(exc)
+        assert vars(back) == vars(exc)
+    assert pickle.loads(pickle.dumps(made[5])).row == 17

@@ -28,7 +28,23 @@ __all__ = [
 
 
 class AllocationError(Exception):
-    """Root of every error raised by dualarm_alloc."""
+    """Root of every error raised by dualarm_alloc.
+
+    Every one pickles with its message and attributes, so that a worker
+    process or a Dask task can send it back as it was raised.
+    """
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # The subclasses' __init__ take their own fields; rebuild without it.
+        return (_rebuild, (type(self), self.args, self.__dict__))
+
+
+def _rebuild(cls: type[AllocationError], args: tuple[Any, ...], state: dict[str, Any]) -> Any:
+    """An exception of ``cls`` with ``args`` and the attributes ``state``, unpickled."""
+    self = cls.__new__(cls)
+    self.args = args
+    self.__dict__.update(state)
+    return self
 
 
 class InputError(AllocationError, ValueError):
