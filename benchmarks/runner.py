@@ -12,7 +12,7 @@ from __future__ import annotations
 import csv
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -226,18 +226,28 @@ def _time(fn: Callable[[], Outcome], warm: int, repeats: int) -> tuple[list[floa
 
 
 def run_benchmark(
-    quick: bool = False, out: Path | None = None, seed: int = 0, log: Callable[[str], None] = print
+    quick: bool = False,
+    out: Path | None = None,
+    seed: int = 0,
+    log: Callable[[str], None] = print,
+    sets: Sequence[str] | None = None,
 ) -> list[dict[str, Any]]:
-    """Run every set and method; write ``latest.csv`` and ``report.md`` into ``out``."""
+    """Run every set and method; write ``latest.csv`` and ``report.md`` into ``out``.
+
+    ``sets`` names the scenario sets to time (a focused run: without the batch,
+    simulation, campaign and long-run sections); ``None`` runs everything.
+    """
     from benchmarks.report import batch_rows, campaign_rows, sim_rows, write_report
 
-    sets = build_sets(quick=quick, seed=seed)
+    focused = sets is not None
+    every = build_sets(quick=quick, seed=seed)
+    chosen = every if sets is None else {k: every[k] for k in sets if k in every}
     meths = methods()
     warm, repeats, slow_repeats = (2, 5, 2) if quick else (5, 30, 3)
     rows: list[dict[str, Any]] = []
     pooled: dict[tuple[str, str, str, str], list[float]] = {}
     have_cvxpy = "cvxpy" in available_backends()
-    for scenario, cases in sets.items():
+    for scenario, cases in chosen.items():
         log(f"{scenario}: {len(cases)} cases x {len(meths)} methods")
         for case in cases:
             ref: dict[str, dict[str, float] | None] = {"loop": None, "paper": None}
@@ -305,16 +315,18 @@ def run_benchmark(
                         "platform_residual": met["platform"],
                     }
                 )
-    rows += batch_rows(quick, log)
-    rows += sim_rows(quick, log)
-    rows += campaign_rows(quick, log)
-    from benchmarks.longrun import long_run
+    lr: dict[str, Any] | None = None
+    if not focused:
+        rows += batch_rows(quick, log)
+        rows += sim_rows(quick, log)
+        rows += campaign_rows(quick, log)
+        from benchmarks.longrun import long_run
 
-    lr = long_run(steps=2000 if quick else 100_000, traj_steps=41 if quick else 201)
-    log(
-        f"long run: {lr['steps']} steps, heap growth {lr['memory_growth_B']} B, "
-        f"same as a fresh process: {lr['same_as_fresh_process']}"
-    )
+        lr = long_run(steps=2000 if quick else 100_000, traj_steps=41 if quick else 201)
+        log(
+            f"long run: {lr['steps']} steps, heap growth {lr['memory_growth_B']} B, "
+            f"same as a fresh process: {lr['same_as_fresh_process']}"
+        )
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         with (out / "latest.csv").open("w", newline="") as fh:
@@ -323,6 +335,7 @@ def run_benchmark(
             w.writerows(rows)
         import json
 
-        (out / "long_run.json").write_text(json.dumps(lr, indent=1))
+        if lr is not None:
+            (out / "long_run.json").write_text(json.dumps(lr, indent=1))
         write_report(rows, pooled, out / "report.md", quick, long=lr)
     return rows

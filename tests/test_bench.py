@@ -120,7 +120,7 @@ def test_without_out_the_committed_results_are_left_alone(tmp_path, monkeypatch)
     (committed / "latest.csv").write_text("committed\n")
     written = []
 
-    def fake_run_benchmark(quick, out, seed, log):
+    def fake_run_benchmark(quick, out, seed, log, sets):
         written.append(out)
         (out / "latest.csv").write_text("new\n")
         return []
@@ -150,3 +150,33 @@ def test_out_is_checked_before_the_work(bad, tmp_path, monkeypatch, capsys) -> N
     assert main(["--out", bad]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--out" in err[0]
+
+
+@pytest.mark.parametrize(
+    ("args", "says"),
+    [
+        (["--sets", "nope"], "unknown"),
+        (["--sets", ","], "unknown"),
+        (["--sets", "thrusters", "--out", "COMMITTED"], "committed"),
+    ],
+)
+def test_sets_are_checked_before_the_work(args, says, monkeypatch, capsys) -> None:
+    """An unknown set, or a focused run into the committed results: one line, exit code 2."""
+    import benchmarks.runner as runner
+    from benchmarks.__main__ import COMMITTED, main
+
+    def must_not_run(**_kwargs):
+        raise AssertionError("the benchmark ran before --sets was checked")
+
+    monkeypatch.setattr(runner, "run_benchmark", must_not_run)
+    args = [str(COMMITTED) if a == "COMMITTED" else a for a in args]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--sets" in err[0] and says in err[0]
+
+
+def test_a_focused_run_times_only_its_sets(tmp_path) -> None:
+    rows = run_benchmark(quick=True, out=tmp_path, log=lambda _m: None, sets=["thrusters"])
+    assert {r["scenario"] for r in rows} == {"thrusters"}
+    assert (tmp_path / "report.md").exists() and not (tmp_path / "long_run.json").exists()
+    assert any(r["method"] == "daqp_raw_cascade" for r in rows)
