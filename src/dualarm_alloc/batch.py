@@ -170,8 +170,8 @@ def _adjugate(M: FloatArray) -> tuple[tuple[FloatArray, ...], FloatArray, FloatA
 def _inv3(M: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Batched 3 x 3 inverses by :func:`_adjugate`, and their conditions.
 
-    A tenth of the time of ``np.linalg.inv``, which calls LAPACK once per
-    matrix. Singular rows give non-finite entries.
+    Elementwise, where ``np.linalg.inv`` calls LAPACK once per matrix.
+    Singular rows give non-finite entries.
     """
     adj, det, cond = _adjugate(M)
     out = np.empty((M.shape[0], 3, 3))

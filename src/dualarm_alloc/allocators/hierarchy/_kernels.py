@@ -216,6 +216,22 @@ def _row_norms(C: Any) -> Any:
 
 
 @_jit
+def _unit(C: Any, lo: Any, hi: Any) -> Any:
+    """``(Cn, lon, hin, norms)``: every non-zero row of ``C`` and its bounds over its norm."""
+    norms = _row_norms(C)
+    Cn = C.copy()
+    lon = lo.copy()
+    hin = hi.copy()
+    for j in range(C.shape[0]):
+        if norms[j] > 0.0:
+            for c in range(C.shape[1]):
+                Cn[j, c] = C[j, c] / norms[j]
+            lon[j] = lo[j] / norms[j]
+            hin[j] = hi[j] / norms[j]
+    return Cn, lon, hin, norms
+
+
+@_jit
 def _dot(a: Any, b: Any) -> float:
     """``a . b`` of two vectors."""
     s = 0.0
@@ -552,19 +568,7 @@ def solve_packed(
     """
     p, n = C.shape
     # Unit rows: the tolerances and multipliers then compare across rows.
-    Cn = C.copy()
-    lon = lo.copy()
-    hin = hi.copy()
-    for j in range(p):
-        s = 0.0
-        for c in range(n):
-            s += C[j, c] * C[j, c]
-        s = math.sqrt(s)
-        if s > 0.0:
-            for c in range(n):
-                Cn[j, c] = C[j, c] / s
-            lon[j] = lo[j] / s
-            hin[j] = hi[j] / s
+    Cn, lon, hin, _ = _unit(C, lo, hi)
     slack = np.zeros(p)
     x = x0.copy()
     iters = 0
@@ -707,23 +711,14 @@ def solve_dual(A: Any, b: Any, C: Any, lo: Any, hi: Any, max_iter: int) -> Any:
     _apply_qt(V, beta, n, t)
     x = _back(R, t, n)
     # Unit rows: violations are distances, comparable across rows.
-    norms = _row_norms(C)
-    Cn = C.copy()
-    lon = lo.copy()
-    hin = hi.copy()
+    Cn, lon, hin, norms = _unit(C, lo, hi)
     for j in range(p):
-        if norms[j] == 0.0:
-            if not (
-                lo[j] - FEAS_TOL * max(1.0, abs(lo[j]))
-                <= 0.0
-                <= hi[j] + FEAS_TOL * max(1.0, abs(hi[j]))
-            ):
-                return INFEASIBLE, x, 0  # a zero row whose bounds exclude 0
-            continue
-        for c in range(n):
-            Cn[j, c] = C[j, c] / norms[j]
-        lon[j] = lo[j] / norms[j]
-        hin[j] = hi[j] / norms[j]
+        if norms[j] == 0.0 and not (
+            lo[j] - FEAS_TOL * max(1.0, abs(lo[j]))
+            <= 0.0
+            <= hi[j] + FEAS_TOL * max(1.0, abs(hi[j]))
+        ):
+            return INFEASIBLE, x, 0  # a zero row whose bounds exclude 0
     act = np.zeros(n, dtype=np.int64)  # working rows
     sgn = np.zeros(n, dtype=np.int64)  # +1: c x >= lo, -1: c x <= hi, 0: equality
     lam = np.zeros(n)  # their multipliers (>= 0 for the inequalities)
@@ -743,9 +738,7 @@ def solve_dual(A: Any, b: Any, C: Any, lo: Any, hi: Any, max_iter: int) -> Any:
         for j in range(p):
             if inW[j] or held[j] or norms[j] == 0.0:
                 continue
-            v = 0.0
-            for c in range(n):
-                v += Cn[j, c] * x[c]
+            v = _dot(Cn[j], x)
             if v < lon[j] - FEAS_TOL * max(xmax, abs(lon[j])):
                 viol, sd = lon[j] - v, 1
             elif v > hin[j] + FEAS_TOL * max(xmax, abs(hin[j])):
@@ -773,10 +766,7 @@ def solve_dual(A: Any, b: Any, C: Any, lo: Any, hi: Any, max_iter: int) -> Any:
             nplus[c] = s_best * Cn[best, c]
         bound = lon[best] if s_best > 0 else -hin[best]
         ntil = _forward_t(R, nplus, n)
-        nnorm = 0.0
-        for c in range(n):
-            nnorm += ntil[c] * ntil[c]
-        nnorm = math.sqrt(nnorm)
+        nnorm = math.sqrt(_dot(ntil, ntil))
         lam_plus = 0.0
         while it < max_iter:
             it += 1
@@ -793,9 +783,7 @@ def solve_dual(A: Any, b: Any, C: Any, lo: Any, hi: Any, max_iter: int) -> Any:
                 for i in range(q):
                     rho[i] = 0.0
                 _apply_q(Vq, bq, q, rho)
-            rnorm2 = 0.0
-            for c in range(n):
-                rnorm2 += rho[c] * rho[c]
+            rnorm2 = _dot(rho, rho)
             full = math.sqrt(rnorm2) > 1e-12 * nnorm
             z = _back(R, rho, n) if full else np.zeros(n)
             # The dual step: the first inequality multiplier to reach zero.
@@ -808,9 +796,7 @@ def solve_dual(A: Any, b: Any, C: Any, lo: Any, hi: Any, max_iter: int) -> Any:
             # The primal step: the entering row made active.
             t2 = np.inf
             if full:
-                sp = -bound
-                for c in range(n):
-                    sp += nplus[c] * x[c]
+                sp = _dot(nplus, x) - bound
                 t2 = max(0.0, -sp / rnorm2)  # nplus . z = |rho|^2
             step = min(t1, t2)
             if step == np.inf:
