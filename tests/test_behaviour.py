@@ -25,6 +25,14 @@ MERGED_TOL = 1e-12
 #: to the bit.
 MERGED: list[tuple[str, str, float, str]] = [
     (
+        r"(45|uvms)/qp/thrusters.*",
+        "tau|u|w_O|s_r",
+        1e-10,
+        "not a merge: the thrusters' cascade multiplies through numpy's BLAS, and OpenBLAS "
+        "picks its kernels by CPU, so the last bits differ between machines (the record's "
+        "own commit gives up to 4e-11 on another CPU, amplified by the cascade's tolerance)",
+    ),
+    (
         ".*",
         "w_e|s|w_O|s_r",
         MERGED_TOL,

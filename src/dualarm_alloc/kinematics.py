@@ -50,7 +50,8 @@ __all__ = [
 
 def wrap_angle(a: FloatArray | float) -> FloatArray | float:
     """Wrap an angle (or array of angles) to ``[-pi, pi)`` [rad]."""
-    return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi
+    out: FloatArray | float = (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi
+    return out
 
 
 class Chain(NamedTuple):

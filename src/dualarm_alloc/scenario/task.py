@@ -111,7 +111,8 @@ class ArcTask:
     def centre(self, start: FloatArray) -> FloatArray:
         """Centre of the arc for the start pose ``start`` [m]."""
         phi0 = float(start[2]) - self._offset()
-        return start[:2] - self.radius * np.array([math.cos(phi0), math.sin(phi0)])
+        out: FloatArray = start[:2] - self.radius * np.array([math.cos(phi0), math.sin(phi0)])
+        return out
 
 
 def min_change_step(

@@ -33,10 +33,10 @@ def rotation_log(R: FloatArray) -> FloatArray:
     s = math.sin(angle)
     out: FloatArray
     if s > 1e-7:
-        out = w * (angle / (2.0 * s))
+        out = np.asarray(w * (angle / (2.0 * s)), dtype=float)
         return out
     if c > 0.0:  # near the identity: first order
-        out = 0.5 * w
+        out = np.asarray(0.5 * w, dtype=float)
         return out
     # Near pi: the axis from the symmetric part.
     B = 0.5 * (R + np.eye(3))

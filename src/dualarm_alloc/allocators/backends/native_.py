@@ -9,6 +9,8 @@ set, which prove them (:class:`~.base.QPSolution`).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from ..._validate import FloatArray
@@ -51,7 +53,7 @@ class NativeBackend(Backend):
 
 
 def _multipliers(
-    qp: QP, C: FloatArray, x: FloatArray, working: FloatArray
+    qp: QP, C: FloatArray, x: FloatArray, working: Any
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """``(y, z, z_box)`` of the final working set: ``C_W^T lam = -grad f`` on its rows.
 
