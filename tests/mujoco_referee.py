@@ -210,3 +210,213 @@ def referee_urdf(robot, q, tau, w_platform, thrust_forces=()):
             int(m.jnt_type[jid]) == int(mujoco.mjtJoint.mjJNT_SLIDE),
         )
     return float(np.linalg.norm(qacc)), out[0], out[1], float(np.linalg.norm(K @ sol - rhs)), axes
+
+
+# -- the robot in motion: inverse dynamics of the closed chain ----------------
+
+
+def fossen_fluid(M_A, nu, nu_dot):
+    """``M_A nu_dot + C_A(nu) nu`` with Fossen's matrix C_A (2011, eq. 6.43), built whole."""
+    if M_A.shape[0] == 3:  # planar (u, v, r) inside the 6-D form
+        idx = [0, 1, 5]
+        M6 = np.zeros((6, 6))
+        M6[np.ix_(idx, idx)] = M_A
+        n6, a6 = np.zeros(6), np.zeros(6)
+        n6[idx], a6[idx] = nu, nu_dot
+        return fossen_fluid(M6, n6, a6)[idx]
+
+    def S(x):
+        return np.array([[0.0, -x[2], x[1]], [x[2], 0.0, -x[0]], [-x[1], x[0], 0.0]])
+
+    A11, A12, A21, A22 = M_A[:3, :3], M_A[:3, 3:], M_A[3:, :3], M_A[3:, 3:]
+    v, w = nu[:3], nu[3:]
+    a = A11 @ v + A12 @ w
+    b = A21 @ v + A22 @ w
+    C = np.block([[np.zeros((3, 3)), -S(a)], [-S(a), -S(b)]])
+    return M_A @ nu_dot + C @ nu
+
+
+class DynamicReferee:
+    """MuJoCo's inverse dynamics of a closed chain, with Fossen's added mass on the hull.
+
+    The chain is a tree on a free vehicle (MuJoCo's), its constraints off: the
+    vehicle's velocity and acceleration come from the clamp's zero velocity and
+    zero acceleration (``mj_jac``, ``mj_jacDot``), ``mj_inverse`` gives the
+    generalised forces ``Q`` of the motion, and the hull's ``M_A nu_r_dot +
+    C_A(nu_r) nu_r`` joins them. The balance of the tree,
+
+        Q = S^T tau + J_B^T (w_d + s) - J_O^T w_O - J_E^T w_e,
+
+    is solved for ``(w_e, s, w_O)`` by :meth:`solve`.
+    """
+
+    def __init__(self, m, d, joint_dof, vehicle_dof, points, rows, to_world, fluid_force):
+        self.m, self.d = m, d
+        self.joint_dof, self.vehicle_dof = np.asarray(joint_dof), np.asarray(vehicle_dof)
+        self.points, self.rows, self.to_world = points, rows, to_world
+        self.fluid_force = fluid_force
+
+    def jac(self, name):
+        m, d = self.m, self.d
+        point, body = self.points[name]()
+        jp, jr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+        mujoco.mj_jac(m, d, jp, jr, point, body)
+        return self.to_world(np.vstack((jp, jr)))[self.rows]
+
+    def jac_dot(self, name):
+        m, d = self.m, self.d
+        point, body = self.points[name]()
+        jp, jr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+        mujoco.mj_jacDot(m, d, jp, jr, point, body)
+        return self.to_world(np.vstack((jp, jr)))[self.rows]
+
+    def move(self, qd, qdd, water=None):
+        """Set the motion; return the generalised forces it needs (the fluid's included)."""
+        m, d = self.m, self.d
+        iv, ij = self.vehicle_dof, self.joint_dof
+        d.qvel[:] = 0.0
+        d.qacc[:] = 0.0
+        mujoco.mj_forward(m, d)
+        J = self.jac("O")
+        d.qvel[ij] = qd
+        d.qvel[iv] = -np.linalg.solve(J[:, iv], J[:, ij] @ qd)
+        mujoco.mj_forward(m, d)
+        Jd = self.jac_dot("O")
+        d.qacc[:] = 0.0  # mj_forward wrote the constrained accelerations: the locked joints rest
+        d.qacc[ij] = qdd
+        d.qacc[iv] = -np.linalg.solve(J[:, iv], J[:, ij] @ qdd + Jd @ d.qvel)
+        self.acc_check = float(np.linalg.norm(J @ d.qacc + Jd @ d.qvel))
+        m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+        mujoco.mj_inverse(m, d)
+        m.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+        Q = d.qfrc_inverse.copy()
+        Q += self.fluid_force(water)
+        self.Q = Q
+        return Q
+
+    def solve(self, tau, w_d):
+        """``(w_e, s, w_O)`` of the balance, and its residual."""
+        nv = self.m.nv
+        used = np.concatenate((self.vehicle_dof, self.joint_dof))
+        rhs = self.Q.copy()
+        rhs[self.joint_dof] -= tau
+        JB, JO, JE = self.jac("B"), self.jac("O"), self.jac("E")
+        rhs -= JB.T @ w_d
+        A = np.hstack((-JE.T, JB.T, -JO.T))[used]
+        x = np.linalg.lstsq(A, rhs[used], rcond=None)[0]
+        k = len(w_d)
+        res = float(np.linalg.norm(A @ x - rhs[used]))
+        assert nv >= len(used)
+        return x[:k], x[k : 2 * k], x[2 * k :], res
+
+    def inertia(self):
+        """The closed chain's joint-space inertia ``G^T (M + M_A) G`` from MuJoCo's M."""
+        m, d = self.m, self.d
+        mujoco.mj_forward(m, d)
+        M = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, d, M)
+        iv, ij = self.vehicle_dof, self.joint_dof
+        M[np.ix_(iv, iv)] += self.added_mass_world()
+        J = self.jac("O")
+        G = np.zeros((m.nv, len(ij)))
+        G[iv] = -np.linalg.solve(J[:, iv], J[:, ij])
+        G[ij, np.arange(len(ij))] = 1.0
+        return G.T @ M @ G
+
+
+def planar_dynamic_referee(robot, q):
+    """The referee of a planar :class:`DualArm` at ``q``: the simulation's MuJoCo model."""
+    from dualarm_alloc.sim.planar import PlanarSim
+
+    sim = PlanarSim(robot, np.asarray(q, dtype=float))
+    m, d = sim.model, sim.data
+    m.dof_armature[:] = 0.0  # the rigid bodies alone: Fossen's added mass is added whole below
+    th = float(sim.b0[2])
+    R = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
+    veh, clamp, hand = m.body("vehicle").id, m.body("clamp_hand").id, m.body("task_hand").id
+    points = {
+        "O": lambda: (d.site_xpos[m.site("clamp").id].copy(), clamp),
+        "E": lambda: (d.site_xpos[m.site("E").id].copy(), hand),
+        "B": lambda: (d.xpos[veh].copy(), veh),
+    }
+    iv = sim.vehicle_dof
+    hyd = robot.hydrodynamics
+    M_A = hyd.added_mass if hyd is not None else np.zeros((len(iv), len(iv)))
+
+    def body_velocity():
+        v, w = d.qvel[iv[:2]], d.qvel[iv[2]]
+        a, al = d.qacc[iv[:2]], d.qacc[iv[2]]
+        nb = R.T @ v
+        nb_dot = R.T @ a + w * np.array([nb[1], -nb[0]])
+        return np.array([*nb, w]), np.array([*nb_dot, al]), w
+
+    def fluid_force(water):
+        nu, nu_dot, w = body_velocity()
+        if water is not None:
+            c = R.T @ np.asarray(water, dtype=float)
+            nu = nu - np.array([*c, 0.0])
+            nu_dot = nu_dot - w * np.array([c[1], -c[0], 0.0])
+        f = fossen_fluid(M_A, nu, nu_dot)
+        out = np.zeros(m.nv)
+        out[iv[:2]] = R @ f[:2]
+        out[iv[2]] = f[2]
+        return out
+
+    ref = DynamicReferee(m, d, sim.joint_dof, iv, points, [0, 1, 5], lambda J: J, fluid_force)
+    T = np.eye(3)
+    T[:2, :2] = R
+    ref.added_mass_world = lambda: T @ M_A @ T.T
+    return ref
+
+
+def urdf_dynamic_referee(robot, q):
+    """The referee of a :class:`SpatialDualArm` at ``q``: MuJoCo loads the robot's URDF."""
+    m = build_urdf(robot)
+    d = mujoco.MjData(m)
+    for name, value in zip(robot.joint_names, q, strict=True):
+        d.qpos[m.jnt_qposadr[m.joint(name).id]] = value
+    mujoco.mj_forward(m, d)
+    clamp, tool, veh = m.body(robot.clamp).id, m.body(robot.tool).id, m.body(robot.vehicle).id
+    Rc = d.xmat[clamp].reshape(3, 3).copy()
+    Rv = d.xmat[veh].reshape(3, 3).copy()
+    pb = np.asarray(robot.point_b)
+    points = {
+        "O": lambda: (d.xpos[clamp].copy(), clamp),
+        "E": lambda: (d.xpos[tool].copy(), tool),
+        "B": lambda: (d.xpos[veh] + d.xmat[veh].reshape(3, 3) @ pb, veh),
+    }
+    free = m.body_dofadr[veh]
+    assert m.body_dofnum[veh] == 6
+    iv = np.arange(free, free + 6)
+    ij = np.array([m.jnt_dofadr[m.joint(n).id] for n in robot.joint_names])
+    W = np.zeros((6, 6))
+    W[:3, :3], W[3:, 3:] = Rc.T, Rc.T
+    hyd = robot.hydrodynamics
+    M_A = hyd.added_mass if hyd is not None else np.zeros((len(iv), len(iv)))
+
+    def fluid_force(water):
+        # MuJoCo's free joint: the origin's world velocity, the body's local angular velocity.
+        v_w, w_b = d.qvel[iv[:3]], d.qvel[iv[3:]]
+        a_w, al_b = d.qacc[iv[:3]], d.qacc[iv[3:]]
+        v_b = Rv.T @ v_w
+        nu = np.concatenate((v_b, w_b))
+        nu_dot = np.concatenate((Rv.T @ a_w - np.cross(w_b, v_b), al_b))
+        if water is not None:
+            c = Rv.T @ (Rc @ np.asarray(water, dtype=float))  # clamp axes -> body axes
+            nu = nu - np.concatenate((c, np.zeros(3)))
+            nu_dot = nu_dot + np.concatenate((np.cross(w_b, c), np.zeros(3)))
+        f = fossen_fluid(M_A, nu, nu_dot)
+        out = np.zeros(m.nv)
+        mujoco.mj_applyFT(m, d, Rv @ f[:3], Rv @ f[3:], d.xpos[veh].copy(), veh, out)
+        return out
+
+    ref = DynamicReferee(m, d, ij, iv, points, slice(None), lambda J: W @ J, fluid_force)
+
+    def added_mass_world():
+        # Generalised (free-joint) coordinates: (v_w, w_b); body twist = (Rv^T v_w, w_b).
+        H = np.eye(6)
+        H[:3, :3] = Rv.T
+        return H.T @ M_A @ H
+
+    ref.added_mass_world = added_mass_world
+    return ref

@@ -11,6 +11,7 @@ import pytest
 
 from conftest import EXAMPLE_F_E, EXAMPLE_Q, EXAMPLE_W_D
 from dualarm_alloc import DualArm, InfeasibleError, Limits, Thrusters, allocate
+from dualarm_alloc._fast.codes import NO_MOTION
 from dualarm_alloc._fast.native import solve_native
 from dualarm_alloc.allocators.hierarchy import Level, PrioritisedProblem
 
@@ -217,7 +218,7 @@ def test_met_priorities_shortcut_agrees_with_the_whole_cascade() -> None:
         w_d = rng.normal(size=3) * 120.0
         lim = np.full(6, rng.uniform(5.0, 60.0))
         Bu, LwT = thr.matrix(kin), np.eye(6)
-        T, t0, E, e = L.loop_matrices(kin._JeT, kin._JBT, Bu, w_d, LwT, thr._cost_LT)
+        T, t0, E, e = L.loop_matrices(kin._JeT, kin._JBT, Bu, w_d, LwT, thr._cost_LT, NO_MOTION)
         box = (-lim, lim, thr.u_min, thr.u_max)
         s1, x1, _ = L._attained(T, t0, E, e, f_e, *box, 200)
         s2, x2 = _primal_cascade(T, t0, E, e, Bu, f_e, w_d, *box)
@@ -251,7 +252,9 @@ def test_the_cascade_takes_the_effort_by_the_dual_method_exactly() -> None:
         f_e, w_d = rng.normal(size=3) * 60.0, rng.normal(size=3) * 150.0
         lim = np.full(6, rng.uniform(5.0, 40.0))
         Bu = thr.matrix(kin)
-        T, t0, E, e = L.loop_matrices(kin._JeT, kin._JBT, Bu, w_d, np.eye(6), thr._cost_LT)
+        T, t0, E, e = L.loop_matrices(
+            kin._JeT, kin._JBT, Bu, w_d, np.eye(6), thr._cost_LT, NO_MOTION
+        )
         box = (-lim, lim, thr.u_min, thr.u_max)
         if L._attained(T, t0, E, e, f_e, *box, 200)[0] == 0:
             continue

@@ -25,6 +25,7 @@ from dualarm_alloc import (
     allocate,
     allocate_batch,
 )
+from dualarm_alloc._fast.codes import NO_MOTION
 from dualarm_alloc.allocators import routes
 from dualarm_alloc.allocators.backends.base import QP
 from dualarm_alloc.allocators.backends.native_ import NativeBackend
@@ -169,7 +170,7 @@ def test_the_loop_step_gives_the_routing_tables_torque() -> None:
         step = routes.loop_step(al.request)
         for _ in range(5):
             f, w = rng.uniform(-60, 60, 3), rng.uniform(-150, 150, 3)
-            out = step_kernel(step.ipar, step.fpar, Q, f, w, step.method, False)
+            out = step_kernel(step.ipar, step.fpar, Q, f, w, step.method, False, NO_MOTION)
             assert out[0] == 0
             np.testing.assert_allclose(out[5:11], al(Q, f, w).tau, rtol=0, atol=1e-9)
 

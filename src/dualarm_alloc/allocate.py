@@ -8,6 +8,7 @@ from numpy.typing import ArrayLike
 
 from .allocators import routes
 from .allocators.options import METHODS, request
+from .dynamics import motion_arrays
 from .result import AllocationResult
 
 if TYPE_CHECKING:
@@ -23,8 +24,11 @@ def allocate(
     w_d: ArrayLike,
     method: str = "exact",
     *,
-    weight: ArrayLike | None = None,
+    weight: ArrayLike | str | None = None,
     tau_prev: ArrayLike | None = None,
+    qd: ArrayLike | None = None,
+    qdd: ArrayLike | None = None,
+    water: ArrayLike | None = None,
     **options: Any,
 ) -> AllocationResult:
     r"""Joint torques that deliver the task wrench and balance the platform.
@@ -49,12 +53,23 @@ def allocate(
         :math:`\tau_0 = 0`; its audit shows :math:`s = -w_d`). ``"paper"``:
         Eq. (10) (see :mod:`dualarm_alloc.allocators.closed_form`). ``"qp"``: the
         prioritised QP with hard limits (see :mod:`dualarm_alloc.allocators.qp`).
-    weight : (n, n) array_like, optional
-        SPD torque metric for the generalised inverse of ``"paper"``
-        (``M^{-1}`` for the inertia-weighted inverse), or the effort weight of
-        ``"qp"``.
+    weight : (n, n) array_like or "inertia", optional
+        SPD torque metric for the generalised inverse of ``"paper"``, or the
+        effort weight of ``"qp"``. ``"inertia"`` (``"paper"`` only): the
+        inverse of the closed chain's joint-space inertia at ``q``, the
+        vehicle's added mass included, the paper's dynamically consistent
+        inverse (needs the extra ``urdf``).
     tau_prev : (n,) array_like, optional
         Previous torque, for ``Limits.rate`` of ``"qp"`` [N·m].
+    qd, qdd : (n,) array_like, optional
+        The robot in motion: joint rates and accelerations along the closed
+        loop [rad/s, rad/s²]. Their inertial load (:mod:`dualarm_alloc.dynamics`,
+        Pinocchio: the extra ``urdf``) joins (S); every method then delivers
+        its wrench at the tool and the planned acceleration of the vehicle, and
+        the audit is the dynamic one. ``qd = qdd = 0`` is the static answer.
+    water : (2,) or (3,) array_like, optional
+        The water's velocity in world axes [m/s], with ``qd`` and ``qdd``: the
+        vehicle's added mass acts on its velocity relative to the water.
     **options
         Options of ``method="qp"``; the closed forms accept none:
 
@@ -129,7 +144,8 @@ def allocate(
     Allocator : the same allocation with the options checked once, for a
         control loop.
     """
-    problem = routes.AllocationProblem(
-        request(robot, method, weight, options), q, f_e, w_d, tau_prev
-    )
-    return routes.solve(problem)
+    req = request(robot, method, weight, options)
+    motion = None if qd is None and qdd is None and water is None else (
+        motion_arrays(robot, qd, qdd, water)
+    )  # fmt: skip
+    return routes.solve(routes.AllocationProblem(req, q, f_e, w_d, tau_prev, motion))

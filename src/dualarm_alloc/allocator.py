@@ -8,6 +8,8 @@ from numpy.typing import ArrayLike
 
 from .allocators import routes
 from .allocators.options import QPOptions, Request, request
+from .dynamics import motion_arrays
+from .dynamics.tree import InertialLoad
 from .exceptions import InputError
 from .limits import Limits
 from .result import AllocationResult
@@ -97,6 +99,10 @@ class Allocator:
         w_d: ArrayLike,
         *,
         tau_prev: ArrayLike | None = None,
+        qd: ArrayLike | None = None,
+        qdd: ArrayLike | None = None,
+        water: ArrayLike | None = None,
+        load: InertialLoad | None = None,
     ) -> AllocationResult:
         """Allocate at one configuration.
 
@@ -111,13 +117,30 @@ class Allocator:
             Disturbance wrench on the platform at B, moment about B [N, N·m].
         tau_prev : (n,) array_like, optional
             Previous torque, for ``Limits.rate`` [N·m].
+        qd, qdd, water : array_like, optional
+            The robot in motion, as in :func:`~dualarm_alloc.allocate`.
+        load : InertialLoad, optional
+            Instead of ``qd`` and ``qdd``: the motion's inertial load where the
+            caller has it (:func:`dualarm_alloc.dynamics.inertial_load`; a
+            simulation finds it along its plan once).
 
         Returns
         -------
         AllocationResult
             As :func:`~dualarm_alloc.allocate` returns it.
         """
-        return routes.solve(routes.AllocationProblem(self._request, q, f_e, w_d, tau_prev))
+        if load is not None:
+            if not (qd is None and qdd is None and water is None):
+                raise InputError("load", "give the motion's load or its qd and qdd, not both")
+            if not isinstance(load, InertialLoad):
+                raise InputError("load", f"expected an InertialLoad, got {type(load).__name__}")
+            return routes.solve(
+                routes.AllocationProblem(self._request, q, f_e, w_d, tau_prev, load)
+            )
+        if qd is None and qdd is None and water is None:
+            return routes.solve(routes.AllocationProblem(self._request, q, f_e, w_d, tau_prev))
+        motion = motion_arrays(self.robot, qd, qdd, water)
+        return routes.solve(routes.AllocationProblem(self._request, q, f_e, w_d, tau_prev, motion))
 
     def __repr__(self) -> str:
         given = {

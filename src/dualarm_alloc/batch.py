@@ -164,6 +164,9 @@ def allocate_batch(
     method: str = "exact",
     *,
     limits: Limits | None = None,
+    qd: ArrayLike | None = None,
+    qdd: ArrayLike | None = None,
+    water: ArrayLike | None = None,
     **options: Any,
 ) -> BatchResult:
     """Allocate for every row of a batch (a trajectory or a sweep).
@@ -180,6 +183,11 @@ def allocate_batch(
         As :func:`allocate`; ``"paper"`` here is unweighted.
     limits : Limits, optional
         Torque limits of ``"qp"``.
+    qd, qdd : (N, n) array_like, optional
+        The robot in motion, row by row, as in :func:`allocate`: each row's
+        inertial load (Pinocchio, row by row) joins its (S).
+    water : (N, 2 or 3) or (2 or 3,) array_like, optional
+        The water's velocity in world axes, per row or for every row [m/s].
     **options
         Further options of ``"qp"``, as :func:`allocate` takes them.
 
@@ -209,12 +217,17 @@ def allocate_batch(
     if limits is not None:
         opts["limits"] = limits
     req = request(robot, method, None, opts)
+    motion = _motion(robot, Q, qd, qdd, water)
     route = routes.batch_route(req)
     if route == "batch-rows":
-        return _rows(req, Q, F, D, t0)
+        return _rows(req, Q, F, D, t0, motion)
     N, chunk = Q.shape[0], CHUNK_ROWS if robot.dim == 3 else Q.shape[0]
-    if N <= chunk:
-        return BatchResult(*_vectorised(req, Q, F, D), method, perf_counter() - t0, route)
+    loads = None if motion is None else _loads(robot, Q, motion)
+    if loads is not None and not (np.any(loads[0]) or np.any(loads[1])):
+        loads = None  # at rest: the static batch, to the bit
+    if N <= chunk or loads is not None:
+        parts = _vectorised(req, Q, F, D, loads)
+        return BatchResult(*parts, method, perf_counter() - t0, route)
     tau = np.empty((N, robot.n_joints))
     w_e, s, w_O = np.empty_like(F), np.empty_like(F), np.empty_like(F)
     status = np.empty(N, dtype=_STATUS_DTYPE)
@@ -231,34 +244,82 @@ def allocate_batch(
     return BatchResult(tau, w_e, s, w_O, status, method, perf_counter() - t0, route)
 
 
+def _motion(
+    robot: Robot, Q: FloatArray, qd: Any, qdd: Any, water: Any
+) -> tuple[FloatArray, FloatArray, FloatArray | None] | None:
+    """The batch's ``(qd, qdd, water)`` rows, checked, or ``None`` at rest."""
+    if qd is None and qdd is None and water is None:
+        return None
+    if qd is None or qdd is None:
+        missing = "qd" if qd is None else "qdd"
+        raise InputError(missing, "the motion needs both qd and qdd (zeros for none)")
+    n, N = robot.n_joints, Q.shape[0]
+    V, A = _array("qd", qd, n), _array("qdd", qdd, n)
+    for name, arr in (("qd", V), ("qdd", A)):
+        if arr.shape[0] != N:
+            raise InputError(name, f"has {arr.shape[0]} rows where q has {N}: batch sizes differ")
+    W = None
+    if water is not None:
+        k = 2 if robot.dim == 3 else 3
+        w = check.real_array("water", water)
+        W = np.broadcast_to(check.vector("water", w, k), (N, k)) if w.ndim == 1 else (
+            _array("water", w, k)
+        )  # fmt: skip
+    return V, A, W
+
+
+def _loads(robot: Robot, Q: FloatArray, motion: Any) -> tuple[FloatArray, FloatArray]:
+    """Every row's inertial load: ``(t_in (N, n), wrench_b (N, d))`` (Pinocchio, row by row)."""
+    V, A, W = motion
+    out = [robot.inertial_load(Q[k], V[k], A[k], None if W is None else W[k])
+           for k in range(Q.shape[0])]  # fmt: skip
+    return np.array([ld.tau for ld in out]), np.array([ld.wrench_b for ld in out])
+
+
 def _vectorised(
-    req: Request, Q: FloatArray, F: FloatArray, D: FloatArray
+    req: Request,
+    Q: FloatArray,
+    F: FloatArray,
+    D: FloatArray,
+    loads: tuple[FloatArray, FloatArray] | None = None,
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, Any]:
-    """``(tau, w_e, s, w_O, status)`` of checked rows, every step one numpy operation."""
+    """``(tau, w_e, s, w_O, status)`` of checked rows, every step one numpy operation.
+
+    ``loads`` are the rows' inertial loads of a motion (:func:`_loads`).
+    """
     robot, method = req.robot, req.method
     kin = batch_kinematics(robot, Q, nullspace=False)
     J_e, J_B = kin["J_e"], kin["J_B"]
     status = np.full(Q.shape[0], Status.OPTIMAL.value, dtype=_STATUS_DTYPE)
+    T_in = None if loads is None else loads[0]
     if method == "qp":
         from ._fast.box33 import batch_33
 
         lo, hi = req.options.limits.bounds(robot.n_joints)  # type: ignore[union-attr]
-        tau, w_e, s, level = batch_33(J_e, J_B, F, D, lo, hi)
+        if T_in is None:
+            tau, w_e, s, level = batch_33(J_e, J_B, F, D, lo, hi)
+        else:  # the least squares on tau - t_in: the boxes move by -t_in, row by row
+            y, w_e, s, level = batch_33(J_e, J_B, F, D, lo - T_in, hi - T_in)
+            tau = np.clip(y + T_in, lo, hi)
         status[:] = np.array([st.value for st in STATUSES], dtype=_STATUS_DTYPE)[level]
     else:
         # The closed forms on the rows of (S), every entry an (N,) column.
         n, d = robot.n_joints, robot.dim
         rows_e = [[J_e[:, k, i] for k in range(d)] for i in range(n)]
         Fc, Dc = np.ascontiguousarray(F.T), np.ascontiguousarray(D.T)
+        cols_in = None if T_in is None else list(np.ascontiguousarray(T_in.T))
         if method == "none":
-            cols = task_torque(rows_e, Fc)
+            cols = task_torque(rows_e, Fc, cols_in)
         else:
             rows_b = [[J_B[:, k, i] for k in range(d)] for i in range(n)]
-            torque = exact_torque if method == "exact" else paper_torque
-            cols = torque(rows_e, rows_b, Fc, Dc)
+            if method == "exact":
+                cols = exact_torque(rows_e, rows_b, Fc, Dc, cols_in)
+            else:
+                cols = paper_torque(rows_e, rows_b, Fc, Dc, None, cols_in)
         tau = np.column_stack(cols)
-        w_e, s = _audit_batch(robot, kin, tau, D)
-    w_O = clamp_wrench(kin["p_b"], kin["p_e"], w_e, s, D)
+        w_e, s = _audit_batch(robot, kin, tau if T_in is None else tau - T_in, D)
+    at_b = D if loads is None else D - loads[1]  # the clamp carries the momentum rate too
+    w_O = clamp_wrench(kin["p_b"], kin["p_e"], w_e, s, at_b)
     return tau, w_e, s, w_O, status
 
 
@@ -280,13 +341,20 @@ def _spatial_kinematics(robot: Robot, Q: FloatArray) -> dict[str, FloatArray]:
 
 
 def audit_batch(
-    robot: Robot, q: ArrayLike, tau: ArrayLike, w_d: ArrayLike
+    robot: Robot,
+    q: ArrayLike,
+    tau: ArrayLike,
+    w_d: ArrayLike,
+    loads: tuple[ArrayLike, ArrayLike] | None = None,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """The audit of every row of a batch: ``(w_e, s, w_O)``, each ``(N, d)``.
 
     :func:`~dualarm_alloc.audit` of the torques ``tau`` (N, n) with the
     disturbances ``w_d`` (N, d) at the configurations ``q`` (N, n); planar
-    robots vectorised over the batch, spatial ones row by row.
+    robots vectorised over the batch, spatial ones row by row. ``loads``, the
+    rows' inertial loads of a motion as ``(t_in (N, n), wrench_b (N, d))``,
+    make it the dynamic audit (``s``: what the vehicle still needs to follow
+    the motion).
 
     Raises
     ------
@@ -301,8 +369,14 @@ def audit_batch(
         empty = np.empty((0, robot.dim))
         return empty, empty, empty
     kin = batch_kinematics(robot, Q, nullspace=False)
+    at_b = D
+    if loads is not None:
+        T = T - _array("t_in", loads[0], n)
+        at_b = D - _array("wrench_b", loads[1], robot.dim)
+        if T.shape != Q.shape or at_b.shape != D.shape:
+            raise InputError("loads", "needs one row per configuration")
     w_e, s = _audit_batch(robot, kin, T, D)
-    return w_e, s, clamp_wrench(kin["p_b"], kin["p_e"], w_e, s, D)
+    return w_e, s, clamp_wrench(kin["p_b"], kin["p_e"], w_e, s, at_b)
 
 
 def _audit_batch(
@@ -327,8 +401,10 @@ def _audit_batch(
     return x[:, :d], x[:, d:]
 
 
-def _rows(req: Request, Q: FloatArray, F: FloatArray, D: FloatArray, t0: float) -> BatchResult:
-    """One :func:`~dualarm_alloc.allocators.routes.solve` per row."""
+def _rows(
+    req: Request, Q: FloatArray, F: FloatArray, D: FloatArray, t0: float, motion: Any = None
+) -> BatchResult:
+    """One :func:`~dualarm_alloc.allocators.routes.solve` per row (``motion``: its rows)."""
     robot = req.robot
     N = Q.shape[0]
     tau = np.empty((N, robot.n_joints))
@@ -336,7 +412,10 @@ def _rows(req: Request, Q: FloatArray, F: FloatArray, D: FloatArray, t0: float) 
     w_e, s, w_O = np.empty((N, d)), np.empty((N, d)), np.empty((N, d))
     status = np.empty(N, dtype=_STATUS_DTYPE)
     for k in range(N):
-        r = routes.solve(routes.AllocationProblem(req, Q[k], F[k], D[k]))
+        mk = None if motion is None else (
+            motion[0][k], motion[1][k], None if motion[2] is None else motion[2][k]
+        )  # fmt: skip
+        r = routes.solve(routes.AllocationProblem(req, Q[k], F[k], D[k], None, mk))
         tau[k], w_e[k], w_O[k] = r.tau, r.audit.w_e, r.audit.w_O
         s[k] = r.residuals.compensation
         status[k] = r.status.value

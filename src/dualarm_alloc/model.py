@@ -22,6 +22,7 @@ from . import _validate as check
 from ._newton import newton
 from ._validate import FloatArray
 from .exceptions import ConvergenceError, GeometryError, InputError, UnreachablePoseError
+from .hydrodynamics import RHO_SEA, Hydrodynamics
 from .kinematics import (
     Chain,
     PlanarKinematics,
@@ -33,7 +34,51 @@ from .kinematics import (
 )
 from .robot import G_V_CONDITION_LIMIT, Robot
 
-__all__ = ["DualArm", "VehicleBox", "walks_chain"]
+__all__ = ["DualArm", "LinkMasses", "VehicleBox", "walks_chain"]
+
+
+@dataclass(frozen=True)
+class LinkMasses:
+    """The planar robot's inertia, lumped: a mass at every joint and each hand, and the hull.
+
+    The dynamics (:mod:`dualarm_alloc.dynamics`) and the MuJoCo model
+    (:class:`~dualarm_alloc.sim.planar.PlanarSim`) both read these numbers.
+
+    Parameters
+    ----------
+    joint : float
+        Mass at every joint's axis [kg] (a motor and its housing).
+    joint_inertia : float
+        Its moment of inertia about the axis [kg·m²].
+    hand : float
+        Mass of each hand, at its midpoint [kg].
+    hand_inertia : float
+        Its moment of inertia about its centre [kg·m²].
+    hull_density : float
+        The hull's mass is this density times the vehicle box's volume, at the
+        box's centre, with the box's moment of inertia about its centre [kg/m³].
+        The default, sea water, makes it neutrally buoyant.
+    """
+
+    joint: float = 2.0
+    joint_inertia: float = 1e-2
+    hand: float = 2.0
+    hand_inertia: float = 1e-2
+    hull_density: float = RHO_SEA
+
+    def __post_init__(self) -> None:
+        for name in ("joint", "hand", "hull_density"):
+            object.__setattr__(self, name, check.scalar(name, getattr(self, name), positive=True))
+        for name in ("joint_inertia", "hand_inertia"):
+            v = check.scalar(name, getattr(self, name))
+            if v < 0:
+                raise InputError(name, f"a moment of inertia must be non-negative, got {v}")
+            object.__setattr__(self, name, v)
+
+    def hull(self, box: VehicleBox) -> tuple[float, float]:
+        """``(mass, moment of inertia about its centre)`` of the hull [kg, kg·m²]."""
+        m = self.hull_density * box.width * box.length * box.height
+        return m, m * (box.width**2 + box.length**2) / 12.0
 
 
 @dataclass(frozen=True)
@@ -92,6 +137,13 @@ class DualArm(Robot):
         (0.5 = midpoint).
     vehicle : VehicleBox
         The hull that the current pushes on.
+    masses : LinkMasses
+        The lumped inertia of the joints, the hands and the hull.
+    hydrodynamics : Hydrodynamics, optional
+        The hull's added mass (3 x 3: surge along the platform link, sway
+        along its left normal, yaw), about B in the platform link's axes;
+        :meth:`paper` gives the box's (:meth:`Hydrodynamics.box
+        <dualarm_alloc.hydrodynamics.Hydrodynamics.box>`). ``None``: none.
     dependent : sequence of int, optional
         The three dependent joints (paper order, 0-based). Default: the three
         clamp joints nearest the clamp, or, for a shorter clamping arm, all of
@@ -112,8 +164,12 @@ class DualArm(Robot):
     b_fraction: float = 0.5
     vehicle: VehicleBox = field(default_factory=VehicleBox)
     dependent: Sequence[int] | None = None
+    masses: LinkMasses = field(default_factory=LinkMasses)
+    hydrodynamics: Hydrodynamics | None = None
     _n: int = field(init=False, repr=False, compare=False)
     chain: Chain = field(init=False, repr=False, compare=False)
+    #: Cache slot: the Pinocchio tree of the dynamics, built when first needed.
+    _tree: Any = field(init=False, repr=False, compare=False, default=None)
     dim: ClassVar[int] = 3
     #: :meth:`SpatialDualArm.from_urdf <dualarm_alloc.SpatialDualArm.from_urdf>`, so
     #: that every robot can be made from this class; the package attaches it.
@@ -133,6 +189,13 @@ class DualArm(Robot):
         set_(self, "b_fraction", frac)
         if not isinstance(self.vehicle, VehicleBox):
             raise InputError("vehicle", f"expected a VehicleBox, got {type(self.vehicle)}")
+        if not isinstance(self.masses, LinkMasses):
+            raise InputError("masses", f"expected a LinkMasses, got {type(self.masses)}")
+        hyd = self.hydrodynamics
+        if hyd is not None and (not isinstance(hyd, Hydrodynamics) or hyd.dim != 3):
+            raise InputError(
+                "hydrodynamics", f"expected a planar (3 x 3) Hydrodynamics, got {hyd!r}"
+            )
         n = self.n_task + self.n_clamp
         if n < 4:
             raise GeometryError("joints", f"a closed chain needs at least 4 joints, got {n}")
@@ -172,7 +235,12 @@ class DualArm(Robot):
 
     @classmethod
     def paper(cls, **overrides: Any) -> DualArm:
-        """The paper's 3 + 3 robot (Sect. 4.1): lengths 0.1/0.3/0.2/0.25/0.2/0.3/0.1 m."""
+        """The paper's 3 + 3 robot (Sect. 4.1): lengths 0.1/0.3/0.2/0.25/0.2/0.3/0.1 m.
+
+        With the default masses (2 kg at every joint and each hand, a neutrally
+        buoyant hull) and the hull's added mass (:meth:`Hydrodynamics.box
+        <dualarm_alloc.hydrodynamics.Hydrodynamics.box>` of the vehicle box).
+        """
         base: dict[str, Any] = dict(
             clamp_hand=0.10,
             clamp_links=(0.30, 0.20),
@@ -181,6 +249,9 @@ class DualArm(Robot):
             task_hand=0.10,
         )
         base.update(overrides)
+        if "hydrodynamics" not in base:
+            box = base.get("vehicle", VehicleBox())
+            base["hydrodynamics"] = hull_added_mass(box)
         return cls(**base)
 
     def scaled(self, factor: float) -> DualArm:
@@ -244,6 +315,23 @@ class DualArm(Robot):
         """
         ql = check.floats("q", q, self.n_joints)
         return planar_kinematics(self.chain, ql, condition_limit=condition_limit)
+
+    def inertial_load(self, q: ArrayLike, qd: FloatArray, qdd: FloatArray,
+                      water: FloatArray | None) -> Any:  # fmt: skip
+        """The closed chain's inertial load (:func:`dualarm_alloc.dynamics.inertial_load`).
+
+        The robot as a Pinocchio tree (:mod:`dualarm_alloc.dynamics.planar`),
+        built once; ``wrench_b`` in world axes.
+        """
+        from .dynamics.planar import planar_load
+
+        return planar_load(self, check.vector("q", q, self.n_joints), qd, qdd, water)
+
+    def closed_inertia(self, q: ArrayLike) -> FloatArray:
+        """The closed chain's joint-space inertia at ``q``, added mass included [kg·m²]."""
+        from .dynamics.planar import planar_inertia
+
+        return planar_inertia(self, check.vector("q", q, self.n_joints))
 
     def task_pose(self, q: ArrayLike) -> FloatArray:
         """Task-hand pose ``(x_E, y_E, theta_e)`` at ``q`` [m, m, rad]."""
@@ -377,3 +465,13 @@ def walks_chain(robot: object) -> bool:
     it: its own ``kinematics`` is called.
     """
     return isinstance(robot, DualArm) and type(robot).kinematics is DualArm.kinematics
+
+
+def hull_added_mass(box: VehicleBox) -> Hydrodynamics:
+    """The planar hull's added mass about B, in the platform link's axes.
+
+    :meth:`Hydrodynamics.box <dualarm_alloc.hydrodynamics.Hydrodynamics.box>` of
+    the vehicle box: ``width`` along the link (x), ``length`` along its left
+    normal (y), the centre ``offset`` along y.
+    """
+    return Hydrodynamics.box((box.width, box.length, box.height), centre=(0.0, box.offset))

@@ -498,10 +498,14 @@ def residuals(
     w_d: FloatArray,
     aud: Audit,
     thrust: FloatArray | None = None,
+    t_in: FloatArray | None = None,
 ) -> Residuals:
     """Task and compensation residuals of ``tau``, audited and in the paper's terms.
 
-    ``thrust`` is the thrusters' wrench ``B_u u`` at B, if any.
+    ``thrust`` is the thrusters' wrench ``B_u u`` at B, if any; ``t_in`` the
+    inertial torque of a motion (the paper's bookkeeping reads the torque
+    left for the statics, ``tau - t_in``).
     """
     left = aud.s if thrust is None else aud.s - thrust
-    return Residuals(aud.w_e - f_e, left, kin, tau, f_e, w_d)
+    static = tau if t_in is None or not len(t_in) else tau - t_in
+    return Residuals(aud.w_e - f_e, left, kin, static, f_e, w_d)

@@ -285,6 +285,24 @@ class Robot(abc.ABC):
     def kinematics(self, q: ArrayLike) -> Kinematics:
         """Poses and Jacobians at ``q`` (the chain held at O)."""
 
+    def inertial_load(self, q: ArrayLike, qd: FloatArray, qdd: FloatArray,
+                      water: FloatArray | None) -> Any:  # fmt: skip
+        """The closed chain's inertial load (:func:`dualarm_alloc.dynamics.inertial_load`).
+
+        ``qd``, ``qdd`` and ``water`` are checked arrays. A robot without a
+        dynamic model raises :class:`NotImplementedError`.
+        """
+        raise NotImplementedError(f"{type(self).__name__} has no dynamic model")
+
+    def closed_inertia(self, q: ArrayLike) -> FloatArray:
+        """The closed chain's joint-space inertia at ``q`` (n x n, SPD) [kg·m², kg].
+
+        The tree's inertia along the loop, the vehicle's added mass included
+        (:meth:`dualarm_alloc.dynamics.tree.ClosedTree.inertia`). A robot
+        without a dynamic model raises :class:`NotImplementedError`.
+        """
+        raise NotImplementedError(f"{type(self).__name__} has no dynamic model")
+
 
 def as_robot(value: Any, field: str = "robot") -> Robot:
     """``value`` if it is a robot model, else an :class:`InputError` naming ``field``."""

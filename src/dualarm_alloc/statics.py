@@ -22,6 +22,7 @@ from numpy.typing import ArrayLike
 from . import _validate as check
 from ._fast.small import lu_solve
 from ._validate import FloatArray
+from .dynamics import motion_arrays
 from .exceptions import GeometryError
 from .kinematics import chain_points
 from .model import DualArm
@@ -29,6 +30,7 @@ from .result import Audit
 from .robot import AUDIT_CONDITION_LIMIT, Kinematics, as_robot
 
 if TYPE_CHECKING:
+    from .dynamics.tree import InertialLoad
     from .robot import Robot
 
 __all__ = [
@@ -110,12 +112,28 @@ def _kin(robot: Robot, q: ArrayLike | Kinematics) -> Kinematics:
     return q if isinstance(q, Kinematics) else robot.kinematics(q)
 
 
-def audit(robot: Robot, q: ArrayLike | Kinematics, tau: ArrayLike, w_d: ArrayLike) -> Audit:
+def audit(
+    robot: Robot,
+    q: ArrayLike | Kinematics,
+    tau: ArrayLike,
+    w_d: ArrayLike,
+    *,
+    qd: ArrayLike | None = None,
+    qdd: ArrayLike | None = None,
+    water: ArrayLike | None = None,
+    load: InertialLoad | None = None,
+) -> Audit:
     r"""The wrenches that ``tau`` and the disturbance produce in the closed chain.
 
     Solves :math:`[J_e^T,\ -J_B^T]\,[w_e;\ s] = \tau + J_B^T w_d` (least squares
     for more than ``2 d`` joints, where the residual is reported) and closes the
     balance :math:`w_O = (w_d + s)|_O - w_e|_O`.
+
+    While the robot moves (``qd`` and ``qdd``), its inertial load
+    (:func:`dualarm_alloc.dynamics.inertial_load`) enters both: (S) with
+    :math:`\tau - \tau_\text{in}`, and the clamp carries the momentum rate too,
+    :math:`w_O = (w_d + s - Q_B)|_O - w_e|_O`; ``s`` is then the platform
+    wrench still needed for the vehicle to follow the motion.
 
     Parameters
     ----------
@@ -128,6 +146,12 @@ def audit(robot: Robot, q: ArrayLike | Kinematics, tau: ArrayLike, w_d: ArrayLik
     w_d : (d,) array_like
         Disturbance wrench on the platform at B, ``d = robot.dim``
         (3: ``(f_x, f_y, m)``; 6: ``(f, m)`` in world axes) [N, N·m].
+    qd, qdd : (n,) array_like, optional
+        The joints' rates and accelerations along the loop [rad/s, rad/s²].
+    water : (2,) or (3,) array_like, optional
+        The water's velocity in world axes, for the added mass [m/s].
+    load : InertialLoad, optional
+        The motion's load, where the caller has it (instead of ``qd``, ``qdd``).
 
     Returns
     -------
@@ -148,8 +172,15 @@ def audit(robot: Robot, q: ArrayLike | Kinematics, tau: ArrayLike, w_d: ArrayLik
     t = check.vector("tau", tau, n)
     wd = check.vector("w_d", w_d, d)
     _require_joints(n, d)
+    if load is None:
+        motion = motion_arrays(robot, qd, qdd, water)
+        if motion is not None:
+            load = robot.inertial_load(kin.q, *motion)
     JeT, JBT = kin._JeT, kin._JBT
     rhs = t + JBT @ wd
+    if load is not None:
+        rhs = rhs - load.tau
+        wd = wd - load.wrench_b  # the clamp carries the momentum rate too
     res = 0.0
     if _square_blocks(robot):
         # (S) is block triangular for d task and d clamp joints (B does not move

@@ -71,6 +71,7 @@ def step_33(
     limits: Limits,
     tau_prev: ArrayLike | None,
     route: str,
+    load: Any = None,
 ) -> AllocationResult | tuple[str, PlanarKinematics]:
     r"""The strict default problem of a 3 + 3 robot without thrusters, exactly.
 
@@ -86,7 +87,9 @@ def step_33(
 
     with a unique minimiser, so the effort level has nothing left to choose.
     A level whose unconstrained optimum is inside its box costs two
-    matrix-vector products.
+    matrix-vector products. A motion's inertial torque :math:`\tau_\text{in}`
+    (``load``) moves each box by :math:`-\tau_\text{in}`: the same two least
+    squares on :math:`\tau - \tau_\text{in}`.
 
     Parameters
     ----------
@@ -104,6 +107,8 @@ def step_33(
         Previous torque, for the rate bound [N·m].
     route : str
         The result's ``route``.
+    load : InertialLoad, optional
+        The inertial load of a motion (``None`` at rest).
 
     Returns
     -------
@@ -151,6 +156,11 @@ def step_33(
     else:
         lo_a, hi_a = limits.bounds(6, check.vector("tau_prev", tau_prev, 6))
         lo, hi = lo_a.tolist(), hi_a.tolist()
+    lo_box, hi_box = lo, hi
+    t_in = None if load is None else load.tau.tolist()
+    if t_in is not None:  # the two least squares on tau - t_in: their boxes move by -t_in
+        lo = [lo[i] - t_in[i] for i in range(6)]
+        hi = [hi[i] - t_in[i] for i in range(6)]
     lo_t, hi_t, lo_c, hi_c = lo[:3], hi[:3], lo[3:], hi[3:]
     # The two levels, each a box least squares in three torques.
     (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = JeT_t
@@ -182,13 +192,16 @@ def step_33(
         s = [z[0] - d[0], z[1] - d[1], z[2] - d[2]]
         solved = True
     tau = tau_t + tau_c
+    active = _active_names(tau, lo, hi) if solved else ()
+    if t_in is not None:  # back to the torque, onto its box (rounding of the shift)
+        tau = [min(max(tau[i] + t_in[i], lo_box[i]), hi_box[i]) for i in range(6)]
     elapsed = perf_counter() - t_start
     task = [w_e[0] - f[0], w_e[1] - f[1], w_e[2] - f[2]]
     status = STATUSES[level_status(task, s, f, d)] if solved else Status.OPTIMAL
     return AllocationResult._deferred(
         _ro(tau),
         _part,
-        (made, x_e, x_b, f, d, tau, w_e, s, task, (lo, hi), solved),
+        (made, x_e, x_b, f, d, tau, w_e, s, task, active, load),
         "qp",
         status,
         elapsed,
@@ -240,14 +253,16 @@ def _part(raw: tuple[Any, ...], name: str) -> Any:
     """One part of a 3 + 3 result, built when the caller first reads it."""
     from ..statics import clamp_wrench
 
-    kin, x_e, x_b, f, d, tau, w_e, s, task, (lo, hi), solved = raw
+    kin, x_e, x_b, f, d, tau, w_e, s, task, active, load = raw
     if name == "s_r":
         return _ro(s)
     if name == "audit":
-        w_O = clamp_wrench(np.array(x_b[:2]), np.array(x_e[:2]), _ro(w_e), _ro(s), _ro(d))
+        at_b = _ro(d) if load is None else _ro(d) - load.wrench_b  # the momentum rate too
+        w_O = clamp_wrench(np.array(x_b[:2]), np.array(x_e[:2]), _ro(w_e), _ro(s), at_b)
         return Audit(w_e, s, w_O)
     if name == "residuals":
-        return Residuals(task, s, kin, tau, f, d)
+        static = tau if load is None else _ro(tau) - load.tau  # the paper's bookkeeping's torque
+        return Residuals(task, s, kin, static, f, d)
     if name == "levels":
         return (
             LevelResidual("task", task),
@@ -255,7 +270,7 @@ def _part(raw: tuple[Any, ...], name: str) -> Any:
             LevelResidual("effort", tau),
         )
     if name == "active":
-        return _active_names(tau, lo, hi) if solved else ()
+        return active
     raise KeyError(name)  # pragma: no cover - the names are fixed by AllocationResult
 
 

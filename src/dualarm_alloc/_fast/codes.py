@@ -4,6 +4,8 @@ The tolerances are relative: to the row's bound, the point's size or the
 largest multiplier, as each one's comment says. They are named once, here.
 """
 
+import numpy as np
+
 __all__ = [
     "CLOSED_FORMS",
     "DUAL_TOL",
@@ -14,6 +16,7 @@ __all__ = [
     "ITERATIONS_PER_SIZE",
     "ITERATION_LIMIT",
     "NONE",
+    "NO_MOTION",
     "NUMERICAL",
     "OPTIMAL",
     "PAPER",
@@ -29,6 +32,10 @@ __all__ = [
 QP, NONE, EXACT, PAPER, PAPER_WEIGHTED = 0, 1, 2, 3, 4
 #: The closed forms' codes by method name, unweighted (``+ 1`` for ``paper`` with a metric).
 CLOSED_FORMS = {"none": NONE, "exact": EXACT, "paper": PAPER}
+
+#: The inertial torque of a robot at rest, as the kernels take it: empty (they add nothing).
+NO_MOTION = np.zeros(0)
+NO_MOTION.setflags(write=False)
 
 #: Status codes of the kernels.
 OPTIMAL, INFEASIBLE, ITERATION_LIMIT, NUMERICAL = 0, 1, 2, 3

@@ -73,12 +73,13 @@ __all__ = [
 
 @jit
 def closed_torque(
-    JeT: Any, JBT: Any, f_e: Any, w_d: Any, A: Any, method: int, checked: bool
+    JeT: Any, JBT: Any, f_e: Any, w_d: Any, A: Any, method: int, checked: bool, t_in: Any
 ) -> Any:
     """``(status, tau)``: a closed form of :mod:`dualarm_alloc.allocators.closed_form`, compiled.
 
     ``method`` is :data:`NONE`, :data:`EXACT`, :data:`PAPER` or
-    :data:`PAPER_WEIGHTED` (with the SPD metric ``A``). ``status`` is
+    :data:`PAPER_WEIGHTED` (with the SPD metric ``A``); ``t_in`` the inertial
+    torque of a motion (empty at rest). ``status`` is
     :data:`~dualarm_alloc._validate.BAD_INPUT` unless ``checked`` or every
     entry of ``f_e`` and ``w_d`` is in range; the kernels' NUMERICAL (3) where
     the torque is not finite (a paper metric that is not positive definite at
@@ -89,13 +90,13 @@ def closed_torque(
     if not (checked or (_in_range(f_e) and _in_range(w_d))):
         return BAD_INPUT, tau
     if method == NONE:
-        t = _task_torque(JeT, f_e)
+        t = _task_torque(JeT, f_e, t_in)
     elif method == EXACT:
-        t = _exact_torque(JeT, JBT, f_e, w_d)
+        t = _exact_torque(JeT, JBT, f_e, w_d, t_in)
     elif method == PAPER:
-        t = _paper_torque(JeT, JBT, f_e, w_d, None)
+        t = _paper_torque(JeT, JBT, f_e, w_d, None, t_in)
     else:
-        t = _paper_torque(JeT, JBT, f_e, w_d, A)
+        t = _paper_torque(JeT, JBT, f_e, w_d, A, t_in)
     finite = True
     for i in range(n):
         tau[i] = t[i]
@@ -104,12 +105,13 @@ def closed_torque(
 
 
 @jit
-def loop_matrices(JeT: Any, JBT: Any, Bu: Any, w_d: Any, LwT: Any, LcT: Any) -> Any:
+def loop_matrices(JeT: Any, JBT: Any, Bu: Any, w_d: Any, LwT: Any, LcT: Any, t_in: Any) -> Any:
     r"""``(T, t0, E, e)``: the torque map and the effort rows of the module docstring.
 
     ``JeT``, ``JBT`` are (n, d), ``Bu`` (d, m) (m = 0 without thrusters),
     ``LwT`` (n, n) and ``LcT`` (m, m) the transposed Cholesky factors of the
-    effort weights.
+    effort weights; ``t_in`` (n) the inertial torque of a motion, added to
+    ``t0`` (empty at rest).
     """
     n, d = JeT.shape
     m = Bu.shape[1]
@@ -126,6 +128,9 @@ def loop_matrices(JeT: Any, JBT: Any, Bu: Any, w_d: Any, LwT: Any, LcT: Any) -> 
             for j in range(d):
                 s += JBT[i, j] * Bu[j, k]
             T[i, 2 * d + k] = -s
+    if t_in.shape[0]:
+        for i in range(n):
+            t0[i] += t_in[i]
     E = np.zeros((n + m, N))
     e = np.zeros(n + m)
     for i in range(n):
@@ -156,6 +161,7 @@ def solve_loop(
     LcT: Any,
     max_iter: int,
     checked: bool,
+    t_in: Any,
 ) -> Any:
     """The strict default-order loop-statics optimum: ``(status, x, tau, bound, level)``.
 
@@ -177,7 +183,7 @@ def solve_loop(
     """
     if not (checked or (_in_range(f_e) and _in_range(w_d))):
         return BAD_INPUT, np.zeros(0), np.zeros(0), False, 0
-    T, t0, E, e = loop_matrices(JeT, JBT, Bu, w_d, LwT, LcT)
+    T, t0, E, e = loop_matrices(JeT, JBT, Bu, w_d, LwT, LcT, t_in)
     status, x, bound = _attained(T, t0, E, e, f_e, tau_lo, tau_hi, u_lo, u_hi, max_iter)
     if status != 0:
         status, x, bound = _cascade(

@@ -187,4 +187,5 @@ def warm_up() -> None:
         np.eye(1),
         50,
         False,
+        np.zeros(0),
     )

@@ -29,7 +29,7 @@ from .._validate import BAD_INPUT, FloatArray, in_range, vector, well_conditione
 from ..exceptions import InputError, SingularConfigurationError
 from ..kinematics import Chain, PlanarKinematics, walk_steps
 from ..robot import AUDIT_CONDITION_LIMIT, G_V_CONDITION_LIMIT
-from .codes import QP
+from .codes import NO_MOTION, QP
 from .jit import jit, jitable
 from .loop_statics import closed_torque, solve_loop
 from .small import adjugate3, cond3
@@ -117,7 +117,7 @@ def walk_kernel(
 
 @jit
 def step_kernel(
-    ipar: Any, fpar: Any, q: Any, f_e: Any, w_d: Any, method: int, checked: bool
+    ipar: Any, fpar: Any, q: Any, f_e: Any, w_d: Any, method: int, checked: bool, t_in: Any
 ) -> Any:
     """The whole step in one array: ``[status, bound, level, gv_cond, audit_cond, tau, x, walk]``.
 
@@ -132,7 +132,8 @@ def step_kernel(
     (:func:`~.loop_statics.solve_loop`'s status, ``x``, ``tau``, ``level``),
     the walk alone, or a closed form's torque
     (:func:`~.loop_statics.closed_torque`, with the paper's metric ``A`` in
-    the effort weight's place).
+    the effort weight's place). ``t_in`` is the inertial torque of a motion
+    (empty at rest), added to (S).
     """
     n = q.shape[0]
     nc, m, max_iter = ipar[0], ipar[1], ipar[2]
@@ -166,12 +167,12 @@ def step_kernel(
     JeT = walk[: 3 * n].reshape((n, 3))
     JBT = walk[3 * n : 6 * n].reshape((n, 3))
     if method != QP:
-        status, tau = closed_torque(JeT, JBT, f_e, w_d, LwT, method, True)
+        status, tau = closed_torque(JeT, JBT, f_e, w_d, LwT, method, True, t_in)
         out[0] = status
         out[5 : 5 + n] = tau
         return out
     status, x, tau, bound, level = solve_loop(
-        JeT, JBT, Bu, f_e, w_d, tau_lo, tau_hi, u_lo, u_hi, LwT, LcT, max_iter, True
+        JeT, JBT, Bu, f_e, w_d, tau_lo, tau_hi, u_lo, u_hi, LwT, LcT, max_iter, True, t_in
     )
     out[0], out[1], out[2] = status, bound, level
     out[5 : 5 + n] = tau
@@ -234,6 +235,7 @@ def planar_step(
     *,
     method: int = QP,
     weight: FloatArray | None = None,
+    t_in: FloatArray = NO_MOTION,
 ) -> tuple[PlanarKinematics, tuple[FloatArray, FloatArray, bool, int] | None]:
     """The kinematics at ``q`` and, with ``loop``, the default-order loop optimum.
 
@@ -259,7 +261,7 @@ def planar_step(
     if loop is None and method == QP:
         method = WALK
     ipar, fpar = pack(chain, loop, weight)
-    return step_packed(chain, ipar, fpar, q, f_e, w_d, method, checked)
+    return step_packed(chain, ipar, fpar, q, f_e, w_d, method, checked, t_in)
 
 
 def step_packed(
@@ -271,9 +273,10 @@ def step_packed(
     w_d: FloatArray,
     method: int,
     checked: bool,
+    t_in: FloatArray = NO_MOTION,
 ) -> tuple[PlanarKinematics, tuple[FloatArray, FloatArray, bool, int] | None]:
     """:func:`planar_step` on arguments :func:`pack` made (a caller that keeps them)."""
-    out = step_kernel(ipar, fpar, q, f_e, w_d, method, checked)
+    out = step_kernel(ipar, fpar, q, f_e, w_d, method, checked, t_in)
     status = int(out[0])
     if status == BAD_INPUT:  # the typed error of the first bad field
         vector("q", q)

@@ -41,9 +41,10 @@ from numpy.typing import ArrayLike
 
 from .. import _validate as check
 from .._fast import Later
-from .._fast.codes import iterations
+from .._fast.codes import NO_MOTION, iterations
 from .._fast.small import readonly
 from .._validate import FloatArray
+from ..dynamics.tree import InertialLoad
 from ..exceptions import InputError, SolverError
 from ..limits import Thrusters
 from ..result import (
@@ -93,12 +94,14 @@ def unconstrained(
     statics: str,
     thrusters: Thrusters | None,
     weight: FloatArray | None,
+    t_in: FloatArray = NO_MOTION,
 ) -> tuple[FloatArray, FloatArray | None]:
-    """The lexicographic optimum without hard limits: ``(tau, u)``."""
+    """The lexicographic optimum without hard limits: ``(tau, u)`` (``t_in``: a motion's)."""
     JeT, JBT, fe, wd = kin._JeT.tolist(), kin._JBT.tolist(), f_e.tolist(), w_d.tolist()
+    ti = t_in.tolist()
     if statics == "paper":
-        return np.array(paper_torque(JeT, JBT, fe, wd)), None
-    tau0 = np.array(exact_torque(JeT, JBT, fe, wd))
+        return np.array(paper_torque(JeT, JBT, fe, wd, None, ti)), None
+    tau0 = np.array(exact_torque(JeT, JBT, fe, wd, ti))
     if thrusters is None:
         return tau0, None
     # u minimises |tau0 - J_B^T B_u u|_W^2 + u^T C u.
@@ -164,6 +167,7 @@ def solution_result(
     solver: str,
     elapsed: float,
     route: str,
+    load: InertialLoad | None = None,
 ) -> AllocationResult:
     """The result of a solved prioritised problem: torques clipped onto their box.
 
@@ -201,6 +205,7 @@ def solution_result(
         solver,
         route,
         active=problem.active(x, ACTIVE_TOL),
+        load=load,
     )
 
 
@@ -294,6 +299,7 @@ def loop_solve(
     w_d: FloatArray,
     args: Any,
     checked: bool,
+    t_in: FloatArray = NO_MOTION,
 ) -> tuple[FloatArray, FloatArray, bool, int] | None:
     """The default-order strict loop-statics optimum ``(x, tau, bound, level)`` in one call.
 
@@ -321,6 +327,7 @@ def loop_solve(
         thrust[3],
         max_iter,
         checked,
+        t_in,
     )
     if status == check.BAD_INPUT:  # the typed error of the first bad field
         check.vector("f_e", f_e)
@@ -355,13 +362,15 @@ def qp_result(
     *,
     active: tuple[str, ...] = (),
     box: tuple[FloatArray, FloatArray] | None = None,
+    load: InertialLoad | None = None,
 ) -> AllocationResult:
     """The QP's result; the audit, residuals, levels and ``active`` are built when first read.
 
     ``status`` is found from the audit where it is not given. ``active``
     names the active constraints; with ``box`` (the torque box) they are
     named when first read instead, from the torque and thrust bounds that
-    ``tau`` and ``u`` meet.
+    ``tau`` and ``u`` meet. ``load`` is a motion's inertial load: the audit
+    reads it.
     """
     parts = _Parts(
         robot,
@@ -377,6 +386,7 @@ def qp_result(
         box,
         options.order,
         options.task_band,
+        load,
     )
     if status is None:
         task, comp = parts.level_vectors()[:2]
@@ -395,6 +405,7 @@ class _Parts:
         "box",
         "f_e",
         "kin",
+        "load",
         "order",
         "robot",
         "statics",
@@ -421,7 +432,9 @@ class _Parts:
         box: tuple[FloatArray, FloatArray] | None,
         order: Sequence[str],
         task_band: ArrayLike | None,
+        load: InertialLoad | None = None,
     ) -> None:
+        self.load = load
         self.robot, self.kin, self.tau, self.u = robot, kin, tau, u
         self.f_e, self.w_d, self.thrusters, self.statics = f_e, w_d, thrusters, statics
         self.weight, self.active, self.box = weight, active, box
@@ -431,10 +444,15 @@ class _Parts:
     def checked(self) -> tuple[Audit, Residuals]:
         """The audit of ``tau`` and its residuals."""
         if self._checked is None:
-            aud = _audit(self.robot, self.kin, self.tau, self.w_d)
+            load = self.load
+            aud = _audit(self.robot, self.kin, self.tau, self.w_d, load=load)
             u, thr = self.u, self.thrusters
             thrust = None if thr is None or u is None else thr.matrix(self.kin) @ u
-            self._checked = (aud, residuals(self.kin, self.tau, self.f_e, self.w_d, aud, thrust))
+            t_in = None if load is None else load.tau
+            self._checked = (
+                aud,
+                residuals(self.kin, self.tau, self.f_e, self.w_d, aud, thrust, t_in),
+            )
         return self._checked
 
     def level_vectors(self) -> tuple[FloatArray, FloatArray, FloatArray]:

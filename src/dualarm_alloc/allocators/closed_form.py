@@ -24,6 +24,12 @@ platform's load,
 
   so the tool delivers :math:`f_e + y`, not :math:`f_e` (fact 1).
 
+A robot in motion adds the inertial torque :math:`\tau_\text{in}` to (S)
+(:mod:`dualarm_alloc.dynamics`): each method then picks the same
+:math:`(w_e, s)` as at rest, and its torque gains :math:`\tau_\text{in}`.
+Each formula takes it as ``t_in`` (``None`` or empty at rest: the static
+formula, to the bit).
+
 The formulas are written once, on the rows of (S): ``JeT[i][k]`` and
 ``JBT[i][k]`` (joint ``i``, wrench component ``k``) are floats for one
 configuration, (N,) columns for a batch, or a compiled kernel's arrays
@@ -39,7 +45,13 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["exact_torque", "paper_torque", "rows_times", "spd_solve", "task_torque"]
+__all__ = [
+    "exact_torque",
+    "paper_torque",
+    "rows_times",
+    "spd_solve",
+    "task_torque",
+]
 
 Rows = Sequence[Any]
 
@@ -57,15 +69,23 @@ def rows_times(rows: Rows, x: Any) -> list[Any]:
     return out
 
 
-def task_torque(JeT: Rows, f_e: Any) -> list[Any]:
-    """:math:`J_e^T f_e` [N·m]: the task alone, without compensation (method ``"none"``)."""
-    return rows_times(JeT, f_e)
+def task_torque(JeT: Rows, f_e: Any, t_in: Any = None) -> list[Any]:
+    r""":math:`J_e^T f_e (+ \tau_\text{in})` [N·m]: the task alone, uncompensated (``"none"``)."""
+    te = rows_times(JeT, f_e)
+    if t_in is not None and len(t_in):
+        for i in range(len(te)):
+            te[i] = te[i] + t_in[i]
+    return te
 
 
-def exact_torque(JeT: Rows, JBT: Rows, f_e: Any, w_d: Any) -> list[Any]:
-    r""":math:`\tau^* = J_e^T f_e - J_B^T w_d` [N·m]: ``f_e`` delivered, the platform balanced."""
+def exact_torque(JeT: Rows, JBT: Rows, f_e: Any, w_d: Any, t_in: Any = None) -> list[Any]:
+    r""":math:`\tau^* = J_e^T f_e - J_B^T w_d (+ \tau_\text{in})` [N·m]: ``f_e``, balanced."""
     te, tb = rows_times(JeT, f_e), rows_times(JBT, w_d)
-    return [te[i] - tb[i] for i in range(len(te))]
+    out = [te[i] - tb[i] for i in range(len(te))]
+    if t_in is not None and len(t_in):
+        for i in range(len(out)):
+            out[i] = out[i] + t_in[i]
+    return out
 
 
 def spd_solve(G: Rows, b: Any) -> list[Any]:
@@ -108,6 +128,7 @@ def paper_torque(
     f_e: Any,
     w_d: Any,
     weight: Any = None,
+    t_in: Any = None,
 ) -> list[Any]:
     """Eq. (10): the task torque plus the ``A``-least-norm torque that balances the platform.
 
@@ -121,6 +142,8 @@ def paper_torque(
         Disturbance wrench on the platform at B [N, N·m].
     weight : (n, n), optional
         SPD torque metric ``A``; ``None`` is the identity.
+    t_in : (n,), optional
+        The inertial torque of a motion; ``None`` at rest.
 
     Returns
     -------
@@ -137,7 +160,7 @@ def paper_torque(
         G = [[_dot_col_col(JeT, AJ, a, c) for c in range(d)] for a in range(d)]
         rhs = [_dot_col_vec(AJ, v, a) for a in range(d)]
     y = spd_solve(G, rhs)
-    return exact_torque(JeT, JBT, [f_e[k] + y[k] for k in range(d)], w_d)
+    return exact_torque(JeT, JBT, [f_e[k] + y[k] for k in range(d)], w_d, t_in)
 
 
 def _dot_col(a: Any, rows: Rows, c: int) -> Any:

@@ -287,8 +287,12 @@ class Request(NamedTuple):
     cache : dict
         A cache slot of the routing table: what a route computes once for
         the request (the compiled step's packed arguments).
+    inertia : bool
+        ``weight="inertia"``: the paper's metric is the inverse of the closed
+        chain's joint-space inertia at each configuration (``weight`` is then
+        ``None``).
 
-    The last four are the routing table's, found or kept once.
+    The last four but ``inertia`` are the routing table's, found or kept once.
     """
 
     robot: Robot
@@ -299,6 +303,7 @@ class Request(NamedTuple):
     walks: bool
     arms: tuple[int, int]
     cache: dict[str, Any]
+    inertia: bool = False
 
 
 def request(
@@ -354,7 +359,14 @@ def request(
         else:
             opts = QPOptions.from_kwargs(options)
     W = None
-    if weight is not None:
+    inertia = isinstance(weight, str)
+    if inertia:
+        if weight != "inertia" or method != "paper":
+            raise InputError(
+                "weight", f"a string weight is 'inertia', for method 'paper'; got {weight!r} "
+                f"for {method!r}"
+            )  # fmt: skip
+    elif weight is not None:
         if method in ("none", "exact"):
             raise InputError(
                 "weight", f"method {method!r} has a unique torque and takes no weight"
@@ -366,7 +378,7 @@ def request(
     b = opts.backend
     backend = b if isinstance(b, Backend) else get_backend(b)
     out = Request(robot, method, opts, W, backend, walks_chain(robot),
-                  (robot.n_task, robot.n_clamp), {})  # fmt: skip
+                  (robot.n_task, robot.n_clamp), {}, inertia)  # fmt: skip
     if key is not None:
         if len(_REQUESTS) >= _MEMO_SIZE:
             _REQUESTS.clear()

@@ -12,7 +12,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .. import _validate as check
+from .._fast.codes import NO_MOTION
 from .._validate import FloatArray
+from ..dynamics.tree import InertialLoad
 from ..exceptions import InputError
 from ..limits import torque_bounds
 from ..robot import Kinematics
@@ -73,6 +75,7 @@ def build_problem(
     *,
     weight: FloatArray | None = None,
     tau_prev: ArrayLike | None = None,
+    load: InertialLoad | None = None,
 ) -> tuple[PrioritisedProblem, QPLayout]:
     """Build the backend-free prioritised problem of one allocation.
 
@@ -88,6 +91,9 @@ def build_problem(
         SPD effort weight, checked.
     tau_prev : (n,) ndarray, optional
         Previous torque, for the rate bound [N·m].
+    load : InertialLoad, optional
+        A motion's inertial load: its torque joins (S) (the paper's
+        bookkeeping reads ``tau - t_in``), its momentum rate the clamp's balance.
 
     Returns
     -------
@@ -101,15 +107,20 @@ def build_problem(
     clamp_limits, contact_limits = options.clamp_limits, options.contact_limits
     band = options.task_band
     L = np.eye(n) if weight is None else np.linalg.cholesky(weight)
+    t_in = NO_MOTION if load is None else load.tau
+    at_b = w_d if load is None else w_d - load.wrench_b  # what the clamp's balance carries at B
     box = torque_bounds(limits, n, tau_prev)
     tau_lo, tau_hi = (None, None) if box is None else box
 
     if statics == "paper":
         J = kin.J_e
         P = np.linalg.solve(J @ J.T, J)  # (J_e^T)^+
+        task_b, comp_b = f_e, -(kin.J_b.T @ w_d)
+        if load is not None:  # the bookkeeping of the torque left for the statics, tau - t_in
+            task_b, comp_b = task_b + P @ t_in, comp_b + kin.Gamma.T @ t_in
         rows = {
-            "task": (P, f_e),
-            "compensation": (kin.Gamma.T, -(kin.J_b.T @ w_d)),
+            "task": (P, task_b),
+            "compensation": (kin.Gamma.T, comp_b),
             "effort": (L.T, np.zeros(n)),
         }
         lb = np.full(n, -np.inf) if tau_lo is None else tau_lo
@@ -125,7 +136,9 @@ def build_problem(
         LcT = np.zeros((0, 0)) if thrusters is None else thrusters._cost_LT
         from .._fast.loop_statics import loop_matrices  # numba loads on first use
 
-        T, t0, effort_A, effort_b = loop_matrices(kin._JeT, kin._JBT, Bu, w_d, L.T.copy(), LcT)
+        T, t0, effort_A, effort_b = loop_matrices(
+            kin._JeT, kin._JBT, Bu, w_d, L.T.copy(), LcT, t_in
+        )
         sel = np.eye(N)
         rows = {
             "task": (sel[:d], f_e),
@@ -152,7 +165,7 @@ def build_problem(
             C_rows.append(clamp_limits.G @ np.hstack(parts))
             k = clamp_limits.G.shape[0]
             cl_rows.append(np.full(k, -np.inf))
-            cu_rows.append(clamp_limits.h - clamp_limits.G @ (TB @ w_d))
+            cu_rows.append(clamp_limits.h - clamp_limits.G @ (TB @ at_b))
             name_rows += [f"w_O[{i}]" for i in range(k)]
         if contact_limits is not None:
             k = contact_limits.G.shape[0]

@@ -66,8 +66,10 @@ from numpy.typing import ArrayLike
 
 from .. import _validate as check
 from .._fast import Later
-from .._fast.codes import CLOSED_FORMS, QP
+from .._fast.codes import CLOSED_FORMS, NO_MOTION, QP
 from .._validate import FloatArray
+from ..dynamics import zero_motion
+from ..dynamics.tree import InertialLoad
 from ..exceptions import InputError, SingularConfigurationError, SolverError
 from ..limits import torque_bounds
 from ..result import STATUSES, AllocationResult, Status
@@ -134,11 +136,17 @@ def _load_closed_torque() -> Callable[..., Any]:
     from .._fast.loop_statics import closed_torque
 
     def torque(
-        kin: Kinematics, fe: FloatArray, wd: FloatArray, A: Any, code: int, checked: bool
+        kin: Kinematics,
+        fe: FloatArray,
+        wd: FloatArray,
+        A: Any,
+        code: int,
+        checked: bool,
+        t_in: FloatArray,
     ) -> FloatArray | None:
         """A closed form's torque on prepared kinematics, compiled; None where not finite."""
         status, tau = closed_torque(kin._JeT, kin._JBT, fe, wd, _NO_METRIC if A is None else A,
-                                    code, checked)  # fmt: skip
+                                    code, checked, t_in)  # fmt: skip
         if status == check.BAD_INPUT:  # the typed error of the first bad field
             check.vector("f_e", fe)
             check.vector("w_d", wd)
@@ -166,6 +174,11 @@ class AllocationProblem:
     ``kin`` once computed, ``compiled_tried`` once a compiled loop solve gave
     up, the prioritised problem once built, and ``route``, the label of the
     route being tried.
+
+    A robot in motion (``motion``: the checked ``(qd, qdd, water)``) has its
+    inertial load computed here, once: ``load``, and ``t_in``, the torque it
+    adds to (S), which every route hands its kernels (empty at rest, and for a
+    load that is exactly zero: the static problem, to the bit).
     """
 
     __slots__ = (
@@ -174,9 +187,11 @@ class AllocationProblem:
         "compiled_tried",
         "f_e",
         "kin",
+        "load",
         "q",
         "request",
         "route",
+        "t_in",
         "tau_prev",
         "w_d",
     )
@@ -188,6 +203,7 @@ class AllocationProblem:
         f_e: ArrayLike,
         w_d: ArrayLike,
         tau_prev: ArrayLike | None = None,
+        motion: tuple[FloatArray, FloatArray, FloatArray | None] | InertialLoad | None = None,
     ) -> None:
         self.request = request
         self.kin: Kinematics | None
@@ -205,6 +221,18 @@ class AllocationProblem:
         self.built: Any = None
         self.route = ""
         self.backend: Backend = request.backend
+        self.load: InertialLoad | None = None
+        self.t_in: FloatArray = NO_MOTION
+        if motion is not None:
+            robot = request.robot
+            if isinstance(motion, InertialLoad):  # found by the caller (a simulation's plan)
+                load = _checked_load(motion, robot.n_joints, robot.dim)
+            else:
+                qv = self.kin.q if self.kin is not None else check.vector("q", q, robot.n_joints)
+                load = robot.inertial_load(qv, *motion)
+            if not zero_motion(load):
+                load.tau.setflags(write=False)
+                self.load, self.t_in = load, load.tau
 
     def kinematics(self) -> Kinematics:
         """The configuration's kinematics, computed once.
@@ -226,6 +254,14 @@ class AllocationProblem:
             else:
                 self.kin = robot.kinematics(self.q)
         return self.kin
+
+
+def _checked_load(load: InertialLoad, n: int, d: int) -> InertialLoad:
+    """A caller's load with its torque (n,) and momentum rate (d,) checked."""
+    return InertialLoad(
+        check.vector("load.tau", load.tau, n), check.vector("load.wrench_b", load.wrench_b, d),
+        load.nu, load.nu_dot,
+    )  # fmt: skip
 
 
 class Declined(NamedTuple):
@@ -274,14 +310,21 @@ def _closed_form(p: AllocationProblem) -> Outcome:
     robot, method = req.robot, req.method
     if p.tau_prev is not None:
         raise InputError("options", f"method {method!r} takes no options, got ['tau_prev']")
-    code = CLOSED_FORMS[method] + (req.weight is not None)
+    W = req.weight
+    if req.inertia:  # the paper's dynamically consistent metric: M^-1 of the closed chain at q
+        n = robot.n_joints
+        qv = p.kin.q if p.kin is not None else check.vector("q", p.q, n)
+        Minv = np.linalg.inv(robot.closed_inertia(qv))
+        W = np.asarray(0.5 * (Minv + Minv.T), dtype=float)
+        W.setflags(write=False)
+    code = CLOSED_FORMS[method] + (W is not None)
     t0 = perf_counter()
     if p.kin is None and _COMPILED and req.walks:
         # From q: the walk, its checks and the closed form in one compiled call.
         n, d = robot.n_joints, robot.dim
         qv, fe, wd, checked = check.step_arrays(p.q, p.f_e, p.w_d, n, d)
         kin, solved = _planar_step(robot.chain, qv, fe, wd, None, checked,  # type: ignore[attr-defined]
-                                   method=code, weight=req.weight)  # fmt: skip
+                                   method=code, weight=W, t_in=p.t_in)  # fmt: skip
         p.kin = kin
         tau = None if solved is None else solved[1]
     else:
@@ -289,7 +332,7 @@ def _closed_form(p: AllocationProblem) -> Outcome:
         # The result's wrenches are what the audit finds: refuse where it is singular.
         require_auditable(robot, kin)
         fe, wd, checked = check.wrench_arrays(p.f_e, p.w_d, robot.dim)
-        tau = _closed_torque(kin, fe, wd, req.weight, code, checked)
+        tau = _closed_torque(kin, fe, wd, W, code, checked, p.t_in)
     if tau is None:  # the paper's metric is singular here: J_e lost rank
         raise SingularConfigurationError("J_e A J_e^T", math.inf, G_V_CONDITION_LIMIT)
     elapsed = perf_counter() - t0
@@ -297,7 +340,7 @@ def _closed_form(p: AllocationProblem) -> Outcome:
     return AllocationResult._deferred(
         tau,
         _closed_form_part,
-        [robot, kin, tau, fe, wd, None],
+        [robot, kin, tau, fe, wd, None, p.load],
         method,
         Status.OPTIMAL,
         elapsed,
@@ -310,11 +353,12 @@ def _closed_form_part(raw: list[Any], name: str) -> Any:
     """The parts of a closed form's result, built when first read (the audit once)."""
     from ..result import residuals
 
-    robot, kin, tau, fe, wd, aud = raw
+    robot, kin, tau, fe, wd, aud, load = raw
     if name in ("audit", "residuals"):
         if aud is None:
-            aud = raw[5] = _audit(robot, kin, tau, wd)
-        return aud if name == "audit" else residuals(kin, tau, fe, wd, aud)
+            aud = raw[5] = _audit(robot, kin, tau, wd, load=load)
+        t_in = None if load is None else load.tau
+        return aud if name == "audit" else residuals(kin, tau, fe, wd, aud, t_in=t_in)
     return {"s_r": None, "levels": (), "active": ()}[name]
 
 
@@ -347,6 +391,7 @@ def _box33(p: AllocationProblem) -> Outcome:
         req.options.limits,
         p.tau_prev,
         p.route,
+        p.load,
     )
     if isinstance(out, AllocationResult):
         return out
@@ -385,7 +430,7 @@ def _planar_step_route(p: AllocationProblem) -> Outcome:
         if p.tau_prev is None:
             req.cache["planar-step"] = packed
     bounds, ipar, fpar = packed
-    kin, solved = _step_packed(robot.chain, ipar, fpar, qv, fe, wd, QP, checked)  # type: ignore[attr-defined]
+    kin, solved = _step_packed(robot.chain, ipar, fpar, qv, fe, wd, QP, checked, p.t_in)  # type: ignore[attr-defined]
     p.kin = kin
     return _loop_result(p, kin, fe, wd, bounds, solved, t_start)
 
@@ -400,7 +445,7 @@ def _loop_compiled(p: AllocationProblem) -> Outcome:
     t_start = perf_counter()
     bounds = torque_bounds(req.options.limits, kin.n, p.tau_prev)
     args = cascade.loop_args(kin.n, robot.dim, req.options.thrusters, req.weight, bounds, kin)
-    solved = cascade.loop_solve(kin, fe, wd, args, checked)
+    solved = cascade.loop_solve(kin, fe, wd, args, checked, p.t_in)
     return _loop_result(p, kin, fe, wd, bounds, solved, t_start)
 
 
@@ -435,6 +480,7 @@ def _loop_result(
         p.backend.name if needed else None,
         p.route,
         box=bounds if needed else None,
+        load=p.load,
     )
 
 
@@ -451,12 +497,12 @@ def _unconstrained(p: AllocationProblem) -> Outcome:
     fe, wd = check.wrenches(p.f_e, p.w_d, robot.dim)
     t_start = perf_counter()
     bounds = torque_bounds(o.limits, kin.n, p.tau_prev)
-    tau, u = cascade.unconstrained(kin, fe, wd, o.statics, o.thrusters, req.weight)
+    tau, u = cascade.unconstrained(kin, fe, wd, o.statics, o.thrusters, req.weight, p.t_in)
     if not cascade.within(tau, u, bounds, o.thrusters):
         return Declined("the limits bind", False)
     return cascade.qp_result(
         robot, kin, tau, u, fe, wd, o, req.weight, Status.OPTIMAL,
-        perf_counter() - t_start, None, p.route,
+        perf_counter() - t_start, None, p.route, load=p.load,
     )  # fmt: skip
 
 
@@ -473,7 +519,7 @@ def _built(p: AllocationProblem) -> tuple[Any, ...]:
         fe, wd = check.wrenches(p.f_e, p.w_d, robot.dim)
         bounds = torque_bounds(req.options.limits, kin.n, p.tau_prev)
         problem, layout = build_problem(
-            kin, fe, wd, req.options, weight=req.weight, tau_prev=p.tau_prev
+            kin, fe, wd, req.options, weight=req.weight, tau_prev=p.tau_prev, load=p.load
         )
         p.built = (kin, fe, wd, bounds, problem, layout)
     return p.built  # type: ignore[no-any-return]
@@ -488,7 +534,7 @@ def _solved_by(p: AllocationProblem, backend: Backend) -> Outcome:
         sol = cascade.solve_with(backend, problem, layout, req.options, fe, wd)
         return cascade.solution_result(
             req.robot, kin, sol, problem, layout, fe, wd, req.options, req.weight, bounds,
-            backend.name, perf_counter() - t_start, p.route,
+            backend.name, perf_counter() - t_start, p.route, p.load,
         )  # fmt: skip
     except SolverError as exc:
         return Declined(str(exc), True, exc)
@@ -692,6 +738,8 @@ def loop_step(req: Request) -> LoopStep | None:
     from .._fast.planar_step import pack
 
     chain = robot.chain  # type: ignore[attr-defined]
+    if req.inertia:  # a metric of each configuration: not one packing
+        return None
     if req.method != "qp":
         ipar, fpar = pack(chain, None, req.weight)
         return LoopStep(
@@ -719,7 +767,7 @@ class BatchRoute(NamedTuple):
 BATCH_ROUTES: tuple[BatchRoute, ...] = (
     BatchRoute(
         "batch-closed-form",
-        lambda req: req.method != "qp" and req.weight is None,
+        lambda req: req.method != "qp" and req.weight is None and not req.inertia,
         "none, paper, exact: vectorised over the batch",
     ),
     BatchRoute(

@@ -27,11 +27,10 @@ import numpy as np
 
 from .. import _validate as check
 from .._validate import FloatArray
+from ..hydrodynamics import RHO_SEA
 from ..model import VehicleBox
 
 __all__ = ["RHO_SEA", "Drag", "box_drag"]
-
-RHO_SEA = 1025.0
 
 
 @dataclass(frozen=True)

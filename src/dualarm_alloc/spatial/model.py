@@ -41,6 +41,7 @@ from numpy.typing import ArrayLike
 from .. import _validate as check
 from .._validate import FloatArray
 from ..exceptions import ConvergenceError, GeometryError, InputError, UnreachablePoseError
+from ..hydrodynamics import Hydrodynamics
 from ..robot import Robot
 from . import urdf as _urdf
 from .kinematics import SpatialKinematics, frozen, rotation_log
@@ -115,6 +116,9 @@ class SpatialDualArm(Robot):
 
         self._held = held_jacobians
         self._to_pinocchio = to_pinocchio
+        #: The vehicle's hydrodynamics (:meth:`from_urdf`), None for none.
+        self.hydrodynamics: Hydrodynamics | None = None
+        self._dyn: Any = None  # cache slot: the free-flyer tree of the dynamics
 
     # -- construction --------------------------------------------------------
 
@@ -127,6 +131,7 @@ class SpatialDualArm(Robot):
         clamp: str,
         tool: str,
         point_b: ArrayLike | None = None,
+        hydrodynamics: Hydrodynamics | None = None,
     ) -> SpatialDualArm:
         """Read a dual arm from a URDF.
 
@@ -139,6 +144,9 @@ class SpatialDualArm(Robot):
             O, and the tool frame whose origin is E.
         point_b : (3,) array_like, optional
             B in the vehicle frame [m]; default the vehicle frame's origin.
+        hydrodynamics : Hydrodynamics, optional
+            The vehicle's added mass, damping and buoyancy (6 x 6, in the
+            vehicle frame about its origin), for the dynamics; ``None``: none.
 
         Raises
         ------
@@ -154,8 +162,16 @@ class SpatialDualArm(Robot):
             Without Pinocchio (``pip install 'dualarm_alloc[urdf]'``).
         """
         pb = np.zeros(3) if point_b is None else check.vector("point_b", point_b, 3)
+        if hydrodynamics is not None and (
+            not isinstance(hydrodynamics, Hydrodynamics) or hydrodynamics.dim != 6
+        ):
+            raise InputError(
+                "hydrodynamics", f"expected a spatial (6 x 6) Hydrodynamics, got {hydrodynamics!r}"
+            )
         loaded = _urdf.load(source, vehicle, clamp, tool, pb)
-        return cls(loaded, vehicle, clamp, tool, pb)
+        out = cls(loaded, vehicle, clamp, tool, pb)
+        out.hydrodynamics = hydrodynamics
+        return out
 
     @classmethod
     def uvms(cls) -> SpatialDualArm:
@@ -168,8 +184,9 @@ class SpatialDualArm(Robot):
 
         path = uvms.URDF_PATH
         return cls.from_urdf(
-            str(path), vehicle=uvms.VEHICLE, clamp=uvms.CLAMP, tool=uvms.TOOL, point_b=uvms.POINT_B
-        )
+            str(path), vehicle=uvms.VEHICLE, clamp=uvms.CLAMP, tool=uvms.TOOL,
+            point_b=uvms.POINT_B, hydrodynamics=Hydrodynamics.rexrov(),
+        )  # fmt: skip
 
     def __repr__(self) -> str:
         return (
@@ -248,6 +265,29 @@ class SpatialDualArm(Robot):
         )
         # cond: the audit's block condition, computed in the same pass (6 + 6 joints).
         return SpatialKinematics(ql, self, JeT, JBT, X_e, X_b, cond if cond >= 0.0 else None)
+
+    def inertial_load(self, q: ArrayLike, qd: FloatArray, qdd: FloatArray,
+                      water: FloatArray | None) -> Any:  # fmt: skip
+        """The closed chain's inertial load (:func:`dualarm_alloc.dynamics.inertial_load`).
+
+        On a free-flyer Pinocchio model of the same URDF (its masses and
+        inertias), built once (:mod:`dualarm_alloc.dynamics.spatial`).
+        """
+        from ..dynamics.spatial import SpatialTree, spatial_load
+
+        if self._dyn is None:
+            self._dyn = SpatialTree(self, self._pin)
+        return spatial_load(self, self._dyn, check.vector("q", q, self._n), qd, qdd, water)
+
+    def closed_inertia(self, q: ArrayLike) -> FloatArray:
+        """The closed chain's joint-space inertia at ``q``, added mass included."""
+        from ..dynamics.spatial import SpatialTree
+
+        if self._dyn is None:
+            self._dyn = SpatialTree(self, self._pin)
+        t = self._dyn
+        out: FloatArray = t.tree.inertia(t.configuration(check.vector("q", q, self._n)))
+        return out
 
     def _joint_positions(self, q: FloatArray) -> FloatArray:
         """Every chain joint's frame origin in the world (clamp) frame [m] (n, 3)."""

@@ -138,6 +138,51 @@ def _chain(model: Any, joint: int, top: int, role: str, name: str) -> list[int]:
     return out[::-1]
 
 
+def check_inertials(text: str) -> None:
+    """Every link's mass non-negative and, with mass, an inertia positive definite and physical.
+
+    A massless link may have a zero inertia (a frame); the dynamics need the
+    rest physical.
+
+    Raises
+    ------
+    URDFError
+        Naming the first link whose mass or inertia is not.
+    """
+    root = ET.fromstring(text)
+    for link in root.iter("link"):
+        inertial = link.find("inertial")
+        if inertial is None:
+            continue
+        name = link.get("name", "?")
+        mass_el, inertia_el = inertial.find("mass"), inertial.find("inertia")
+        try:
+            mass = float(mass_el.get("value", "0")) if mass_el is not None else 0.0
+            keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+            i = {k: float(inertia_el.get(k, "0")) if inertia_el is not None else 0.0 for k in keys}
+        except ValueError as exc:
+            raise URDFError(f"link {name!r}: its inertial is not a number ({exc})") from None
+        inertia = np.array([[i["ixx"], i["ixy"], i["ixz"]], [i["ixy"], i["iyy"], i["iyz"]],
+                            [i["ixz"], i["iyz"], i["izz"]]])  # fmt: skip
+        if not (np.isfinite(mass) and np.all(np.isfinite(inertia))):
+            raise URDFError(f"link {name!r}: its mass or inertia is not finite")
+        if mass < 0:
+            raise URDFError(f"link {name!r}: its mass must be non-negative, got {mass}")
+        eig = np.linalg.eigvalsh(inertia)
+        if mass > 0 and eig.min() <= 0:
+            raise URDFError(
+                f"link {name!r}: its inertia is not positive definite "
+                f"(eigenvalues {np.round(eig, 9).tolist()})"
+            )
+        if mass > 0:
+            a, b, c = np.sort(eig)
+            if a + b < c * (1.0 - 1e-9):
+                raise URDFError(
+                    f"link {name!r}: its principal moments {a:.6g}, {b:.6g}, {c:.6g} break the "
+                    "triangle inequality (no body has this inertia)"
+                )
+
+
 def load(
     source: str | os.PathLike[str],
     vehicle: str,
@@ -159,6 +204,7 @@ def load(
         Without Pinocchio.
     """
     text = read_source(source)
+    check_inertials(text)
     pin = pinocchio()
     said: list[str] = []
     try:

@@ -1,0 +1,79 @@
+"""A URDF robot as a Pinocchio tree on a free flyer: the URDF's own masses and inertias.
+
+The same URDF the kinematics read, built with a free-flyer root at the URDF's
+root link and the same joints locked (every movable joint off the two
+chains); the library's world is the clamp frame, so world vectors are turned
+into the root's axes by the clamp's rotation at the instant. The vehicle's
+hydrodynamics are given in the vehicle frame about its origin; where the
+vehicle is not the URDF's root (it is below locked joints), they are moved to
+the root through the vehicle's fixed placement in it.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .._validate import FloatArray
+from .tree import ClosedTree, InertialLoad
+
+__all__ = ["SpatialTree", "spatial_load"]
+
+
+class SpatialTree:
+    """The free-flyer tree of a :class:`~dualarm_alloc.SpatialDualArm` and its joint map."""
+
+    def __init__(self, robot: Any, pin: Any) -> None:
+        full = pin.buildModelFromXML(robot.urdf, pin.JointModelFreeFlyer())
+        names = set(robot.joint_names)
+        lock = [j for j in range(2, full.njoints) if full.names[j] not in names]
+        model = pin.buildReducedModel(full, lock, pin.neutral(full)) if lock else full
+        model.gravity = pin.Motion.Zero()  # neutral buoyancy: weight and buoyancy cancel
+        data = model.createData()
+        q0 = pin.neutral(model)
+        pin.framesForwardKinematics(model, data, q0)
+        fv = model.getFrameId(robot.vehicle)
+        Mv = data.oMf[fv]  # the vehicle frame in the root's, fixed (the root at the identity)
+        R, p = np.asarray(Mv.rotation), np.asarray(Mv.translation)
+        point_b = p + R @ np.asarray(robot.point_b)
+        joints = [model.joints[model.getJointId(n)] for n in robot.joint_names]
+        self.idx_v = np.array([j.idx_v for j in joints], dtype=np.int64)
+        cont = np.array([j.nq == 2 for j in joints])
+        iq = np.array([j.idx_q for j in joints], dtype=np.int64)
+        k = np.arange(len(joints))
+        self.plain = np.column_stack((k[~cont], iq[~cont]))
+        self.cont = np.column_stack((k[cont], iq[cont]))
+        self.q0 = q0
+        self.fc = int(model.getFrameId(robot.clamp))
+        hyd = robot.hydrodynamics
+        placed = None if np.allclose(R, np.eye(3)) and np.allclose(p, 0.0) else (R, p)
+        self.tree = ClosedTree(pin, model, self.fc, point_b, self.idx_v, hyd, vehicle=placed)
+
+    def configuration(self, q: FloatArray) -> FloatArray:
+        """Pinocchio's configuration of the library's ``q`` (the root at the identity)."""
+        out = self.q0.copy()
+        out[self.plain[:, 1]] = q[self.plain[:, 0]]
+        a = q[self.cont[:, 0]]
+        out[self.cont[:, 1]] = np.cos(a)
+        out[self.cont[:, 1] + 1] = np.sin(a)
+        return np.asarray(out, dtype=float)
+
+
+def spatial_load(
+    robot: Any,
+    tree: SpatialTree,
+    q: FloatArray,
+    qd: FloatArray,
+    qdd: FloatArray,
+    water: FloatArray | None,
+) -> InertialLoad:
+    """The inertial load of a spatial robot at ``q``, world (clamp) axes."""
+    t = tree.tree
+    qp = tree.configuration(q)
+    t.pin.framesForwardKinematics(t.model, t.data, qp)
+    Rc = np.asarray(t.data.oMf[tree.fc].rotation)  # world (clamp) axes in the root's
+    load = t.load(qp, qd, qdd, None if water is None else Rc @ water)
+    f = load.wrench_b
+    return InertialLoad(load.tau, np.concatenate((Rc.T @ f[:3], Rc.T @ f[3:])), load.nu,
+                        load.nu_dot)  # fmt: skip

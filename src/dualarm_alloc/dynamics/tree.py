@@ -1,0 +1,232 @@
+r"""The closed chain's inverse dynamics on a Pinocchio tree with a free root.
+
+The robot is a tree rooted at the vehicle (a free flyer; a planar joint for a
+planar robot), with both arms below it; Pinocchio's RNEA gives its inverse
+dynamics :math:`Q = M(q)\dot v + c(q, v)` with :math:`v = (\nu, \dot q)`.
+The clamp held at O closes it: its twist and acceleration are zero,
+
+.. math::
+
+    J_{O,\nu}\,\nu + J_{O,q}\,\dot q = 0, \qquad
+    J_{O,\nu}\,\dot\nu + J_{O,q}\,\ddot q + \dot J_O v = 0,
+
+which fix the vehicle's twist and acceleration from the joints':
+:math:`\nu = -X\dot q`, :math:`X = J_{O,\nu}^{-1} J_{O,q}`. The hull's
+added mass acts on the root (:func:`~dualarm_alloc.hydrodynamics.fluid_wrench`,
+on the velocity relative to the water). With the external wrenches of the
+statics, the tree's equations are
+
+.. math::
+
+    Q = S^T\tau + J_B^T(w_d + s) - J_O^T w_O - J_E^T w_e,
+
+and their root rows eliminate :math:`w_O`, leaving (S) with one more torque:
+
+.. math::
+
+    \tau = J_e^T w_e - J_B^T(w_d + s) + \tau_\text{in}, \qquad
+    \tau_\text{in} = Q_q - X^T Q_\nu,
+
+the held Jacobians :math:`J_e`, :math:`J_B` as in the statics. The root rows
+themselves, :math:`Q_\nu`, are the rate of the whole robot's momentum (the
+fluid's included): the clamp carries
+:math:`w_O = T_{B\to O}(w_d + s - Q_B) - T_{E\to O}\,w_e`, with :math:`Q_B`
+the root rows as a wrench at B in world axes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .._validate import FloatArray
+from ..hydrodynamics import Hydrodynamics, fluid_wrench
+
+__all__ = ["ClosedTree", "InertialLoad"]
+
+
+@dataclass(frozen=True, eq=False)
+class InertialLoad:
+    r"""What a motion of the closed chain asks beyond the statics, at one instant.
+
+    Attributes
+    ----------
+    tau : (n,) ndarray
+        :math:`\tau_\text{in}`: the joint torques the motion needs through the
+        closed chain, added to (S) [N·m, N].
+    wrench_b : (d,) ndarray
+        The rate of the whole robot's momentum (its added mass included), as a
+        wrench at B in world axes [N, N·m]: what the clamp and the wrenches at
+        B and E supply beyond their static balance.
+    nu, nu_dot : (d,) ndarray
+        The vehicle's twist and acceleration the closure fixes, in the root
+        frame (the vehicle's; planar ``(u, v, r)``) [m/s, rad/s, m/s², rad/s²].
+    """
+
+    tau: FloatArray
+    wrench_b: FloatArray
+    nu: FloatArray
+    nu_dot: FloatArray
+
+
+class ClosedTree:
+    """A Pinocchio tree on a free root, closed by the clamp; :meth:`load` is its inverse dynamics.
+
+    Parameters
+    ----------
+    pin : module
+        ``pinocchio``.
+    model : pinocchio.Model
+        The tree, its root joint the vehicle's (a free flyer, or a planar
+        joint), gravity off (neutral buoyancy).
+    frame_clamp : int
+        The frame held at O.
+    point_b : (3,) ndarray
+        B in the root frame [m].
+    idx_v : sequence of int
+        The library's joints' columns in Pinocchio's velocity.
+    hydrodynamics : Hydrodynamics or None
+        The hull's, in the vehicle frame about its origin.
+    vehicle : (R, p), optional
+        The vehicle frame's rotation and origin in the root frame, where it is
+        not the root frame itself (a vehicle below locked joints).
+    """
+
+    def __init__(
+        self,
+        pin: Any,
+        model: Any,
+        frame_clamp: int,
+        point_b: FloatArray,
+        idx_v: Any,
+        hydrodynamics: Hydrodynamics | None,
+        vehicle: tuple[FloatArray, FloatArray] | None = None,
+    ) -> None:
+        self.pin, self.model, self.data = pin, model, model.createData()
+        self.fc = frame_clamp
+        self.point_b = np.asarray(point_b, dtype=float)
+        self.iv = np.asarray(idx_v, dtype=np.int64)
+        self.hyd = hydrodynamics
+        self.vehicle = vehicle
+        self.nr = model.nv - len(self.iv)  # the root's rates: 6, or 3 in the plane
+        self.rows = np.array([0, 1, 5]) if self.nr == 3 else np.arange(6)
+        self._local = pin.ReferenceFrame.LOCAL
+        self._zero = np.zeros(model.nv)
+
+    def load(
+        self,
+        q_pin: FloatArray,
+        qd: FloatArray,
+        qdd: FloatArray,
+        water: FloatArray | None,
+    ) -> InertialLoad:
+        """The inertial load at Pinocchio's ``q_pin`` moving with ``qd``, ``qdd``.
+
+        ``water`` is the water's velocity in the root frame's axes [m/s] (3 for
+        a spatial robot, 2 in the plane), ``None`` for still water.
+        """
+        pin, model, data = self.pin, self.model, self.data
+        rows, iv, nr = self.rows, self.iv, self.nr
+        v = self._zero.copy()
+        v[iv] = qd
+        pin.computeJointJacobians(model, data, q_pin)
+        J = pin.getFrameJacobian(model, data, self.fc, self._local)[rows]
+        Jv = J[:, :nr]
+        X = np.linalg.solve(Jv, J[:, iv])
+        nu = -(X @ qd)
+        v[:nr] = nu
+        # The clamp's acceleration with the rates alone (no accelerations): Jdot v.
+        pin.forwardKinematics(model, data, q_pin, v, self._zero)
+        drift = pin.getFrameAcceleration(model, data, self.fc, self._local).vector[rows]
+        nu_dot = -np.linalg.solve(Jv, J[:, iv] @ qdd + drift)
+        a = self._zero.copy()
+        a[:nr], a[iv] = nu_dot, qdd
+        Q = pin.rnea(model, data, q_pin, v, a).copy()
+        if self.hyd is not None:
+            Q[:nr] += self._fluid(nu, nu_dot, water)
+        tau = Q[iv] - X.T @ Q[:nr]
+        return InertialLoad(tau, self._at_b(Q[:nr]), nu, nu_dot)
+
+    def inertia(self, q_pin: FloatArray) -> FloatArray:
+        r"""The closed chain's joint-space inertia :math:`G^T (M + M_A) G`, :math:`G = [-X; I]`.
+
+        :math:`M` is the tree's (CRBA), :math:`M_A` the hull's added mass on
+        the root's rows and columns: the kinetic energy of a motion along the
+        loop is :math:`\tfrac12 \dot q^T G^T (M + M_A) G \dot q`.
+        """
+        pin, model, data, rows, iv, nr = (
+            self.pin, self.model, self.data, self.rows, self.iv, self.nr
+        )  # fmt: skip
+        M = np.array(pin.crba(model, data, q_pin))
+        M = np.triu(M) + np.triu(M, 1).T  # CRBA fills the upper triangle
+        if self.hyd is not None:
+            MA = self.hyd.added_mass
+            if self.vehicle is not None:  # to the root: the twist map of the fixed placement
+                R, p = self.vehicle
+                H = np.zeros((6, 6))
+                H[:3, :3], H[3:, 3:] = R.T, R.T
+                H[:3, 3:] = -R.T @ _skew(p)
+                MA = H.T @ MA @ H
+            M[:nr, :nr] += MA
+        pin.computeJointJacobians(model, data, q_pin)
+        J = pin.getFrameJacobian(model, data, self.fc, self._local)[rows]
+        X = np.linalg.solve(J[:, :nr], J[:, iv])
+        G = np.zeros((model.nv, len(iv)))
+        G[:nr] = -X
+        G[iv, np.arange(len(iv))] = 1.0
+        out: FloatArray = G.T @ M @ G
+        return np.asarray(0.5 * (out + out.T), dtype=float)
+
+    def _fluid(self, nu: FloatArray, nu_dot: FloatArray, water: FloatArray | None) -> FloatArray:
+        """The hull's added-mass wrench on the velocity relative to the water (root frame)."""
+        assert self.hyd is not None  # for mypy: called with one
+        if self.vehicle is not None:  # spatial only: to the vehicle frame, and back
+            R, p = self.vehicle
+
+            def to_v(t: FloatArray) -> FloatArray:
+                return np.concatenate((R.T @ (t[:3] + np.cross(t[3:], p)), R.T @ t[3:]))
+
+            # Two frames of one body: body-frame rates and their derivatives map alike.
+            nv_, av_ = to_v(nu), to_v(nu_dot)
+            wv = None if water is None else R.T @ water
+            fv = ClosedTree._fluid_at(self.hyd, nv_, av_, wv, 6)
+            f = R @ fv[:3]
+            return np.concatenate((f, R @ fv[3:] + np.cross(p, f)))
+        return ClosedTree._fluid_at(self.hyd, nu, nu_dot, water, self.nr)
+
+    @staticmethod
+    def _fluid_at(
+        hyd: Hydrodynamics, nu: FloatArray, nu_dot: FloatArray, water: FloatArray | None, nr: int
+    ) -> FloatArray:
+        """The added-mass wrench at the vehicle frame's origin, its axes."""
+        if water is None:
+            return fluid_wrench(hyd.added_mass, nu, nu_dot)
+        nu_c = np.zeros(nr)
+        if nr == 3:  # planar (u, v, r): the water's (u_c, v_c); d/dt in the body: -r x
+            nu_c[:2] = water
+            r = nu[2]
+            dc = np.array([r * water[1], -r * water[0], 0.0])
+        else:
+            nu_c[:3] = water
+            dc = np.concatenate((-np.cross(nu[3:], water), np.zeros(3)))
+        # A current constant in the world turns in the body: nu_c_dot = -omega x v_c.
+        return fluid_wrench(hyd.added_mass, nu - nu_c, nu_dot - dc)
+
+    def _at_b(self, root: FloatArray) -> FloatArray:
+        """The root rows (a wrench at the root's origin, its axes) at B in the root's axes.
+
+        The caller turns them into world axes.
+        """
+        if self.nr == 3:
+            f, m = root[:2], root[2]
+            b = self.point_b
+            return np.array([f[0], f[1], m - (b[0] * f[1] - b[1] * f[0])])
+        f, m = root[:3], root[3:]
+        return np.concatenate((f, m - np.cross(self.point_b, f)))
+
+
+def _skew(p: FloatArray) -> FloatArray:
+    """The matrix of ``p x``."""
+    return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])

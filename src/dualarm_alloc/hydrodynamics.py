@@ -1,0 +1,289 @@
+r"""The vehicle's hydrodynamics: added mass, damping and buoyancy, as Fossen writes them.
+
+Everything is in the vehicle frame about the vehicle origin (planar: B, the
+platform link's axes; spatial: the vehicle link's frame), with velocities
+:math:`\nu = (v, \omega)`, linear first (Fossen 2011, *Handbook of Marine
+Craft Hydrodynamics and Motion Control*, Ch. 6):
+
+- **Added mass** :math:`M_A` (6 x 6, or 3 x 3 for surge, sway and yaw in the
+  plane), symmetric positive definite [kg, kg·m, kg·m²]. The fluid's share of
+  the vehicle's inertia acts on the velocity relative to the water,
+  :math:`\nu_r = \nu - \nu_c`, as
+
+  .. math::
+
+      \tau_A = M_A \dot\nu_r + C_A(\nu_r)\,\nu_r, \qquad
+      C_A(\nu) = \begin{bmatrix} 0 & -S(A_{11} v + A_{12}\omega) \\
+      -S(A_{11} v + A_{12}\omega) & -S(A_{21} v + A_{22}\omega) \end{bmatrix}
+
+  (Fossen 2011, eq. 6.43), i.e. with the fluid's "momenta"
+  :math:`p = [A_{11}\ A_{12}]\,\nu` and :math:`L = [A_{21}\ A_{22}]\,\nu`,
+  the force :math:`\omega \times p` and the moment
+  :math:`v \times p + \omega \times L` (Kirchhoff's equations). ``tau_A`` is
+  what the rest of the robot must supply for the hull to follow the motion.
+- **Damping** :math:`D(\nu_r) = D_l + D_q |\nu_r|` (diagonal, as the sources
+  give it): the caller (the scenario, the simulation) turns it into the
+  disturbance ``w_d`` from the state; the dynamics do not add it.
+- **Buoyancy** [N] at the centre of buoyancy; ``None`` is a neutrally buoyant
+  vehicle (weight and buoyancy cancel, the default of the whole library).
+
+:meth:`Hydrodynamics.rexrov` is the RexROV's published data (the shipped
+UVMS's vehicle); :func:`ellipsoid_added_mass` is the exact potential-flow
+added mass of an ellipsoid (Lamb 1932), which :meth:`Hydrodynamics.box` uses
+for a box hull (the planar paper robot's) by its inscribed ellipsoid, the
+approximation MuJoCo's fluid model makes of a hull too.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from . import _validate as check
+from ._validate import FloatArray
+from .exceptions import InputError
+
+__all__ = ["RHO_SEA", "Hydrodynamics", "ellipsoid_added_mass", "fluid_wrench"]
+
+#: Sea water's density [kg/m³].
+RHO_SEA = 1025.0
+
+#: The RexROV's added mass about its origin, body axes (UUV Simulator,
+#: uuv_descriptions/models/rexrov/urdf/rexrov.gazebo.xacro, from Berg 2012, p. 28)
+#: [kg, kg·m, kg·m²]. The source's (3, 6) and (6, 3) entries differ in the last
+#: digit (10.774, 10.775): the matrix is used symmetrised, (M + M^T) / 2.
+REXROV_ADDED_MASS = (
+    (779.79, -6.8773, -103.32, 8.5426, -165.54, -7.8033),
+    (-6.8773, 1222.0, 51.29, 409.44, -5.8488, 62.726),
+    (-103.32, 51.29, 3659.9, 6.1112, -386.42, 10.774),
+    (8.5426, 409.44, 6.1112, 534.9, -10.027, 21.019),
+    (-165.54, -5.8488, -386.42, -10.027, 842.69, -1.1162),
+    (-7.8033, 62.726, 10.775, 21.019, -1.1162, 224.32),
+)
+#: Its diagonal linear and quadratic damping (the same source, Berg 2012, pp. 30-31), as
+#: magnitudes [N s/m, N m s/rad] and [N s²/m², N m s²/rad²].
+REXROV_LINEAR_DAMPING = (74.82, 69.48, 728.4, 268.8, 309.77, 105.0)
+REXROV_QUADRATIC_DAMPING = (748.22, 992.53, 1821.01, 672.0, 774.44, 523.27)
+#: Its displaced volume [m³] (Berg 2012, p. 31) and centre of buoyancy [m] (the UUV
+#: Simulator's, z up: 0.3 m above the origin).
+REXROV_VOLUME = 1.83826
+REXROV_CENTRE_OF_BUOYANCY = (0.0, 0.0, 0.3)
+
+
+def _diagonal(field: str, value: Any, d: int) -> FloatArray | None:
+    """Damping as a (d,) diagonal of non-negative magnitudes, or None."""
+    if value is None:
+        return None
+    arr = check.real_array(field, value)
+    if arr.ndim == 2:
+        arr = check.matrix(field, arr, (d, d))
+        if np.any(arr - np.diag(np.diag(arr))):
+            raise InputError(field, "only diagonal damping is supported (give its diagonal)")
+        arr = np.diag(arr).copy()
+    arr = check.vector(field, arr, d)
+    if np.any(arr < 0):
+        raise InputError(field, f"damping magnitudes must be non-negative, got {arr}")
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class Hydrodynamics:
+    """A vehicle's added mass, damping and buoyancy, in its frame about its origin.
+
+    Parameters
+    ----------
+    added_mass : (d, d) array_like
+        :math:`M_A`, symmetric positive definite; ``d`` is 6 (spatial) or 3
+        (planar: surge, sway, yaw) [kg, kg·m, kg·m²].
+    linear_damping, quadratic_damping : (d,) or diagonal (d, d) array_like, optional
+        :math:`D_l`, :math:`D_q` as non-negative magnitudes
+        [N s/m, N m s/rad; N s²/m², N m s²/rad²].
+    buoyancy : float, optional
+        The buoyant force [N]; ``None`` (the default): neutrally buoyant.
+    centre_of_buoyancy : (3,) array_like, optional
+        Where it acts, in the vehicle frame [m] (the origin by default).
+
+    Raises
+    ------
+    InputError
+        For an added mass that is not square of 3 or 6, not symmetric, or not
+        positive definite, negative damping, or a non-finite entry.
+    """
+
+    added_mass: Any
+    linear_damping: Any = None
+    quadratic_damping: Any = None
+    buoyancy: Any = None
+    centre_of_buoyancy: Any = None
+
+    def __post_init__(self) -> None:
+        M = check.real_array("added_mass", self.added_mass)
+        if M.ndim != 2 or M.shape[0] != M.shape[1] or M.shape[0] not in (3, 6):
+            raise InputError("added_mass", f"expected a 3 x 3 or 6 x 6 matrix, got {M.shape}")
+        d = M.shape[0]
+        M = check.spd("added_mass", M, d).copy()
+        M.setflags(write=False)
+        object.__setattr__(self, "added_mass", M)
+        for name in ("linear_damping", "quadratic_damping"):
+            object.__setattr__(self, name, _diagonal(name, getattr(self, name), d))
+        if self.buoyancy is not None:
+            object.__setattr__(self, "buoyancy", check.scalar("buoyancy", self.buoyancy))
+        cob = np.zeros(3) if self.centre_of_buoyancy is None else check.vector(
+            "centre_of_buoyancy", self.centre_of_buoyancy, 3
+        )  # fmt: skip
+        cob.setflags(write=False)
+        object.__setattr__(self, "centre_of_buoyancy", cob)
+
+    @property
+    def dim(self) -> int:
+        """3 (planar) or 6 (spatial)."""
+        return int(self.added_mass.shape[0])
+
+    def _key(self) -> tuple[Any, ...]:
+        def t(a: FloatArray | None) -> Any:
+            return None if a is None else tuple(np.ravel(a).tolist())
+
+        return (t(self.added_mass), t(self.linear_damping), t(self.quadratic_damping),
+                self.buoyancy, t(self.centre_of_buoyancy))  # fmt: skip
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Hydrodynamics) and self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
+    @classmethod
+    def rexrov(cls, rho: float = RHO_SEA) -> Hydrodynamics:
+        """The RexROV's published added mass, damping and buoyancy (the shipped UVMS's vehicle).
+
+        From the UUV Simulator's RexROV description, whose hydrodynamic parameters
+        are the SF 30k's (Berg 2012: added mass p. 28, damping pp. 30-31, volume
+        p. 31); the added mass symmetrised (its source differs in one last digit).
+        """
+        M = np.array(REXROV_ADDED_MASS)
+        return cls(
+            0.5 * (M + M.T),
+            REXROV_LINEAR_DAMPING,
+            REXROV_QUADRATIC_DAMPING,
+            buoyancy=rho * 9.81 * REXROV_VOLUME,
+            centre_of_buoyancy=REXROV_CENTRE_OF_BUOYANCY,
+        )
+
+    @classmethod
+    def box(
+        cls,
+        size: ArrayLike,
+        *,
+        centre: ArrayLike = (0.0, 0.0),
+        rho: float = RHO_SEA,
+    ) -> Hydrodynamics:
+        r"""A planar box hull's surge, sway and yaw added mass, by its inscribed ellipsoid.
+
+        ``size`` is the box's extents along the vehicle frame's x and y and out
+        of the plane [m]. The ellipsoid of semi-axes half of them has the exact
+        potential-flow added mass of :func:`ellipsoid_added_mass`; it is moved
+        from the hull's ``centre`` (in the vehicle frame [m]) to the vehicle's
+        origin, :math:`M_A = H^T M_{A,c} H` with :math:`H` the planar twist
+        transform. The ellipsoid has :math:`\pi/6` of the box's volume: an
+        estimate of the box's added mass, the one MuJoCo's fluid model makes
+        with an ellipsoid ``fluidshape`` too.
+        """
+        sx, sy, sz = check.vector("size", size, 3)
+        a, b, c = (check.length("size", v) / 2 for v in (sx, sy, sz))
+        rho = check.scalar("rho", rho, positive=True)
+        m = ellipsoid_added_mass(a, b, c, rho)
+        Mc = np.diag([m[0], m[1], m[5]])
+        cx, cy = check.vector("centre", centre, 2)
+        # The twist at the centre from the twist at the origin: v_c = v + w x r.
+        H = np.array([[1.0, 0.0, -cy], [0.0, 1.0, cx], [0.0, 0.0, 1.0]])
+        return cls(H.T @ Mc @ H)
+
+    def fluid_wrench(self, nu_r: ArrayLike, nu_r_dot: ArrayLike) -> FloatArray:
+        r""":math:`M_A \dot\nu_r + C_A(\nu_r)\nu_r` in the vehicle frame about its origin.
+
+        What the hull needs, beyond its own rigid-body inertia, to move with
+        the relative velocity ``nu_r`` and acceleration ``nu_r_dot`` (see
+        :func:`fluid_wrench`).
+        """
+        d = self.dim
+        return fluid_wrench(
+            self.added_mass, check.vector("nu_r", nu_r, d), check.vector("nu_r_dot", nu_r_dot, d)
+        )
+
+
+def fluid_wrench(M_A: FloatArray, nu: FloatArray, nu_dot: FloatArray) -> FloatArray:
+    r""":math:`M_A \dot\nu + C_A(\nu)\nu` (Fossen 2011, eq. 6.43), 6-D or planar (3-D).
+
+    With :math:`p = [A_{11}\ A_{12}]\nu` and :math:`L = [A_{21}\ A_{22}]\nu`:
+    force :math:`(M_A\dot\nu)_f + \omega \times p`, moment
+    :math:`(M_A\dot\nu)_m + v \times p + \omega \times L`. A planar
+    :math:`(u, v, r)` is the spatial formula with the other three zero.
+    """
+    if M_A.shape[0] == 3:  # planar: embed (u, v, r) into 6-D
+        idx = [0, 1, 5]
+        M6 = np.zeros((6, 6))
+        M6[np.ix_(idx, idx)] = M_A
+        n6, a6 = np.zeros(6), np.zeros(6)
+        n6[idx], a6[idx] = nu, nu_dot
+        return fluid_wrench(M6, n6, a6)[idx]
+    mom = M_A @ nu
+    p, L = mom[:3], mom[3:]
+    v, w = nu[:3], nu[3:]
+    out = M_A @ nu_dot
+    out[:3] += np.cross(w, p)
+    out[3:] += np.cross(v, p) + np.cross(w, L)
+    return out
+
+
+def ellipsoid_added_mass(a: float, b: float, c: float, rho: float = RHO_SEA) -> FloatArray:
+    r"""The diagonal added mass of an ellipsoid of semi-axes ``a``, ``b``, ``c`` (along x, y, z).
+
+    Potential flow, exact (Lamb 1932, *Hydrodynamics*, Sects. 114-115): with
+    :math:`\alpha_0 = abc\int_0^\infty d\lambda / ((a^2 + \lambda)\Delta)`,
+    :math:`\Delta^2 = (a^2 + \lambda)(b^2 + \lambda)(c^2 + \lambda)` (and
+    :math:`\beta_0`, :math:`\gamma_0` alike), computed as Carlson's
+    :math:`\alpha_0 = \tfrac23 abc\,R_D(b^2, c^2, a^2)`, the translations get
+    :math:`\rho V \alpha_0 / (2 - \alpha_0)` and the rotation about z
+    :math:`\frac{\rho V}{5} \frac{(a^2 - b^2)^2 (\beta_0 - \alpha_0)}
+    {2(a^2 - b^2) + (a^2 + b^2)(\alpha_0 - \beta_0)}` (about x and y alike),
+    :math:`V = \tfrac43 \pi abc`. A sphere gets :math:`\rho V / 2` in
+    translation and nothing in rotation. Returns
+    ``(m_11, m_22, m_33, m_44, m_55, m_66)`` [kg, kg·m²].
+    """
+    from scipy.special import elliprd
+
+    a, b, c = (check.length(n, v) for n, v in (("a", a), ("b", b), ("c", c)))
+    al = 2.0 / 3.0 * a * b * c * float(elliprd(b * b, c * c, a * a))
+    be = 2.0 / 3.0 * a * b * c * float(elliprd(c * c, a * a, b * b))
+    ga = 2.0 / 3.0 * a * b * c * float(elliprd(a * a, b * b, c * c))
+    V = 4.0 / 3.0 * math.pi * a * b * c
+    k = rho * V
+
+    def rot(p: float, q: float, x: float, y: float) -> float:
+        # Rotation about the axis normal to the semi-axes p, q with integrals x, y.
+        if math.isclose(p, q, rel_tol=1e-12):
+            return 0.0
+        return (
+            k
+            / 5.0
+            * (p * p - q * q) ** 2
+            * (y - x)
+            / (2.0 * (p * p - q * q) + (p * p + q * q) * (x - y))
+        )
+
+    out = np.array(
+        [
+            k * al / (2.0 - al),
+            k * be / (2.0 - be),
+            k * ga / (2.0 - ga),
+            rot(b, c, be, ga),
+            rot(c, a, ga, al),
+            rot(a, b, al, be),
+        ]
+    )
+    return out
