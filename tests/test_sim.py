@@ -186,7 +186,6 @@ def test_a_frictional_contact_slips_under_a_bad_allocation() -> None:
 
 def test_the_uvms_tool_on_the_plate_through_friction_and_in_the_medium() -> None:
     pytest.importorskip("pinocchio")
-    from dualarm_alloc.sim.output import slip_time
     from dualarm_alloc.spatial import SpatialDualArm
 
     robot = SpatialDualArm.uvms()
@@ -195,7 +194,13 @@ def test_the_uvms_tool_on_the_plate_through_friction_and_in_the_medium() -> None
     assert ex.slip is not None and ex.slip.max() < 1e-3
     a = _after(ex, 1.0)
     np.testing.assert_allclose(ex.w_e[a], ex.f_e[a], atol=0.05 * np.abs(ex.f_e).max())
-    assert slip_time(pa) < 2.5
+    # Eq. (10) misses f_e by what the audit predicts; on this press its wrench stays inside
+    # the friction cone (tangential / normal 0.29 < 0.8), so the tool holds. (An earlier
+    # plant clipped the servos' damping at the URDF's effort limits and made it slide.)
+    b = _after(pa, 1.0)
+    gap = np.linalg.norm(pa.w_e_audit - pa.f_e, axis=1)[b]
+    miss = np.linalg.norm(pa.w_e - pa.w_e_audit, axis=1)[b]
+    assert gap.max() > 20.0 and miss.max() <= 0.05 * gap.max()
     med = simulate(robot, method="exact", duration=1.0, current_model="medium")
     assert np.linalg.norm(med.w_d[:, :3], axis=1).max() > 50.0
     import sys

@@ -13,10 +13,13 @@ The packed arrays (:func:`pack_plant`, :func:`pack_reference`):
 
 - ``iplant``: ``[n, m, medium, joint_qpos (n), joint_dof (n), vehicle_qpos (3),
   vehicle_dof (3), actuators (n)]``;
-- ``fplant``: ``[k_d, k_1, k_2, offset, b0 (3), B_u (3 x m, row-major)]``, the
-  drag's :meth:`~dualarm_alloc.scenario.drag.Drag.coefficients`, the hull's
-  offset from B and B's start pose;
-- a reference row: ``[q (n), qd (n), f_e (3), water (2), target (3)]``;
+- ``fplant``: ``[k_d, k_1, k_2, offset, b0 (3), M_A (3 x 3), armature (3),
+  B_u (3 x m, row-major)]``, the drag's
+  :meth:`~dualarm_alloc.scenario.drag.Drag.coefficients`, the hull's offset
+  from B, B's start pose, the hull's added mass (its frame, about B) and the
+  armature the model gives the vehicle's coordinates;
+- a reference row: ``[q (n), qd (n), f_e (3), water (2), target (3)]``, and
+  with the dynamic feedforward the planned motion's inertial torque ``(n)``;
 - the step's row (:func:`row_layout`): ``[status, tau (n), u (m), w_d (3),
   w_told (3), q (n), qd (n)]``.
 """
@@ -37,6 +40,7 @@ __all__ = [
     "command",
     "control_step",
     "disturbance",
+    "hull_inertia",
     "hull_water",
     "pack_plant",
     "pack_reference",
@@ -74,6 +78,8 @@ def pack_plant(
     offset: float,
     b0: Any,
     B_u: FloatArray | None,
+    added_mass: FloatArray | None = None,
+    armature: FloatArray | None = None,
 ) -> tuple[Any, Any]:
     """``(iplant, fplant)`` of the module docstring (read-only)."""
     n = len(joint_qpos)
@@ -81,17 +87,26 @@ def pack_plant(
     head = [n, Bu.shape[1], int(medium)]
     ints = (head, joint_qpos, joint_dof, vehicle_qpos, vehicle_dof, actuators)
     ipl = np.concatenate(ints).astype(np.int64)
-    fpl = np.concatenate(([kd, drag[0], drag[1], offset], b0, np.ravel(Bu))).astype(float)
+    MA = np.zeros(9) if added_mass is None else np.ravel(added_mass)
+    arm = np.zeros(3) if armature is None else np.asarray(armature, dtype=float)
+    fpl = np.concatenate(([kd, drag[0], drag[1], offset], b0, MA, arm, np.ravel(Bu)))
+    fpl = fpl.astype(float)
     for a in (ipl, fpl):
         a.setflags(write=False)
     return ipl, fpl
 
 
 def pack_reference(
-    q: FloatArray, qd: FloatArray, f_e: FloatArray, water: FloatArray, target: FloatArray
+    q: FloatArray,
+    qd: FloatArray,
+    f_e: FloatArray,
+    water: FloatArray,
+    target: FloatArray,
+    t_in: FloatArray | None = None,
 ) -> FloatArray:
     """The reference rows of the module docstring, one per control step (read-only)."""
-    out = np.ascontiguousarray(np.column_stack((q, qd, f_e, water, target)), dtype=float)
+    cols = (q, qd, f_e, water, target) + (() if t_in is None else (t_in,))
+    out = np.ascontiguousarray(np.column_stack(cols), dtype=float)
     out.setflags(write=False)
     return out
 
@@ -133,6 +148,49 @@ def disturbance(
 
 
 @jit
+def hull_inertia(iplant: Any, fplant: Any, qpos: Any, qvel: Any, qacc: Any, water: Any) -> Any:
+    r"""The hull's added-mass force beyond its armature, on the vehicle's coordinates (3,).
+
+    Fossen's full form :math:`\tau_A = M_A \dot\nu_r + C_A(\nu_r)\nu_r`
+    (:func:`~dualarm_alloc.hydrodynamics.fluid_wrench`, planar) in the
+    vehicle's frame, on the velocity relative to the ``water`` (world x, y),
+    turned into world axes at B; the fluid pushes with :math:`-\tau_A`, of
+    which the armature already gives :math:`-\text{arm}\,\ddot x`. The
+    acceleration is the last step's (``qacc``), so a steady motion gets the
+    full form exactly. In MuJoCo's medium (which applies its own velocity
+    terms) the acceleration's share alone.
+    """
+    n = iplant[0]
+    vq = iplant[3 + 2 * n : 6 + 2 * n]
+    vd = iplant[6 + 2 * n : 9 + 2 * n]
+    out = np.zeros(3)
+    M = fplant[7:16]
+    th = fplant[6] + qpos[vq[2]]
+    c, s = math.cos(th), math.sin(th)
+    vx, vy, w = qvel[vd[0]], qvel[vd[1]], qvel[vd[2]]
+    ax, ay, al = qacc[vd[0]], qacc[vd[1]], qacc[vd[2]]
+    cx, cy = c * water[0] + s * water[1], -s * water[0] + c * water[1]
+    u, v = c * vx + s * vy - cx, -s * vx + c * vy - cy  # relative, body axes
+    # d/dt of the relative velocity in body axes (the water, constant in the world, turns too).
+    du = c * ax + s * ay + w * v
+    dv = -s * ax + c * ay - w * u
+    t0 = M[0] * du + M[1] * dv + M[2] * al
+    t1 = M[3] * du + M[4] * dv + M[5] * al
+    t2 = M[6] * du + M[7] * dv + M[8] * al
+    if not iplant[2]:  # C_A(nu_r) nu_r: the fluid's momentum p = M_A nu_r, turning with w
+        p0 = M[0] * u + M[1] * v + M[2] * w
+        p1 = M[3] * u + M[4] * v + M[5] * w
+        t0 += -w * p1
+        t1 += w * p0
+        t2 += u * p1 - v * p0
+    arm = fplant[16:19]
+    out[0] = -(c * t0 - s * t1) + arm[0] * ax
+    out[1] = -(s * t0 + c * t1) + arm[1] * ay
+    out[2] = -t2 + arm[2] * al
+    return out
+
+
+@jit
 def command(
     iplant: Any,
     fplant: Any,
@@ -144,12 +202,15 @@ def command(
     applied: Any,
     mocap_pos: Any,
     mocap_quat: Any,
+    fluid: Any,
 ) -> None:
     """Apply one step: the servos on ``q_ref``, ``tau`` and the rate share, the vehicle's load.
 
     The joints get ``tau + k_d qd_ref`` (the servos' damping acts on ``qd``),
-    the vehicle ``B_u u`` and, unless MuJoCo's medium applies it, ``w_d``; the
-    tool's target moves to the reference's. Every other applied force is zero.
+    the vehicle ``B_u u``, the hull's added-mass force beyond its armature
+    (``fluid``, :func:`hull_inertia`) and, unless MuJoCo's medium applies it,
+    ``w_d``; the tool's target moves to the reference's. Every other applied
+    force is zero.
     """
     n, m, medium = iplant[0], iplant[1], iplant[2]
     jd = iplant[3 + n : 3 + 2 * n]
@@ -161,9 +222,9 @@ def command(
         ctrl[act[i]] = ref[i]
         applied[jd[i]] = tau[i] + kd * ref[n + i]
     for r in range(3):
-        f = 0.0 if medium else w_d[r]
+        f = fluid[r] if medium else w_d[r] + fluid[r]
         for c in range(m):
-            f += fplant[7 + r * m + c] * u[c]
+            f += fplant[19 + r * m + c] * u[c]
         applied[vd[r]] = f
     x, y, th = ref[2 * n + 5], ref[2 * n + 6], ref[2 * n + 7]
     mocap_pos[0], mocap_pos[1], mocap_pos[2] = x, y, 0.0
@@ -181,6 +242,7 @@ def control_step(
     refs: Any,
     qpos: Any,
     qvel: Any,
+    qacc: Any,
     fluid: Any,
     wind: Any,
     ctrl: Any,
@@ -201,6 +263,7 @@ def control_step(
     """
     n, m = iplant[0], iplant[1]
     ref = refs[k]
+    t_in = ref[2 * n + 8 :]  # the planned motion's inertial torque (empty: static feedforward)
     jq = iplant[3 : 3 + n]
     jd = iplant[3 + n : 3 + 2 * n]
     o_u = 1 + n
@@ -214,7 +277,7 @@ def control_step(
     w_d = row[o_w : o_w + 3]
     disturbance(iplant, fplant, qpos, qvel, fluid, wind, ref[2 * n + 3 : 2 * n + 5], w_d)
     row[o_w + 3 : o_w + 6] = w_d
-    res = step_kernel(ipar, fpar, q, ref[2 * n : 2 * n + 3], w_d, method, False)
+    res = step_kernel(ipar, fpar, q, ref[2 * n : 2 * n + 3], w_d, method, False, t_in)
     status = int(res[0])
     row[0] = status
     if status != 0:
@@ -223,5 +286,6 @@ def control_step(
     tau[:] = res[5 : 5 + n]
     u = row[o_u : o_u + m]
     u[:] = res[5 + n + 6 : 5 + n + 6 + m]
-    command(iplant, fplant, ref, tau, u, w_d, ctrl, applied, mocap_pos, mocap_quat)
+    inertia = hull_inertia(iplant, fplant, qpos, qvel, qacc, ref[2 * n + 3 : 2 * n + 5])
+    command(iplant, fplant, ref, tau, u, w_d, ctrl, applied, mocap_pos, mocap_quat, inertia)
     return 0

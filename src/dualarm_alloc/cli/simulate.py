@@ -62,6 +62,28 @@ def add(sub: Subparsers, fmt: type[argparse.HelpFormatter]) -> None:
         help="weld: the tool welded to the arc; friction: it presses the work piece (100 N) "
         "through a Coulomb contact and holds still, and the report says when it slips",
     )
+    s.add_argument(
+        "--feedforward",
+        choices=("dynamic", "static", "both"),
+        default="dynamic",
+        help="dynamic: every allocation carries the planned motion's inertial load (the "
+        "rigid bodies, the hull's added mass); static: a robot at rest; both: each method "
+        "twice, side by side",
+    )
+    s.add_argument(
+        "--task-duration",
+        type=number(float, positive=True),
+        default=None,
+        help="how long the task's path takes [s] (the paper's arc and the plate circle: 10; "
+        "1 is 10x faster)",
+    )
+    s.add_argument(
+        "--speeds",
+        default=None,
+        metavar="T1,T2,...",
+        help="also the speed study: exact with both feedforwards at each of these task "
+        "durations [s] (say 10,5,2,1,0.5); writes speed.csv, speed.png and a report section",
+    )
     add_out(s, "out_sim")
     add_no_figures(s)
     s.set_defaults(func=run)
@@ -79,6 +101,12 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("--method qp needs --tau-max (the torque limit it keeps)")
     if args.tau_max is not None and "qp" not in methods:
         raise UsageError("--tau-max is the torque limit of --method qp, which is not asked for")
+    speeds = _durations(args.speeds)
+    if args.task_duration is not None and args.task_duration > args.duration:
+        raise UsageError(
+            f"--task-duration {args.task_duration:g} is longer than --duration "
+            f"{args.duration:g}: the run would stop mid-path"
+        )
     robot: Any = None
     if args.robot == "uvms":
         from ..spatial import SpatialDualArm
@@ -90,18 +118,23 @@ def run(args: argparse.Namespace) -> int:
     from ..sim.output import write_sim_csv, write_sim_figures, write_sim_report
 
     runs = {}
+    feeds = ("dynamic", "static") if args.feedforward == "both" else (args.feedforward,)
     for m in methods:
         opts: dict[str, Any] = {"limits": Limits(args.tau_max)} if m == "qp" else {}
-        runs[m] = simulate(
-            robot,
-            method=m,
-            contact=args.contact,
-            duration=args.duration,
-            dt=args.dt,
-            seed=args.seed,
-            progress=Progress(f"sim {m}"),
-            **opts,
-        )
+        for ff in feeds:
+            name = m if ff == "dynamic" or len(feeds) == 1 else f"{m} (static)"
+            runs[name] = simulate(
+                robot,
+                method=m,
+                contact=args.contact,
+                duration=args.duration,
+                dt=args.dt,
+                seed=args.seed,
+                progress=Progress(f"sim {name}"),
+                feedforward=ff,
+                task_duration=args.task_duration,
+                **opts,
+            )
     write_sim_csv(runs, out / "sim.csv")
     figures = [] if args.no_figures else write_sim_figures(runs, out, robot)
     what = (
@@ -113,10 +146,50 @@ def run(args: argparse.Namespace) -> int:
         f"{what} (seed {args.seed}), "
         f"{args.duration:g} s at dt = {args.dt:g} s, contact: {args.contact}, estimator: ideal"
         + ("" if args.tau_max is None else f", qp torque limit {args.tau_max:g} N·m")
-        + "."
+        + f", feedforward: {args.feedforward}"
+        + ("" if args.task_duration is None else f", task duration {args.task_duration:g} s")
+        + ". Command: `dualarm-alloc "
+        + " ".join(_argv())
+        + "`."
     )
-    write_sim_report(runs, out / "report.md", figures, settings)
+    extra: list[str] = []
+    if speeds:
+        from ..sim.speed import speed_study, write_speed
+
+        bars: dict[str, Progress] = {}
+
+        def tick(label: str, done: int, total: int) -> None:
+            bars.setdefault(label, Progress(f"speed {label}"))(done, total)
+
+        rows = speed_study(robot, speeds, seed=args.seed, dt=args.dt, progress=tick)
+        _, speed_figs, extra = write_speed(rows, out, figures=not args.no_figures)
+        figures = [*figures, *speed_figs]
+    write_sim_report(runs, out / "report.md", [f for f in figures if f.stem != "speed"],
+                     settings, extra)  # fmt: skip
     rt = min(r.realtime_factor for r in runs.values())
     print(f"wrote {out / 'sim.csv'}, {len(figures)} figures and {out / 'report.md'} "
           f"(slowest run {rt:.1f}x real time)")  # fmt: skip
     return 0
+
+
+def _durations(text: str | None) -> list[float]:
+    """``--speeds``: comma-separated positive task durations [s]."""
+    if text is None:
+        return []
+    out = []
+    for part in text.split(","):
+        try:
+            v = float(part)
+        except ValueError:
+            raise UsageError(f"--speeds {text}: {part.strip()!r} is not a number") from None
+        if not (v > 0 and v < float("inf")):
+            raise UsageError(f"--speeds {text}: task durations must be positive, got {part}")
+        out.append(v)
+    return out
+
+
+def _argv() -> list[str]:
+    """The command line as given (for the report)."""
+    import sys
+
+    return sys.argv[1:]

@@ -9,7 +9,26 @@ import numpy as np
 from .._validate import FloatArray
 from ..exceptions import ExtraNotInstalled
 
-__all__ = ["WeldGauge", "contact_forces", "diverged", "divergence_counter", "mujoco_module"]
+__all__ = [
+    "WELD_LEAD",
+    "WELD_SOLREF",
+    "WeldGauge",
+    "contact_forces",
+    "diverged",
+    "divergence_counter",
+    "mujoco_module",
+]
+
+#: Both plants' welds: MuJoCo's ``solref`` (time constant [s], damping ratio), as
+#: stiff as the 1 ms step allows (soft constraints give way in proportion to the
+#: force they carry).
+WELD_SOLREF = (0.002, 1.0)
+#: How far ahead of the plan the tool's target is carried [s]. A soft weld aims at
+#: ``-b v - k r`` with the target at rest (a mocap body has no velocity), so it
+#: follows a moving target ``b / k = 2 * timeconst * dampratio`` late; carrying the
+#: target that far ahead holds the tool on the plan itself (what matters at speed:
+#: 1.2 mm at 0.3 m/s).
+WELD_LEAD = 2.0 * WELD_SOLREF[0] * WELD_SOLREF[1]
 
 
 def mujoco_module() -> Any:

@@ -149,9 +149,13 @@ def _frames(runs: Mapping[str, SimResult], robot: Any, out: Path) -> Path:
 
 
 def write_sim_report(
-    runs: Mapping[str, SimResult], path: Path, figures: Sequence[Path], settings: str
+    runs: Mapping[str, SimResult],
+    path: Path,
+    figures: Sequence[Path],
+    settings: str,
+    extra: Sequence[str] = (),
 ) -> None:
-    """A Markdown report: the settings, one row per method, the figures."""
+    """A Markdown report: the settings, one row per method, the figures, then ``extra`` lines."""
     lines = [
         "# The allocator in the loop: MuJoCo simulation of the paper's scenario",
         "",
@@ -159,17 +163,18 @@ def write_sim_report(
         "",
         "Measured in the simulation: the vehicle's drift from its planned pose, and the wrench "
         "on the work piece from MuJoCo's constraint force on the task-hand weld; 'audit miss' "
-        "compares that wrench with the static audit's prediction for the torque applied. "
+        "compares that wrench with the audit's prediction for the torque applied (the "
+        "dynamic audit with the dynamic feedforward). "
         f"Peaks after the first {SETTLE:g} s.",
         "",
-        "| method | max drift [mm] | max abs(w_e - f_e) [N] | max audit miss [N] | "
-        "max PD torque [N·m] | max tau [N·m] | max thrust | real-time factor |",
-        "|---|---|---|---|---|---|---|---|",
+        "| method | feedforward | max drift [mm] | max abs(w_e - f_e) [N] | max audit miss [N] "
+        "| max PD torque [N·m] | max tau [N·m] | max thrust | real-time factor |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for name, r in runs.items():
         s = summary(r)
         lines.append(
-            f"| {name} | {s['drift_max_mm']:.3f} | {s['task_error_max']:.2f} | "
+            f"| {name} | {r.feedforward} | {s['drift_max_mm']:.3f} | {s['task_error_max']:.2f} | "
             f"{s['audit_miss_max']:.3f} | {s['pd_torque_max']:.2f} | {s['tau_max']:.1f} | "
             f"{s['thrust_max']:.0f} | {s['realtime_factor']:.1f} |"
         )
@@ -203,4 +208,6 @@ def write_sim_report(
     lines.append("")
     for f in figures:
         lines += [f"![{f.stem}]({f.name})", ""]
+    if extra:
+        lines += [*extra, ""]
     path.write_text("\n".join(lines), encoding="utf-8")

@@ -1,4 +1,4 @@
-"""The MuJoCo model of a planar :class:`~dualarm_alloc.DualArm`, rooted at the vehicle.
+r"""The MuJoCo model of a planar :class:`~dualarm_alloc.DualArm`, rooted at the vehicle.
 
 The vehicle (the platform link with its hull) is the root body, free in the
 plane: two world-aligned slides and a hinge at B, so that the generalised
@@ -12,9 +12,17 @@ Every hinge turns about -z with its angle equal to the library's joint angle
 ``tau`` of that joint. The model is built in the start configuration, where
 the welds hold exactly.
 
-Masses: the hull box at the sea-water density (neutrally buoyant: the model has
-neither gravity nor buoyancy, which cancel); 2 kg lumped at every joint and
-at each hand. Added mass and the links' drag are not modelled.
+Masses: the robot's own :class:`~dualarm_alloc.model.LinkMasses` (the numbers
+the dynamics read; by default the hull at the sea-water density, neutrally
+buoyant: the model has neither gravity nor buoyancy, which cancel; 2 kg lumped
+at every joint and at each hand). The hull's added mass
+(``robot.hydrodynamics``) is the armature of the vehicle's three coordinates,
+the diagonal of :math:`M_A` turned into world axes at the start; the rest of
+Fossen's full form, :math:`M_A \dot\nu_r + C_A(\nu_r)\nu_r` minus that
+armature's share, is applied from the state every step, its acceleration
+the last step's (:func:`~dualarm_alloc._fast.planar_sim.hull_inertia`; in
+MuJoCo's medium, which applies its own velocity terms, the acceleration's
+share alone). The links' drag is not modelled.
 
 With ``contact="friction"`` the task hand is not welded: a sphere of radius
 :data:`TIP` centred on E presses on a slab whose face touches it at the start,
@@ -32,24 +40,47 @@ from typing import Any
 
 import numpy as np
 
-from .._fast.planar_sim import command, control_step, disturbance, pack_plant, pack_reference
+from .._fast.planar_sim import (
+    command,
+    control_step,
+    disturbance,
+    hull_inertia,
+    pack_plant,
+    pack_reference,
+)
 from .._validate import FloatArray
+from ..hydrodynamics import RHO_SEA
 from ..kinematics import walk
 from ..limits import Thrusters
 from ..model import DualArm
-from ..scenario.drag import RHO_SEA, Drag
-from .mujoco_tools import WeldGauge, contact_forces, mujoco_module
+from ..scenario.drag import Drag
+from .mujoco_tools import WELD_SOLREF, WeldGauge, contact_forces, mujoco_module
 from .plant import Reference
 
 __all__ = ["PlanarSim"]
 
 #: The welds at O and E: as stiff as the 1 ms step allows (MuJoCo's soft
 #: constraints give way in proportion to the force they carry).
-WELD = 'solref="0.002 1" solimp="0.999 0.9999 0.001"'
+WELD = f'solref="{WELD_SOLREF[0]:g} {WELD_SOLREF[1]:g}" solimp="0.999 0.9999 0.001"'
 #: Radius of the tool tip in a frictional contact [m].
 TIP = 0.01
-#: Mass lumped at every joint and at each hand [kg].
-JOINT_MASS = 2.0
+
+
+def _diag(inertia: float) -> str:
+    """A body's ``diaginertia``: MuJoCo needs it positive (a point's tiny)."""
+    v = max(inertia, 1e-9)
+    return f"{v:.17g} {v:.17g} {v:.17g}"
+
+
+def _world_added_mass(robot: DualArm, theta: float) -> FloatArray:
+    """The hull's added mass in the vehicle's coordinates (world x, y at B, and the angle)."""
+    hyd = robot.hydrodynamics
+    if hyd is None:
+        return np.zeros((3, 3))
+    c, s = math.cos(theta), math.sin(theta)
+    T = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    out: FloatArray = T @ hyd.added_mass @ T.T
+    return out
 
 
 class PlanarSim:
@@ -91,12 +122,14 @@ class PlanarSim:
         order = c.order  # paper index of the k-th joint from O
         pts = [(float(xs[k]), float(ys[k])) for k in range(n)]  # joint positions, from O
         bx, by, bth = (float(v) for v in x_b)
-        box = robot.vehicle
-        vol = box.width * box.length * box.height
-        m_v = RHO_SEA * vol
+        box, masses = robot.vehicle, robot.masses
+        m_v, iz = masses.hull(box)
         # The hull's centre: offset from B along the platform's left normal.
         cx, cy = -box.offset * math.sin(bth), box.offset * math.cos(bth)
-        iz = m_v * (box.width**2 + box.length**2) / 12.0
+        joint = f'mass="{masses.joint:.17g}" diaginertia="{_diag(masses.joint_inertia)}"'
+        hand = f'mass="{masses.hand:.17g}" diaginertia="{_diag(masses.hand_inertia)}"'
+        M_A = _world_added_mass(robot, bth)
+        arm = np.diag(M_A).copy()
         self.reference_q0 = np.array(q0, dtype=float)
         xml = [
             '<mujoco model="dualarm_planar">',
@@ -108,9 +141,9 @@ class PlanarSim:
             f'<body name="target" mocap="true" pos="{x_e[0]:.17g} {x_e[1]:.17g} 0"'
             f' euler="0 0 {float(x_e[2]):.17g}"/>',
             f'<body name="vehicle" pos="{bx:.17g} {by:.17g} 0">',
-            '<joint name="vx" type="slide" axis="1 0 0"/>',
-            '<joint name="vy" type="slide" axis="0 1 0"/>',
-            '<joint name="vth" type="hinge" axis="0 0 1"/>',
+            f'<joint name="vx" type="slide" axis="1 0 0" armature="{arm[0]:.17g}"/>',
+            f'<joint name="vy" type="slide" axis="0 1 0" armature="{arm[1]:.17g}"/>',
+            f'<joint name="vth" type="hinge" axis="0 0 1" armature="{arm[2]:.17g}"/>',
             f'<inertial pos="{cx:.17g} {cy:.17g} 0" mass="{m_v:.17g}"'
             f' diaginertia="{iz:.17g} {iz:.17g} {iz:.17g}"/>',
             '<site name="B" pos="0 0 0" size="0.01"/>',
@@ -132,24 +165,20 @@ class PlanarSim:
                     f'<body name="j{j}" pos="{px - prev[0]:.17g} {py - prev[1]:.17g} 0">'
                     f'<joint name="q{j}" type="hinge" axis="0 0 -1" ref="{float(q0[j]):.17g}"/>'
                 )
-                xml.append(
-                    f'<inertial pos="0 0 0" mass="{JOINT_MASS}" diaginertia="1e-2 1e-2 1e-2"/>'
-                )
+                xml.append(f'<inertial pos="0 0 0" {joint}/>')
                 prev = (px, py)
             xml.append(f'<body name="{end}" pos="0 0 0">')
 
         # Clamping arm: from the shoulder (k = nc - 1) down to the clamp joint (k = 0).
         chain(list(range(nc - 1, -1, -1)), "clamp_hand")
         ox, oy = -pts[0][0], -pts[0][1]
-        xml.append(f'<inertial pos="{ox / 2:.17g} {oy / 2:.17g} 0" mass="{JOINT_MASS}"'
-                   ' diaginertia="1e-2 1e-2 1e-2"/>')  # fmt: skip
+        xml.append(f'<inertial pos="{ox / 2:.17g} {oy / 2:.17g} 0" {hand}/>')
         xml.append(f'<site name="clamp" pos="{ox:.17g} {oy:.17g} 0" size="0.01"/>')
         xml.append("</body>" * (nc + 1))
         # Task arm: from its shoulder (k = nc) out to the last joint (k = n - 1).
         chain(list(range(nc, n)), "task_hand")
         ex, ey = float(x_e[0]) - pts[n - 1][0], float(x_e[1]) - pts[n - 1][1]
-        xml.append(f'<inertial pos="{ex / 2:.17g} {ey / 2:.17g} 0" mass="{JOINT_MASS}"'
-                   ' diaginertia="1e-2 1e-2 1e-2"/>')  # fmt: skip
+        xml.append(f'<inertial pos="{ex / 2:.17g} {ey / 2:.17g} 0" {hand}/>')
         xml.append(f'<site name="E" pos="{ex:.17g} {ey:.17g} 0" size="0.01"/>')
         if contact == "friction":  # the tool tip: a small sphere centred on E
             xml.append(
@@ -209,7 +238,7 @@ class PlanarSim:
         self._tip0 = np.zeros(2)
         # MuJoCo's arrays as views, read once: each attribute read makes a new view.
         d = self.data
-        self._qpos, self._qvel, self._ctrl = d.qpos, d.qvel, d.ctrl
+        self._qpos, self._qvel, self._qacc, self._ctrl = d.qpos, d.qvel, d.qacc, d.ctrl
         self._applied, self._fluid = d.qfrc_applied, d.qfrc_fluid
         self._mocap_pos, self._mocap_quat, self._wind = d.mocap_pos[0], d.mocap_quat[0], m.opt.wind
         th0 = float(x_e[2])
@@ -219,10 +248,12 @@ class PlanarSim:
                 self.joint_qpos, self.joint_dof, self.vehicle_qpos, self.vehicle_dof,
                 self.actuators, medium, kv, (drag or Drag()).coefficients(box), box.offset,
                 self.b0, None if thrusters is None else thrusters.B_u,
+                None if robot.hydrodynamics is None else robot.hydrodynamics.added_mass, arm,
             )  # fmt: skip
             self._refs = pack_reference(
-                reference.q, reference.qd, reference.f_e, reference.water, reference.target
-            )
+                reference.q, reference.qd, reference.f_e, reference.water, reference.target,
+                reference.t_in,
+            )  # fmt: skip
             self._u0 = np.zeros(0 if thrusters is None else thrusters.m)
 
     # -- the Plant protocol (see .plant) -------------------------------------
@@ -255,9 +286,14 @@ class PlanarSim:
         self, k: int, tau: FloatArray, u: FloatArray | None, w_d: FloatArray
     ) -> FloatArray:
         """Servos on the reference, ``tau`` plus the reference-rate share, the load at B."""
-        command(self._iplant, self._fplant, self._refs[k], np.ascontiguousarray(tau, dtype=float),
+        ref = self._refs[k]
+        n = self.robot.n_joints
+        fluid = hull_inertia(self._iplant, self._fplant, self._qpos, self._qvel, self._qacc,
+                             ref[2 * n + 3 : 2 * n + 5])  # fmt: skip
+        command(self._iplant, self._fplant, ref, np.ascontiguousarray(tau, dtype=float),
                 self._u0 if u is None else np.ascontiguousarray(u, dtype=float), w_d,
-                self._ctrl, self._applied, self._mocap_pos, self._mocap_quat)  # fmt: skip
+                self._ctrl, self._applied, self._mocap_pos, self._mocap_quat,
+                fluid)  # fmt: skip
         known: FloatArray = self._applied.copy()
         if not self.medium:
             known[self.vehicle_dof] -= w_d  # the observer knows the thrust, not the drag
@@ -270,8 +306,8 @@ class PlanarSim:
         ``row`` receives the step (:func:`~dualarm_alloc._fast.planar_sim.row_layout`).
         The call returns 0 where the step was applied.
         """
-        mj_arrays = (self._qpos, self._qvel, self._fluid, self._wind, self._ctrl, self._applied,
-                     self._mocap_pos, self._mocap_quat)  # fmt: skip
+        mj_arrays = (self._qpos, self._qvel, self._qacc, self._fluid, self._wind, self._ctrl,
+                     self._applied, self._mocap_pos, self._mocap_quat)  # fmt: skip
         return partial(control_step, step.ipar, step.fpar, step.method, self._iplant,
                        self._fplant, self._refs, *mj_arrays, row)  # fmt: skip
 

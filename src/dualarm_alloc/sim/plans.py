@@ -19,6 +19,7 @@ import numpy as np
 from .._validate import FloatArray
 from ..exceptions import InputError
 from ..model import DualArm
+from .mujoco_tools import WELD_LEAD
 from .plant import Plant, Reference
 
 __all__ = ["FRICTION_MU", "FRICTION_NORMAL", "RAMP", "SIM_HOME", "planar_plan", "spatial_plan"]
@@ -50,16 +51,24 @@ def planar_plan(
     medium: bool,
     calibrate: bool,
     thrusters: Any,
+    dynamic: bool = False,
+    task_duration: float | None = None,
 ) -> tuple[Plant, Reference]:
-    """The paper's arc on the planar robot: its plant and its reference."""
+    """The paper's arc on the planar robot: its plant and its reference.
+
+    ``task_duration`` [s] is how long the arc takes (the paper's 10 s by
+    default); ``dynamic`` adds the planned motion's inertial load to the
+    reference (the dynamic feedforward).
+    """
     from ..scenario.run import PAPER_PEAK_FORCE, ScenarioConfig, disturbance_along, motion
+    from ..scenario.task import ArcTask
     from .planar import PlanarSim
 
+    extra: dict[str, Any] = {} if current is None else {"current": current}
+    if task_duration is not None:
+        extra["task"] = ArcTask(duration=task_duration)
     cfg = ScenarioConfig(
-        steps=1001,
-        seed=seed,
-        peak_force=PAPER_PEAK_FORCE if calibrate else None,
-        **({} if current is None else {"current": current}),
+        steps=1001, seed=seed, peak_force=PAPER_PEAK_FORCE if calibrate else None, **extra
     )
     if rob != DualArm.paper():
         raise InputError(
@@ -72,25 +81,54 @@ def planar_plan(
     t_path = path.t
     tc, moving = _grid(T, h, t_path)
     qd_path = np.gradient(path.q, t_path, axis=0)
+    qdd_path = np.gradient(qd_path, t_path, axis=0)
     b_path = np.array([rob.kinematics(qk).x_b for qk in path.q])
     speed = np.interp(tc, water_series.t, water_series.speed)
     angle = np.interp(tc, water_series.t, water_series.angle)
+    water = speed[:, None] * np.column_stack((np.cos(angle), np.sin(angle)))
     ref = Reference(
         q=_interp_rows(tc, t_path, path.q),
         qd=_interp_rows(tc, t_path, qd_path) * moving,
         f_e=_interp_rows(tc, t_path, path.f_e),
-        water=speed[:, None] * np.column_stack((np.cos(angle), np.sin(angle))),
-        target=_interp_rows(tc, t_path, path.poses),
+        water=water,
+        target=_interp_rows(np.minimum(tc + WELD_LEAD, t_path[-1]), t_path, path.poses),
         b=_interp_rows(tc, t_path, b_path),
         b_rotation=None,
         dt=h,
+        qdd=_interp_rows(tc, t_path, qdd_path) * moving,
     )
+    if dynamic:
+        ref = planned_loads(rob, ref)
     plant = PlanarSim(
         rob, path.q[0], KP, KD, contact=contact, mu=FRICTION_MU, medium=medium,
         reference=ref, drag=cfg.drag, thrusters=thrusters,
     )  # fmt: skip
     plant.start(qd_path[0])
     return plant, ref
+
+
+def planned_loads(robot: Any, ref: Reference, every: int = 0) -> Reference:
+    """The reference with the planned motion's inertial load at every control step.
+
+    :func:`~dualarm_alloc.dynamics.inertial_load` of the plan's ``(q, qd, qdd)``
+    in its water, found on every ``every``-th step (by default about a
+    thousand knots over the run) and interpolated linearly between them, as
+    the plan itself is.
+    """
+    from ..dynamics import inertial_load
+
+    if ref.qdd is None:
+        raise InputError("reference", "the dynamic feedforward needs the plan's accelerations")
+    K = ref.q.shape[0]
+    step = every or max(1, K // 1000)
+    knots = np.unique(np.concatenate((np.arange(0, K, step), [K - 1]))).astype(int)
+    loads = [inertial_load(robot, ref.q[k], ref.qd[k], ref.qdd[k], water=ref.water[k])
+             for k in knots]  # fmt: skip
+    ks = np.arange(K, dtype=float)
+    kf = knots.astype(float)
+    t_in = _interp_rows(ks, kf, np.array([ld.tau for ld in loads]))
+    wrench_b = _interp_rows(ks, kf, np.array([ld.wrench_b for ld in loads]))
+    return replace(ref, t_in=t_in, wrench_b=wrench_b)
 
 
 def _static_press(path: Any, robot: DualArm) -> Any:
@@ -137,8 +175,13 @@ def spatial_plan(
     contact: str,
     medium: bool,
     thrusters: Any,
+    dynamic: bool = False,
+    task_duration: float | None = None,
 ) -> tuple[Plant, Reference]:
     """The spatial scenario's plate circle on a robot from a URDF: its plant and its reference.
+
+    ``task_duration`` [s] is how long the circle takes (10 s by default);
+    ``dynamic`` adds the planned motion's inertial load (the dynamic feedforward).
 
     The plan holds the vehicle (and so the clamping arm) still and closes the
     loop with the tool arm alone: a 2-tonne vehicle is not moved to follow a tool.
@@ -149,7 +192,8 @@ def spatial_plan(
     from .spatial import SpatialSim
 
     kw: dict[str, Any] = {} if current is None else {"current": current}
-    cfg = SpatialConfig(duration=10.0, steps=401, seed=seed, **kw)
+    cfg = SpatialConfig(duration=10.0 if task_duration is None else task_duration, steps=401,
+                        seed=seed, **kw)  # fmt: skip
     plan = plate_circle_plan(cfg, rob, SIM_HOME if rob.name == "uvms_rexrov_oberon7x2" else None,
                         hold_vehicle=True)  # fmt: skip
     if contact == "friction":
@@ -157,6 +201,7 @@ def spatial_plan(
     t_path = plan.t
     tc, moving = _grid(T, h, t_path)
     qd_path = np.gradient(plan.q, t_path, axis=0)
+    qdd_path = np.gradient(qd_path, t_path, axis=0)
     nearest = np.minimum(np.round(tc / (t_path[1] - t_path[0])).astype(int), len(plan.kins) - 1)
     R_plan = np.array([k.R_b for k in plan.kins])
     ref = Reference(
@@ -164,11 +209,14 @@ def spatial_plan(
         qd=_interp_rows(tc, t_path, qd_path) * moving,
         f_e=_interp_rows(tc, t_path, plan.f_e),
         water=_interp_rows(tc, t_path, plan.water),
-        target=_interp_rows(tc, t_path, plan.X_e[:, :3, 3]),
+        target=_interp_rows(np.minimum(tc + WELD_LEAD, t_path[-1]), t_path, plan.X_e[:, :3, 3]),
         b=_interp_rows(tc, t_path, np.array([k.p_b for k in plan.kins])),
         b_rotation=R_plan[nearest],
         dt=h,
+        qdd=_interp_rows(tc, t_path, qdd_path) * moving,
     )
+    if dynamic:
+        ref = planned_loads(rob, ref)
     plant = SpatialSim(
         rob, plan.q[0], KP_SPATIAL, KD_SPATIAL, contact=contact, mu=FRICTION_MU,
         hull=_uvms.HULL if medium else None, reference=ref, damping=cfg.damping,

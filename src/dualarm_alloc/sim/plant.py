@@ -18,6 +18,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Protocol
 
+import numpy as np
+
 from .._validate import FloatArray
 
 __all__ = ["Plant", "Reference"]
@@ -45,6 +47,13 @@ class Reference:
         The vehicle's planned axes (spatial).
     dt : float
         The control step [s].
+    qdd : (K, n) ndarray or None
+        The joints' accelerations [rad/s²].
+    t_in, wrench_b : (K, n) and (K, d) ndarray, or None
+        With the dynamic feedforward: the planned motion's inertial load at
+        every step (:class:`~dualarm_alloc.dynamics.InertialLoad`'s ``tau`` and
+        ``wrench_b``), found once along the plan; ``None``: the static
+        feedforward.
     """
 
     q: FloatArray
@@ -55,6 +64,18 @@ class Reference:
     b: FloatArray
     b_rotation: FloatArray | None
     dt: float
+    qdd: FloatArray | None = None
+    t_in: FloatArray | None = None
+    wrench_b: FloatArray | None = None
+
+    def load(self, k: int) -> Any:
+        """Step ``k``'s planned inertial load, or ``None`` (the static feedforward)."""
+        if self.t_in is None or self.wrench_b is None:
+            return None
+        from ..dynamics import InertialLoad
+
+        z = np.zeros(self.wrench_b.shape[1])
+        return InertialLoad(self.t_in[k], self.wrench_b[k], z, z)
 
     @property
     def steps(self) -> int:

@@ -10,6 +10,7 @@ import numpy as np
 
 from .._validate import FloatArray
 from ..robot import Robot
+from .plant import Reference
 
 __all__ = ["SimResult"]
 
@@ -32,8 +33,10 @@ class SimResult:
     f_e : (N, 3) ndarray
         The commanded task wrench.
     w_e_audit : (N, 3) ndarray
-        The static audit's prediction of ``w_e`` for the torque applied
-        (allocator plus PD) and the disturbance, at the measured configuration.
+        The audit's prediction of ``w_e`` for the torque applied (allocator
+        plus PD) and the disturbance, at the measured configuration: with the
+        dynamic feedforward the dynamic audit on the planned motion's load,
+        with the static one the static audit.
     w_d : (N, d) ndarray
         The disturbance on the vehicle at B.
     w_d_estimate : (N, d) ndarray
@@ -62,6 +65,9 @@ class SimResult:
         How many control steps each route answered: the routing table's
         (``AllocationResult.route``), or a compiled loop step's
         (``"<route> (compiled loop step)"``, see :func:`run_loop`).
+    feedforward : str
+        ``"dynamic"`` (the allocation carried the planned motion's inertial
+        load) or ``"static"``.
     """
 
     t: FloatArray
@@ -81,17 +87,19 @@ class SimResult:
     loop_cost: float
     method: str
     routes: dict[str, int] = field(default_factory=dict)
+    feedforward: str = "static"
 
 
 class _Record:
     """A simulation's record: a row of each :class:`SimResult` series every few steps."""
 
-    def __init__(self, N: int, dim: int, n: int, m: int | None) -> None:
-        self.N, self.r = N, 0
+    def __init__(self, N: int, dim: int, n: int, m: int | None, dt: float = 0.0) -> None:
+        self.N, self.r, self.dt = N, 0, dt
         self.t, self.drift, self.drift_angle, self.slip = (np.zeros(N) for _ in range(4))
         self.w_e, self.f_e, self.w_d, self.w_d_estimate = (np.empty((N, dim)) for _ in range(4))
         self.tau, self.tau_pd, self.q = (np.empty((N, n)) for _ in range(3))
         self.u = None if m is None else np.empty((N, m))
+        self.k = np.zeros(N, dtype=np.int64)  # the control step of each row
 
     def add(
         self,
@@ -108,6 +116,7 @@ class _Record:
     ) -> None:
         """One row; ``tau`` is the torque applied (the allocation's and the PD's)."""
         r = self.r
+        self.k[r] = round(t / self.dt) if self.dt else 0
         self.t[r], (self.drift[r], self.drift_angle[r]) = t, drift
         self.w_e[r], slip = measured
         if slip is not None:
@@ -127,17 +136,27 @@ class _Record:
         stepping: float,
         method: str,
         routes: dict[str, int],
+        reference: Reference | None = None,
     ) -> SimResult:
         """The rows written, as a :class:`SimResult`, with the audit of every torque applied.
 
         ``simulated`` and ``wall`` are the simulated and the wall-clock time,
-        ``stepping`` the wall-clock time in MuJoCo's ``mj_step`` [s].
+        ``stepping`` the wall-clock time in MuJoCo's ``mj_step`` [s]; the
+        ``reference``'s planned loads (the dynamic feedforward) make the audit
+        the dynamic one.
         """
         from ..batch import audit_batch
 
         r = self.r
         t0 = perf_counter()
-        w_e_audit = audit_batch(robot, self.q[:r], self.tau[:r], self.w_d[:r])[0]
+        dynamic = reference is not None and reference.t_in is not None
+        loads = None
+        if dynamic:
+            assert reference is not None and reference.t_in is not None  # for mypy
+            assert reference.wrench_b is not None
+            ks = self.k[:r]
+            loads = (reference.t_in[ks], reference.wrench_b[ks])
+        w_e_audit = audit_batch(robot, self.q[:r], self.tau[:r], self.w_d[:r], loads)[0]
         wall += perf_counter() - t0  # the audit is part of the run's cost
         return SimResult(
             t=self.t[:r],
@@ -157,4 +176,5 @@ class _Record:
             loop_cost=wall / stepping if stepping > 0 else math.inf,
             method=method,
             routes=routes,
+            feedforward="dynamic" if dynamic else "static",
         )

@@ -45,8 +45,10 @@ from .observer import MomentumObserver
 from .plant import Plant, Reference
 from .result import SimResult, _Record
 
-__all__ = ["CONTACTS", "ESTIMATORS", "SimResult", "run_loop", "simulate"]
+__all__ = ["CONTACTS", "ESTIMATORS", "FEEDFORWARDS", "SimResult", "run_loop", "simulate"]
 
+#: The feedforwards :func:`simulate` runs: the planned motion's inertial load, or none.
+FEEDFORWARDS = ("dynamic", "static")
 #: Contacts at the tool that :func:`simulate` builds.
 CONTACTS = ("weld", "friction")
 #: Disturbance estimates the allocator can be given.
@@ -94,7 +96,7 @@ def run_loop(
     robot, opts = allocator.robot, allocator.options
     n, dim = robot.n_joints, robot.dim
     u_m = None if opts.thrusters is None else opts.thrusters.m
-    rec = _Record(steps // record_every + 2, dim, n, u_m)
+    rec = _Record(steps // record_every + 2, dim, n, u_m, h)
     est = MomentumObserver(mj, m, d, h) if observer else None
     kp, kd = plant.kp, plant.kd
     Q, QD, F = reference.q, reference.qd, reference.f_e
@@ -123,10 +125,11 @@ def run_loop(
         # What the allocator is told: the drag itself, or the observer's estimate of it.
         told = wk if est is None else plant.at_b(est.estimate)
         try:
+            load = reference.load(k)  # the planned motion's (None: the static feedforward)
             if rated and k > 0:
-                res = allocator(qk, F[k], told, tau_prev=tau.copy())
+                res = allocator(qk, F[k], told, tau_prev=tau.copy(), load=load)
             else:
-                res = first(qk, F[k], told)
+                res = first(qk, F[k], told, load=load)
         except AllocationError as exc:
             raise SimulationError(f"{type(exc).__name__}: {exc}", k, k * h) from exc
         routes[res.route] = routes.get(res.route, 0) + 1
@@ -163,8 +166,9 @@ def run_loop(
     if fast is not None and taken:
         routes[f"{fast.route} (compiled loop step)"] = taken
     return rec.result(
-        robot, friction, steps * h, perf_counter() - wall, stepping, allocator.method, routes
-    )
+        robot, friction, steps * h, perf_counter() - wall, stepping, allocator.method, routes,
+        reference,
+    )  # fmt: skip
 
 
 def _check_inputs(
@@ -218,6 +222,8 @@ def simulate(
     record_every: int = 10,
     progress: Callable[[int, int], None] | None = None,
     calibrate: bool = True,
+    feedforward: str = "dynamic",
+    task_duration: float | None = None,
     **allocation_options: Any,
 ) -> SimResult:
     """Simulate the paper's scenario in MuJoCo with ``method`` in the loop.
@@ -269,6 +275,17 @@ def simulate(
         along the planned path is the paper's 201.07 N, as the scenario does
         (the default). ``False``: the current's speeds as given [m/s]. A
         spatial robot's current is always taken as given.
+    feedforward : {"dynamic", "static"}
+        ``"dynamic"`` (the default): every allocation carries the planned
+        motion's inertial load (:mod:`dualarm_alloc.dynamics`: the rigid
+        bodies, the hull's added mass and ``C_A`` in the water), found once
+        along the plan, so that the torque delivers ``f_e`` and balances the
+        vehicle while the robot moves. ``"static"``: the allocation of a robot
+        at rest, the PD alone catching the motion's loads.
+    task_duration : float, optional
+        How long the task's path takes [s]: the paper's arc and the plate
+        circle take 10 s; 1 s traverses them 10x faster. The run still lasts
+        ``duration`` (the robot holds the path's end after it).
     **allocation_options
         Options of ``method="qp"`` (``limits``, ``thrusters``, ...).
 
@@ -296,14 +313,21 @@ def simulate(
         raise InputError("record_every", f"expected a positive integer, got {record_every!r}")
     if not isinstance(calibrate, (bool, np.bool_)):
         raise InputError("calibrate", f"expected a bool, got {calibrate!r}")
+    if feedforward not in FEEDFORWARDS:
+        raise InputError("feedforward", f"expected one of {FEEDFORWARDS}, got {feedforward!r}")
+    if task_duration is not None:
+        task_duration = check.scalar("task_duration", task_duration, positive=True)
+    dynamic = feedforward == "dynamic"
     # The one check of the method and its options, shared with allocate and Allocator.
     step = Allocator(rob, method, **allocation_options)
     thrusters = allocation_options.get("thrusters")
     medium = current_model == "medium"
     if isinstance(rob, DualArm):
-        plant, ref = planar_plan(rob, T, h, seed, current, contact, medium, calibrate, thrusters)
+        plant, ref = planar_plan(rob, T, h, seed, current, contact, medium, calibrate, thrusters,
+                                 dynamic, task_duration)  # fmt: skip
     else:
-        plant, ref = spatial_plan(rob, T, h, seed, current, contact, medium, thrusters)
+        plant, ref = spatial_plan(rob, T, h, seed, current, contact, medium, thrusters, dynamic,
+                                  task_duration)  # fmt: skip
     return run_loop(
         plant,
         ref,

@@ -9,6 +9,14 @@ vehicle's Fossen damping in the 3-D current is applied at B and handed to
 the allocator, whose torque is the feedforward of a joint PD on the planned
 path (position servos, integrated implicitly, as for the planar robot).
 Gravity and buoyancy cancel (neutral buoyancy): the model has neither.
+
+The hull's added mass (``robot.hydrodynamics``, about the vehicle's origin) is
+the armature of the free joint's six coordinates, the diagonal of :math:`M_A`
+in them at the start; the rest of Fossen's full form,
+:math:`M_A \dot\nu_r + C_A(\nu_r)\nu_r` on the velocity relative to the
+water, minus the armature's share, is applied from the state every step, its
+acceleration the last step's (:meth:`SpatialSim.hull_inertia`; in MuJoCo's
+medium, which applies its own velocity terms, the acceleration's share alone).
 """
 
 from __future__ import annotations
@@ -20,7 +28,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .._validate import FloatArray
-from .mujoco_tools import WeldGauge, contact_forces, mujoco_module
+from .mujoco_tools import WELD_SOLREF, WeldGauge, contact_forces, mujoco_module
 from .plant import Reference
 
 if TYPE_CHECKING:
@@ -33,7 +41,7 @@ __all__ = ["SpatialSim"]
 #: Radius of the tool tip in a frictional contact [m].
 TIP = 0.01
 #: The welds, as stiff as the 1 ms step allows.
-WELD_REF = (0.002, 1.0)
+WELD_REF = WELD_SOLREF
 WELD_IMP = (0.999, 0.9999, 0.001, 0.5, 2.0)
 
 
@@ -145,11 +153,23 @@ class SpatialSim:
         self.model = spec.compile()
         self.data = mj.MjData(self.model)
         m = self.model
+        hyd = robot.hydrodynamics
+        self._added_mass = None if hyd is None else hyd.added_mass
+        # MuJoCo reads the URDF's effort limits as each joint's actuator force range, which
+        # would clip the servos' damping while its reference-rate share (applied) is not:
+        # at speed the two stop cancelling. The PD is ideal; the allocator keeps the limits.
+        m.jnt_actfrclimited[:] = 0
         self.joint_qpos = np.array([m.jnt_qposadr[m.joint(n).id] for n in robot.joint_names])
         self.joint_dof = np.array([m.jnt_dofadr[m.joint(n).id] for n in robot.joint_names])
         self.actuators = np.array([m.actuator(f"pd:{n}").id for n in robot.joint_names])
         fj = next(i for i in range(m.njnt) if m.jnt_type[i] == mj.mjtJoint.mjJNT_FREE)
         self.free_qpos, self.free_dof = int(m.jnt_qposadr[fj]), int(m.jnt_dofadr[fj])
+        self._armature = np.zeros(6)
+        if self._added_mass is not None:  # the free joint's (v_world, w_body): H = diag(R^T, I)
+            H = np.eye(6)
+            H[:3, :3] = R_v.T
+            self._armature = np.diag(H.T @ self._added_mass @ H).copy()
+            m.dof_armature[self.free_dof : self.free_dof + 6] += self._armature
         self.vehicle = m.body(robot.vehicle).id
         self.tool = m.body(robot.tool).id
         self.weld_e = m.equality("weld_E").id if contact == "weld" else -1
@@ -222,6 +242,9 @@ class SpatialSim:
         qfrc[self.joint_dof] = tau + self.kd * ref.qd[k]
         known: FloatArray = qfrc.copy()
         push = np.zeros(6) if self.medium else w_d.copy()  # the medium acts by itself
+        fv = self.free_dof
+        qfrc[fv : fv + 6] += self.hull_inertia(ref.water[k])
+        known[fv : fv + 6] = qfrc[fv : fv + 6]
         if u is not None and self.thrusters is not None:
             R, B = self._R, self.thrusters.B_u
             thrust = B @ u if self.thrusters.frame == "world" else np.concatenate(
@@ -234,6 +257,31 @@ class SpatialSim:
         self._target[:3, 3] = ref.target[k]
         self.set_target(self._target)
         return known
+
+    def hull_inertia(self, water: FloatArray) -> FloatArray:
+        r"""The hull's added-mass force beyond its armature, on the free joint's coordinates.
+
+        :math:`-\tau_A` (:func:`~dualarm_alloc.hydrodynamics.fluid_wrench` on the
+        velocity relative to ``water``, world axes [m/s]) in the free joint's
+        ``(v_world, w_body)`` coordinates, plus the armature's share back; the
+        acceleration is the last step's, so a steady motion gets the full form.
+        """
+        M_A = self._added_mass
+        if M_A is None:
+            return np.zeros(6)
+        from ..hydrodynamics import fluid_wrench
+
+        d, fv = self.data, self.free_dof
+        _, R, v_w, _ = self.vehicle_state()
+        w_b = d.qvel[fv + 3 : fv + 6]
+        a = d.qacc[fv : fv + 6]
+        v_b, c_b = R.T @ v_w, R.T @ np.asarray(water, dtype=float)
+        nu = np.concatenate((v_b - c_b, w_b))
+        # d/dt of the body-axes relative velocity (the water, constant in the world, turns).
+        nu_dot = np.concatenate((R.T @ a[:3] - np.cross(w_b, v_b - c_b), a[3:]))
+        tau = M_A @ nu_dot if self.medium else fluid_wrench(M_A, nu, nu_dot)
+        out: FloatArray = -np.concatenate((R @ tau[:3], tau[3:])) + self._armature * a
+        return out
 
     def measure(self) -> tuple[FloatArray, float | None]:
         """The robot's wrench on the work piece, and how far the tip slid on the plate."""
