@@ -16,6 +16,14 @@ Eq. (S) as an equality constraint:
   model, the vehicle eliminated through the held clamp (``np.linalg.solve``),
   then the raw DAQP cascade over ``(tau, w_e, s_r)`` with its matrices built
   for that configuration.
+* ``pinocchio_rnea_daqp`` (a spatial robot in motion): the same, plus the
+  inertial torque a user would compute with Pinocchio: the vehicle's twist and
+  acceleration from the held clamp (its Jacobian and its time variation), RNEA
+  of the free-flyer tree, the hull's ``M_A nu_dot + C_A(nu) nu`` on the root,
+  the clamp's elimination; (S) gains it.
+
+The cascades on a moving case read its inertial load (``Case.load``) into (S):
+they are given the dynamics, and solve the same problem.
 """
 
 from __future__ import annotations
@@ -28,7 +36,7 @@ import numpy as np
 from benchmarks.sets import Case
 from dualarm_alloc._validate import FloatArray
 
-__all__ = ["PEERS", "Outcome"]
+__all__ = ["MOTION_ONLY", "PEERS", "SPATIAL_ONLY", "STATIC_ONLY", "Outcome"]
 
 Outcome = tuple[FloatArray, FloatArray | None, bool]
 CLARABEL = {"tol_gap_abs": 1e-11, "tol_gap_rel": 1e-11, "tol_feas": 1e-11, "max_iter": 500}
@@ -51,6 +59,8 @@ def _blocks(
     if m:
         Aeq[:, n + 2 * d :] = J_B.T @ case.thrusters.matrix(kin)  # type: ignore[union-attr]
     beq = -(J_B.T @ case.w_d)
+    if case.load is not None:  # a robot in motion: (S) gains its inertial torque
+        beq = beq + case.load.tau
     lo, hi = case.limits.bounds(n)
     lb = np.full(N, -np.inf)
     ub = np.full(N, np.inf)
@@ -276,6 +286,84 @@ def daqp_raw_cascade(case: Case) -> Callable[[], Outcome]:
     return run
 
 
+def pinocchio_rnea_daqp(case: Case) -> Callable[[], Outcome]:
+    """A complete dynamic step from (q, qd, qdd) with Pinocchio and DAQP, as a user would write it.
+
+    :func:`pinocchio_daqp`'s held Jacobians, and the inertial torque: the
+    vehicle's twist and acceleration from the clamp's zero velocity and
+    acceleration (``getFrameJacobianTimeVariation``), ``rnea`` of the
+    free-flyer tree, Fossen's added-mass wrench on the root (on the velocity
+    relative to the water), the clamp's elimination ``Q_q - X^T Q_v``.
+    """
+    import pinocchio as pin
+
+    robot: Any = case.robot
+    assert case.motion is not None
+    qd, qdd, water = case.motion
+    full = pin.buildModelFromXML(robot.urdf, pin.JointModelFreeFlyer())
+    names = robot.joint_names
+    lock = [j for j in range(2, full.njoints) if full.names[j] not in names]
+    model = pin.buildReducedModel(full, lock, pin.neutral(full))
+    model.gravity = pin.Motion.Zero()
+    vf = model.frames[model.getFrameId(robot.vehicle)]
+    place = vf.placement * pin.SE3(np.eye(3), np.asarray(robot.point_b))
+    fb = model.addFrame(pin.Frame("B", vf.parentJoint, model.getFrameId(robot.vehicle), place,
+                                  pin.FrameType.OP_FRAME))  # fmt: skip
+    fc, fe = model.getFrameId(robot.clamp), model.getFrameId(robot.tool)
+    data = model.createData()
+    joints = [model.joints[model.getJointId(nm)] for nm in names]
+    q_pin = pin.neutral(model)
+    for jm, v in zip(joints, case.kin.q, strict=True):
+        if jm.nq == 2:
+            q_pin[jm.idx_q : jm.idx_q + 2] = np.cos(v), np.sin(v)
+        else:
+            q_pin[jm.idx_q] = v
+    iv = [jm.idx_v for jm in joints]
+    LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    M_A = robot.hydrodynamics.added_mass
+    nv = model.nv
+
+    def run() -> Outcome:
+        pin.computeJointJacobians(model, data, q_pin)
+        pin.updateFramePlacements(model, data)
+        Jc = pin.getFrameJacobian(model, data, fc, LWA)
+        X = np.linalg.solve(Jc[:, :6], Jc[:, iv])
+        R = data.oMf[fc].rotation
+        Rot = np.kron(np.eye(2), R.T)
+        held = []
+        for f in (fe, fb):
+            J = pin.getFrameJacobian(model, data, f, LWA)
+            held.append(Rot @ (J[:, iv] - J[:, :6] @ X))
+        # The motion: the vehicle's twist and acceleration through the held clamp.
+        v = np.zeros(nv)
+        v[iv] = qd
+        v[:6] = -(X @ qd)
+        pin.computeJointJacobiansTimeVariation(model, data, q_pin, v)
+        dJc = pin.getFrameJacobianTimeVariation(model, data, fc, LWA)
+        a = np.zeros(nv)
+        a[iv] = qdd
+        a[:6] = -np.linalg.solve(Jc[:, :6], Jc[:, iv] @ qdd + dJc @ v)
+        Q = pin.rnea(model, data, q_pin, v, a).copy()
+        # Fossen's added mass on the root (the vehicle's frame), relative to the water.
+        Rv = data.oMi[1].rotation
+        c = Rv.T @ (R @ water) if water is not None else np.zeros(3)
+        nu = v[:6].copy()
+        nu[:3] -= c
+        nu_dot = a[:6].copy()
+        nu_dot[:3] += np.cross(nu[3:], c)
+        p = M_A @ nu
+        fluid = M_A @ nu_dot
+        fluid[:3] += np.cross(nu[3:], p[:3])
+        fluid[3:] += np.cross(nu[:3], p[:3]) + np.cross(nu[3:], p[3:])
+        Q[:6] += fluid
+        t_in = Q[iv] - X.T @ Q[:6]
+        b = _blocks(case, held[0], held[1])
+        b["beq"] = -(held[1].T @ case.w_d) + t_in  # its own inertial torque, not the case's
+        return _daqp_cascade(b)
+
+    return run
+
+
 PEERS: dict[str, tuple[str, Callable[[Case], Callable[[], Outcome]]]] = {
     "cvxpy_cascade": ("cvxpy", cvxpy_cascade),
     "cvxpy_weighted": ("cvxpy", cvxpy_weighted),
@@ -283,7 +371,11 @@ PEERS: dict[str, tuple[str, Callable[[Case], Callable[[], Outcome]]]] = {
     "daqp_hierarchy": ("daqp", daqp_hierarchy),
     "daqp_raw_cascade": ("daqp", daqp_raw_cascade),
     "pinocchio_daqp": ("daqp", pinocchio_daqp),
+    "pinocchio_rnea_daqp": ("daqp", pinocchio_rnea_daqp),
 }
 
 #: Peers that take a spatial robot only.
-SPATIAL_ONLY = ("pinocchio_daqp",)
+SPATIAL_ONLY = ("pinocchio_daqp", "pinocchio_rnea_daqp")
+#: Peers for a robot in motion only, and peers that read no motion.
+MOTION_ONLY = ("pinocchio_rnea_daqp",)
+STATIC_ONLY = ("pinocchio_daqp",)

@@ -366,6 +366,27 @@ def _goals(
                 f"| {label} vs {name} ({where}, equal or better success) | "
                 f">= {factor:g}x faster | {r:.1f}x | {verdict(r >= factor, factor / r)} |"
             )
+    # The robot in motion (issue 24): the dynamic step against the static step of the same
+    # configurations, and against Pinocchio's RNEA + DAQP written by hand.
+    dyn = medians.get(("uvms_motion", "qp_step / default / loop"))
+    sta = medians.get(("uvms_motion", "qp_step_static / default / loop"))
+    peer_t = medians.get(("uvms_motion", "pinocchio_rnea_daqp / daqp / loop"))
+    if dyn and sta:
+        r = float(dyn / sta)
+        out.append(
+            "| UVMS in motion: the dynamic QP step from (q, qd, qdd) vs the static step from q "
+            f"(same states) | costs <= 2x | {r:.2f}x | {verdict(r <= 2.0, r / 2.0)} |"
+        )
+    if dyn and peer_t:
+        ok = success.get(("uvms_motion", "qp_step / default / loop"), 0) >= success.get(
+            ("uvms_motion", "pinocchio_rnea_daqp / daqp / loop"), 0
+        )
+        r = float(peer_t / dyn)
+        out.append(
+            "| UVMS in motion: the dynamic QP step vs Pinocchio RNEA + DAQP "
+            f"({'equal or better' if ok else 'WORSE'} success) | >= 3x faster | {r:.1f}x | "
+            f"{verdict(r >= 3.0 and ok, 3.0 / r)} |"
+        )
     # Closed forms from q against the default QP from q, where the limits bind.
     for method in ("exact", "paper"):
         statics = "paper" if method == "paper" else "loop"

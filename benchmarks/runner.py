@@ -13,14 +13,14 @@ import csv
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from benchmarks.measure import PROFILE, time_call
-from benchmarks.peers import PEERS, SPATIAL_ONLY, Outcome
+from benchmarks.peers import MOTION_ONLY, PEERS, SPATIAL_ONLY, STATIC_ONLY, Outcome
 from benchmarks.sets import Case, build_sets
 from dualarm_alloc._validate import FloatArray
 from dualarm_alloc.allocate import allocate
@@ -79,22 +79,31 @@ def _qp_options(case: Case, statics: str = "loop", backend: str | None = None) -
     return opts
 
 
+def _motion(case: Case) -> dict[str, Any]:
+    """The case's motion as ``allocate``'s keywords (none at rest)."""
+    if case.motion is None:
+        return {}
+    qd, qdd, water = case.motion
+    return {"qd": qd, "qdd": qdd, "water": water}
+
+
 def _ours(
     method: str, statics: str = "loop", backend: str | None = None
 ) -> Callable[[Case], Callable[[], Outcome]]:
     def prepare(case: Case) -> Callable[[], Outcome]:
         robot, kin, f_e, w_d = case.robot, case.kin, case.f_e, case.w_d
+        mo = _motion(case)
         if method != "qp":
 
             def run() -> Outcome:
-                r = allocate(robot, kin, f_e, w_d, method=method)
+                r = allocate(robot, kin, f_e, w_d, method=method, **mo)
                 return r.tau, None, True
 
             return run
         opts = _qp_options(case, statics, backend)
 
         def run_qp() -> Outcome:
-            r = allocate(robot, kin, f_e, w_d, method="qp", **opts)
+            r = allocate(robot, kin, f_e, w_d, method="qp", **opts, **mo)
             return r.tau, r.u, True
 
         return run_qp
@@ -103,9 +112,12 @@ def _ours(
 
 
 def _step(case: Case) -> Callable[[], Outcome]:
-    """A complete control step from q: ``allocate(robot, q, ...)``, kinematics included."""
+    """A complete control step from q: ``allocate(robot, q, ...)``, kinematics included.
+
+    A robot in motion: from ``(q, qd, qdd)``, its inertial load included.
+    """
     robot, q, f_e, w_d = case.robot, np.array(case.kin.q), case.f_e, case.w_d
-    opts = _qp_options(case)
+    opts = {**_qp_options(case), **_motion(case)}
 
     def run() -> Outcome:
         r = allocate(robot, q, f_e, w_d, method="qp", **opts)
@@ -114,14 +126,21 @@ def _step(case: Case) -> Callable[[], Outcome]:
     return run
 
 
+def _static_step(case: Case) -> Callable[[], Outcome]:
+    """A moving case's static step from q alone: what the dynamic step is compared with."""
+    return _step(replace(case, motion=None, load=None))
+
+
 def _closed_step(method: str) -> Callable[[Case], Callable[[], Outcome]]:
     """A closed form's complete step from q: ``allocate(robot, q, ..., method)``."""
 
     def prepare(case: Case) -> Callable[[], Outcome]:
         robot, q, f_e, w_d = case.robot, np.array(case.kin.q), case.f_e, case.w_d
 
+        mo = _motion(case)
+
         def run() -> Outcome:
-            r = allocate(robot, q, f_e, w_d, method=method)
+            r = allocate(robot, q, f_e, w_d, method=method, **mo)
             return r.tau, None, True
 
         return run
@@ -136,9 +155,10 @@ def _prepared(from_q: bool) -> Callable[[Case], Callable[[], Outcome]]:
         step = Allocator(case.robot, **_qp_options(case))
         f_e, w_d = case.f_e, case.w_d
         x: Any = np.array(case.kin.q) if from_q else case.kin
+        mo = _motion(case)
 
         def run() -> Outcome:
-            r = step(x, f_e, w_d)
+            r = step(x, f_e, w_d, **mo)
             return r.tau, r.u, True
 
         return run
@@ -158,6 +178,7 @@ def methods() -> list[Method]:
         Method("exact_step", "-", "loop", _closed_step("exact"), True),
         Method("qp_allocator", "default", "loop", _prepared(from_q=False)),
         Method("qp_step_allocator", "default", "loop", _prepared(from_q=True)),
+        Method("qp_step_static", "default", "loop", _static_step),
     ]
     for b in sorted(have):
         out.append(Method("qp", b, "loop", _ours("qp", "loop", b)))
@@ -180,7 +201,7 @@ def _metrics(case: Case, statics: str, tau: FloatArray, u: FloatArray | None) ->
     kin = case.kin
     if not np.all(np.isfinite(tau)):
         return {k: math.nan for k in ("task", "comp", "effort", "bound", "task_err", "platform")}
-    a = audit(case.robot, kin, tau, case.w_d)
+    a = audit(case.robot, kin, tau, case.w_d, load=case.load)
     d = case.robot.dim
     thrust = np.zeros(d) if u is None or case.thrusters is None else case.thrusters.matrix(kin) @ u
     s_r = a.s - thrust
@@ -266,11 +287,21 @@ def run_benchmark(
                     log(f"  reference: {type(exc).__name__}: {exc}")
                 if ref["loop"] is None or (case.thrusters is None and ref["paper"] is None):
                     log(f"  {scenario}[{case.index}]: the reference cascade failed")
+            static_ref = None
+            if case.motion is not None and have_cvxpy:  # the static step's own reference
+                rest = replace(case, motion=None, load=None)
+                tau_s, u_s, ok_s = PEERS["cvxpy_cascade"][1](rest)()
+                static_ref = _metrics(rest, "loop", tau_s, u_s) if ok_s else None
             for m in meths:
                 if case.thrusters is not None and (m.closed_form or m.statics == "paper"):
                     continue
                 if m.name in SPATIAL_ONLY and case.robot.dim != 6:
                     continue
+                moving = case.motion is not None
+                if m.name in (*MOTION_ONLY, "qp_step_static") and not moving:
+                    continue  # the dynamic peer and the static step run on moving cases alone
+                if moving and (m.statics == "paper" or m.name in STATIC_ONLY):
+                    continue  # the paper statics and the static-only peer read no motion
                 t0 = time.perf_counter_ns()
                 try:
                     fn = m.prepare(case)
@@ -283,8 +314,10 @@ def run_benchmark(
                 except Exception as exc:  # a failing method is a result, not a crash
                     log(f"  {m.name}/{m.backend}/{m.statics} failed: {type(exc).__name__}: {exc}")
                     tau, u, found, times, setup = np.full(6, np.nan), None, False, [math.nan], 0.0
-                met = _metrics(case, m.statics, tau, u)
-                r = ref[m.statics]
+                static_step = m.name == "qp_step_static"
+                met = _metrics(replace(case, motion=None, load=None) if static_step else case,
+                               m.statics, tau, u)  # fmt: skip
+                r = static_ref if static_step else ref[m.statics]
                 ok = (
                     bool(found)
                     and r is not None

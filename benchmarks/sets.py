@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -26,6 +27,7 @@ SETS = (
     "thrusters",
     "robot_45",
     "uvms",
+    "uvms_motion",
 )
 
 
@@ -41,6 +43,10 @@ class Case:
     w_d: FloatArray
     limits: Limits
     thrusters: Thrusters | None = None
+    #: A robot in motion: ``(qd, qdd, water)``, and the inertial load it adds (the
+    #: reference cascade and the metrics read it; each method computes its own).
+    motion: tuple[FloatArray, FloatArray, FloatArray | None] | None = None
+    load: Any = None
 
 
 def _random_kin(robot: DualArm, rng: np.random.Generator, q5: float | None = None) -> Kinematics:
@@ -159,7 +165,37 @@ def build_sets(quick: bool = False, seed: int = 0) -> dict[str, list[Case]]:
     uvms = _uvms_cases(rng, n)
     if uvms:
         sets["uvms"] = uvms
+        sets["uvms_motion"] = _uvms_motion_cases(rng, n)
     return sets
+
+
+def _uvms_motion_cases(rng: np.random.Generator, count: int) -> list[Case]:
+    """The UVMS moving: states of the plate circle at 5x its speed, limits binding.
+
+    Joints, rates, accelerations, task wrench and water from the simulation's
+    plan (``task_duration = 2 s``), a random disturbance; the torque limit 0.6
+    of the dynamic exact torque's largest, so that it binds.
+    """
+    from dualarm_alloc.dynamics import inertial_load
+    from dualarm_alloc.sim.plans import spatial_plan
+    from dualarm_alloc.spatial import SpatialDualArm
+
+    robot = SpatialDualArm.uvms()
+    _, ref = spatial_plan(robot, 2.0, 1e-3, 0, None, "weld", False, None, False, 2.0)
+    ks = np.linspace(100, ref.steps - 100, count).astype(int)
+    out: list[Case] = []
+    assert ref.qdd is not None  # the plan has its accelerations
+    for k in ks:
+        q, qd, qdd, water = ref.q[k], ref.qd[k], ref.qdd[k], ref.water[k]
+        kin = robot.kinematics(q)
+        w_d = np.concatenate((rng.normal(0, 150, 3), rng.normal(0, 30, 3)))
+        f_e = ref.f_e[k]
+        tau = allocate(robot, kin, f_e, w_d, qd=qd, qdd=qdd, water=water).tau
+        lim = Limits(0.6 * float(np.abs(tau).max()))
+        load = inertial_load(robot, q, qd, qdd, water=water)
+        out.append(Case("uvms_motion", len(out), robot, kin, f_e, w_d, lim,
+                        motion=(qd, qdd, water), load=load))  # fmt: skip
+    return out
 
 
 def _uvms_cases(rng: np.random.Generator, count: int) -> list[Case]:

@@ -47,7 +47,13 @@ from . import _validate as check
 from ._validate import FloatArray
 from .exceptions import InputError
 
-__all__ = ["RHO_SEA", "Hydrodynamics", "ellipsoid_added_mass", "fluid_wrench"]
+__all__ = [
+    "RHO_SEA",
+    "Hydrodynamics",
+    "ellipsoid_added_mass",
+    "fluid_wrench",
+    "relative_fluid_wrench",
+]
 
 #: Sea water's density [kg/m³].
 RHO_SEA = 1025.0
@@ -223,21 +229,65 @@ def fluid_wrench(M_A: FloatArray, nu: FloatArray, nu_dot: FloatArray) -> FloatAr
     force :math:`(M_A\dot\nu)_f + \omega \times p`, moment
     :math:`(M_A\dot\nu)_m + v \times p + \omega \times L`. A planar
     :math:`(u, v, r)` is the spatial formula with the other three zero.
+    Written in the numpy that numba compiles (the simulation's compiled step
+    and the dynamics call it compiled).
     """
     if M_A.shape[0] == 3:  # planar: embed (u, v, r) into 6-D
-        idx = [0, 1, 5]
-        M6 = np.zeros((6, 6))
-        M6[np.ix_(idx, idx)] = M_A
-        n6, a6 = np.zeros(6), np.zeros(6)
-        n6[idx], a6[idx] = nu, nu_dot
-        return fluid_wrench(M6, n6, a6)[idx]
-    mom = M_A @ nu
-    p, L = mom[:3], mom[3:]
-    v, w = nu[:3], nu[3:]
-    out = M_A @ nu_dot
-    out[:3] += np.cross(w, p)
-    out[3:] += np.cross(v, p) + np.cross(w, L)
+        idx = (0, 1, 5)
+        M6, n6, a6 = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
+        for i in range(3):
+            n6[idx[i]], a6[idx[i]] = nu[i], nu_dot[i]
+            for j in range(3):
+                M6[idx[i], idx[j]] = M_A[i, j]
+        f6 = _fluid6(M6, n6, a6)
+        return np.array((f6[0], f6[1], f6[5]))
+    return _fluid6(M_A, nu, nu_dot)
+
+
+def _fluid6(M: FloatArray, nu: FloatArray, nu_dot: FloatArray) -> FloatArray:
+    """The 6-D form of :func:`fluid_wrench`, on plain loops."""
+    mom, out = np.zeros(6), np.zeros(6)
+    for i in range(6):
+        for j in range(6):
+            mom[i] += M[i, j] * nu[j]
+            out[i] += M[i, j] * nu_dot[j]
+    v0, v1, v2, w0, w1, w2 = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
+    p0, p1, p2, L0, L1, L2 = mom[0], mom[1], mom[2], mom[3], mom[4], mom[5]
+    out[0] += w1 * p2 - w2 * p1
+    out[1] += w2 * p0 - w0 * p2
+    out[2] += w0 * p1 - w1 * p0
+    out[3] += v1 * p2 - v2 * p1 + w1 * L2 - w2 * L1
+    out[4] += v2 * p0 - v0 * p2 + w2 * L0 - w0 * L2
+    out[5] += v0 * p1 - v1 * p0 + w0 * L1 - w1 * L0
     return out
+
+
+def relative_fluid_wrench(
+    M_A: FloatArray, nu: FloatArray, nu_dot: FloatArray, water: FloatArray
+) -> FloatArray:
+    r""":func:`fluid_wrench` on the velocity relative to the water, the water in body axes.
+
+    ``water`` is the current's velocity in the vehicle's axes [m/s] (2 in the
+    plane, 3 in space; empty: still water). A current constant in the world
+    turns in the body: :math:`\dot\nu_c = -\omega \times v_c`.
+    """
+    if water.shape[0] == 0:
+        return fluid_wrench(M_A, nu, nu_dot)
+    nu_r, dn = nu.copy(), nu_dot.copy()
+    if nu.shape[0] == 3:  # planar (u, v, r)
+        r = nu[2]
+        nu_r[0] -= water[0]
+        nu_r[1] -= water[1]
+        dn[0] -= r * water[1]
+        dn[1] += r * water[0]
+    else:
+        w0, w1, w2 = nu[3], nu[4], nu[5]
+        for i in range(3):
+            nu_r[i] -= water[i]
+        dn[0] += w1 * water[2] - w2 * water[1]
+        dn[1] += w2 * water[0] - w0 * water[2]
+        dn[2] += w0 * water[1] - w1 * water[0]
+    return fluid_wrench(M_A, nu_r, dn)
 
 
 def ellipsoid_added_mass(a: float, b: float, c: float, rho: float = RHO_SEA) -> FloatArray:

@@ -33,6 +33,7 @@ import numpy as np
 
 from .._validate import FloatArray
 from ..scenario.drag import box_drag
+from .fossen import relative_fluid_wrench
 from .jit import jit, jitable
 from .planar_step import step_kernel
 
@@ -163,30 +164,25 @@ def hull_inertia(iplant: Any, fplant: Any, qpos: Any, qvel: Any, qacc: Any, wate
     n = iplant[0]
     vq = iplant[3 + 2 * n : 6 + 2 * n]
     vd = iplant[6 + 2 * n : 9 + 2 * n]
-    out = np.zeros(3)
-    M = fplant[7:16]
+    M = fplant[7:16].reshape(3, 3)
     th = fplant[6] + qpos[vq[2]]
     c, s = math.cos(th), math.sin(th)
     vx, vy, w = qvel[vd[0]], qvel[vd[1]], qvel[vd[2]]
     ax, ay, al = qacc[vd[0]], qacc[vd[1]], qacc[vd[2]]
-    cx, cy = c * water[0] + s * water[1], -s * water[0] + c * water[1]
-    u, v = c * vx + s * vy - cx, -s * vx + c * vy - cy  # relative, body axes
-    # d/dt of the relative velocity in body axes (the water, constant in the world, turns too).
-    du = c * ax + s * ay + w * v
-    dv = -s * ax + c * ay - w * u
-    t0 = M[0] * du + M[1] * dv + M[2] * al
-    t1 = M[3] * du + M[4] * dv + M[5] * al
-    t2 = M[6] * du + M[7] * dv + M[8] * al
-    if not iplant[2]:  # C_A(nu_r) nu_r: the fluid's momentum p = M_A nu_r, turning with w
-        p0 = M[0] * u + M[1] * v + M[2] * w
-        p1 = M[3] * u + M[4] * v + M[5] * w
-        t0 += -w * p1
-        t1 += w * p0
-        t2 += u * p1 - v * p0
+    u, v = c * vx + s * vy, -s * vx + c * vy  # body axes
+    nu = np.array((u, v, w))
+    nu_dot = np.array((c * ax + s * ay + w * v, -s * ax + c * ay - w * u, al))
+    cur = np.array((c * water[0] + s * water[1], -s * water[0] + c * water[1]))
+    if iplant[2]:  # in the medium: the acceleration's share alone (it applies the rest)
+        dn = nu_dot - np.array((w * cur[1], -w * cur[0], 0.0))
+        t = M @ dn
+    else:
+        t = relative_fluid_wrench(M, nu, nu_dot, cur)
     arm = fplant[16:19]
-    out[0] = -(c * t0 - s * t1) + arm[0] * ax
-    out[1] = -(s * t0 + c * t1) + arm[1] * ay
-    out[2] = -t2 + arm[2] * al
+    out = np.zeros(3)
+    out[0] = -(c * t[0] - s * t[1]) + arm[0] * ax
+    out[1] = -(s * t[0] + c * t[1]) + arm[1] * ay
+    out[2] = -t[2] + arm[2] * al
     return out
 
 

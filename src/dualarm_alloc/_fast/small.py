@@ -37,6 +37,13 @@ def lu_solve(G: FloatArray, b: FloatArray) -> FloatArray:
     return x
 
 
+def cross(a: Any, b: Any) -> FloatArray:
+    """``a x b`` of two 3-vectors: :func:`numpy.cross` without its axis handling (20x faster)."""
+    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
+    b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
+    return np.array((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0))
+
+
 def adjugate3(a: Sequence[Sequence[Any]]) -> tuple[tuple[Any, ...], Any, Any, Any]:
     r"""The adjugate of a 3 x 3 matrix, its determinant and two squared Frobenius norms.
 

@@ -59,7 +59,7 @@ import importlib.util
 import math
 from collections.abc import Callable
 from time import perf_counter
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -228,7 +228,14 @@ class AllocationProblem:
             if isinstance(motion, InertialLoad):  # found by the caller (a simulation's plan)
                 load = _checked_load(motion, robot.n_joints, robot.dim)
             else:
-                qv = self.kin.q if self.kin is not None else check.vector("q", q, robot.n_joints)
+                n = robot.n_joints
+                qv: FloatArray
+                if self.kin is not None:
+                    qv = self.kin.q
+                elif check.is_f64_vector(q, n) and np.isfinite(qa := cast(Any, q)).all():
+                    qv = qa  # a float vector, checked at once
+                else:
+                    qv = check.vector("q", q, n)
                 load = robot.inertial_load(qv, *motion)
             if not zero_motion(load):
                 load.tau.setflags(write=False)

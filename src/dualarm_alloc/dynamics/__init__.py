@@ -60,8 +60,16 @@ def motion_arrays(
         missing = "qd" if qd is None else "qdd"
         raise InputError(missing, "the motion needs both qd and qdd (zeros for none)")
     n = robot.n_joints
-    v = check.vector("qd", qd, n)
-    a = check.vector("qdd", qdd, n)
+    if (
+        check.is_f64_vector(qd, n)
+        and check.is_f64_vector(qdd, n)
+        and np.isfinite(qd).all()
+        and np.isfinite(qdd).all()
+    ):
+        v, a = np.array(qd), np.array(qdd)  # the common case, checked at once
+    else:
+        v = check.vector("qd", qd, n)
+        a = check.vector("qdd", qdd, n)
     w = None if water is None else check.vector("water", water, 2 if robot.dim == 3 else 3)
     return v, a, w
 
@@ -110,4 +118,4 @@ def inertial_load(
 
 def zero_motion(load: InertialLoad) -> bool:
     """The load of a robot at rest: every entry exactly zero (the statics hold to the bit)."""
-    return not (np.any(load.tau) or np.any(load.wrench_b))
+    return not (load.tau.any() or load.wrench_b.any())

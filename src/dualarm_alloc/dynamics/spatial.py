@@ -48,16 +48,27 @@ class SpatialTree:
         self.fc = int(model.getFrameId(robot.clamp))
         hyd = robot.hydrodynamics
         placed = None if np.allclose(R, np.eye(3)) and np.allclose(p, 0.0) else (R, p)
-        self.tree = ClosedTree(pin, model, self.fc, point_b, self.idx_v, hyd, vehicle=placed)
+        self.tree = ClosedTree(pin, model, self.fc, point_b, self.idx_v, hyd, vehicle=placed,
+                               world_axes=True)  # fmt: skip
+        self._plain_k, self._plain_q = self.plain[:, 0].copy(), self.plain[:, 1].copy()
+        self._any_cont = bool(len(self.cont))
+        # Where the joints sit in Pinocchio's configuration in order, one slice writes them.
+        n, k0 = len(joints), int(iq[0]) if len(joints) else 0
+        in_order = not self._any_cont and np.array_equal(iq, np.arange(k0, k0 + n))
+        self._slice = slice(k0, k0 + n) if in_order else None
 
     def configuration(self, q: FloatArray) -> FloatArray:
         """Pinocchio's configuration of the library's ``q`` (the root at the identity)."""
-        out = self.q0.copy()
-        out[self.plain[:, 1]] = q[self.plain[:, 0]]
-        a = q[self.cont[:, 0]]
-        out[self.cont[:, 1]] = np.cos(a)
-        out[self.cont[:, 1] + 1] = np.sin(a)
-        return np.asarray(out, dtype=float)
+        out: FloatArray = self.q0.copy()
+        if self._slice is not None:
+            out[self._slice] = q
+            return out
+        out[self._plain_q] = q[self._plain_k]
+        if self._any_cont:
+            a = q[self.cont[:, 0]]
+            out[self.cont[:, 1]] = np.cos(a)
+            out[self.cont[:, 1] + 1] = np.sin(a)
+        return out
 
 
 def spatial_load(
@@ -69,11 +80,4 @@ def spatial_load(
     water: FloatArray | None,
 ) -> InertialLoad:
     """The inertial load of a spatial robot at ``q``, world (clamp) axes."""
-    t = tree.tree
-    qp = tree.configuration(q)
-    t.pin.framesForwardKinematics(t.model, t.data, qp)
-    Rc = np.asarray(t.data.oMf[tree.fc].rotation)  # world (clamp) axes in the root's
-    load = t.load(qp, qd, qdd, None if water is None else Rc @ water)
-    f = load.wrench_b
-    return InertialLoad(load.tau, np.concatenate((Rc.T @ f[:3], Rc.T @ f[3:])), load.nu,
-                        load.nu_dot)  # fmt: skip
+    return tree.tree.load(tree.configuration(q), qd, qdd, water)

@@ -36,15 +36,33 @@ the root rows as a wrench at B in world axes.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from .._fast import Later
+from .._fast.small import cross
 from .._validate import FloatArray
-from ..hydrodynamics import Hydrodynamics, fluid_wrench
+from ..exceptions import SingularConfigurationError
+from ..hydrodynamics import Hydrodynamics
 
 __all__ = ["ClosedTree", "InertialLoad"]
+
+
+def _kernels(name: str) -> Any:
+    from .._fast import closed_tree
+
+    return getattr(closed_tree, name)
+
+
+# The compiled algebra between Pinocchio's calls, loaded when first used (numba).
+_held_rates = Later(lambda: _kernels("held_rates"))
+_held_accelerations = Later(lambda: _kernels("held_accelerations"))
+_through_the_clamp = Later(lambda: _kernels("through_the_clamp"))
+_root_fluid = Later(lambda: _kernels("root_fluid"))
+_STILL = np.zeros(0)  # still water
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,6 +110,9 @@ class ClosedTree:
     vehicle : (R, p), optional
         The vehicle frame's rotation and origin in the root frame, where it is
         not the root frame itself (a vehicle below locked joints).
+    world_axes : bool
+        The world is the clamp's frame (a spatial robot): :meth:`load` takes the
+        water and returns the momentum rate in its axes.
     """
 
     def __init__(
@@ -103,6 +124,7 @@ class ClosedTree:
         idx_v: Any,
         hydrodynamics: Hydrodynamics | None,
         vehicle: tuple[FloatArray, FloatArray] | None = None,
+        world_axes: bool = False,
     ) -> None:
         self.pin, self.model, self.data = pin, model, model.createData()
         self.fc = frame_clamp
@@ -110,10 +132,12 @@ class ClosedTree:
         self.iv = np.asarray(idx_v, dtype=np.int64)
         self.hyd = hydrodynamics
         self.vehicle = vehicle
+        self.world_axes = world_axes
         self.nr = model.nv - len(self.iv)  # the root's rates: 6, or 3 in the plane
         self.rows = np.array([0, 1, 5]) if self.nr == 3 else np.arange(6)
         self._local = pin.ReferenceFrame.LOCAL
         self._zero = np.zeros(model.nv)
+        self._eye3 = np.eye(3)
 
     def load(
         self,
@@ -124,30 +148,40 @@ class ClosedTree:
     ) -> InertialLoad:
         """The inertial load at Pinocchio's ``q_pin`` moving with ``qd``, ``qdd``.
 
-        ``water`` is the water's velocity in the root frame's axes [m/s] (3 for
-        a spatial robot, 2 in the plane), ``None`` for still water.
+        ``water`` is the water's velocity [m/s] (3 for a spatial robot, 2 in
+        the plane), ``None`` for still water, in the root frame's axes or, with
+        ``world_axes``, the clamp's (as the returned ``wrench_b`` then is).
         """
         pin, model, data = self.pin, self.model, self.data
         rows, iv, nr = self.rows, self.iv, self.nr
         v = self._zero.copy()
-        v[iv] = qd
         pin.computeJointJacobians(model, data, q_pin)
-        J = pin.getFrameJacobian(model, data, self.fc, self._local)[rows]
-        Jv = J[:, :nr]
-        X = np.linalg.solve(Jv, J[:, iv])
-        nu = -(X @ qd)
-        v[:nr] = nu
+        Rc = None
+        if self.world_axes:  # the clamp's axes in the root's, from the placements just found
+            Rc = pin.updateFramePlacement(model, data, self.fc).rotation
+            if water is not None:
+                water = Rc @ water
+        J = pin.getFrameJacobian(model, data, self.fc, self._local)
+        if nr == 3:
+            J = J[rows]
+        try:
+            inv, X, Jq, nu = _held_rates(J, iv, qd, v)
+        except np.linalg.LinAlgError:  # the held clamp does not fix the vehicle's motion
+            raise SingularConfigurationError(
+                "the clamp's Jacobian on the vehicle", math.inf, 0.0
+            ) from None
         # The clamp's acceleration with the rates alone (no accelerations): Jdot v.
         pin.forwardKinematics(model, data, q_pin, v, self._zero)
-        drift = pin.getFrameAcceleration(model, data, self.fc, self._local).vector[rows]
-        nu_dot = -np.linalg.solve(Jv, J[:, iv] @ qdd + drift)
+        drift = pin.getFrameAcceleration(model, data, self.fc, self._local).vector
+        if nr == 3:
+            drift = drift[rows]
         a = self._zero.copy()
-        a[:nr], a[iv] = nu_dot, qdd
+        nu_dot = _held_accelerations(inv, Jq, qdd, drift, iv, a)
         Q = pin.rnea(model, data, q_pin, v, a).copy()
         if self.hyd is not None:
             Q[:nr] += self._fluid(nu, nu_dot, water)
-        tau = Q[iv] - X.T @ Q[:nr]
-        return InertialLoad(tau, self._at_b(Q[:nr]), nu, nu_dot)
+        tau, at_b = _through_the_clamp(Q, X, iv, self.point_b, self._eye3 if Rc is None else Rc)
+        return InertialLoad(tau, at_b, nu, nu_dot)
 
     def inertia(self, q_pin: FloatArray) -> FloatArray:
         r"""The closed chain's joint-space inertia :math:`G^T (M + M_A) G`, :math:`G = [-X; I]`.
@@ -186,45 +220,24 @@ class ClosedTree:
             R, p = self.vehicle
 
             def to_v(t: FloatArray) -> FloatArray:
-                return np.concatenate((R.T @ (t[:3] + np.cross(t[3:], p)), R.T @ t[3:]))
+                return np.concatenate((R.T @ (t[:3] + cross(t[3:], p)), R.T @ t[3:]))
 
             # Two frames of one body: body-frame rates and their derivatives map alike.
             nv_, av_ = to_v(nu), to_v(nu_dot)
             wv = None if water is None else R.T @ water
             fv = ClosedTree._fluid_at(self.hyd, nv_, av_, wv, 6)
             f = R @ fv[:3]
-            return np.concatenate((f, R @ fv[3:] + np.cross(p, f)))
+            return np.concatenate((f, R @ fv[3:] + cross(p, f)))
         return ClosedTree._fluid_at(self.hyd, nu, nu_dot, water, self.nr)
 
     @staticmethod
     def _fluid_at(
         hyd: Hydrodynamics, nu: FloatArray, nu_dot: FloatArray, water: FloatArray | None, nr: int
     ) -> FloatArray:
-        """The added-mass wrench at the vehicle frame's origin, its axes."""
-        if water is None:
-            return fluid_wrench(hyd.added_mass, nu, nu_dot)
-        nu_c = np.zeros(nr)
-        if nr == 3:  # planar (u, v, r): the water's (u_c, v_c); d/dt in the body: -r x
-            nu_c[:2] = water
-            r = nu[2]
-            dc = np.array([r * water[1], -r * water[0], 0.0])
-        else:
-            nu_c[:3] = water
-            dc = np.concatenate((-np.cross(nu[3:], water), np.zeros(3)))
-        # A current constant in the world turns in the body: nu_c_dot = -omega x v_c.
-        return fluid_wrench(hyd.added_mass, nu - nu_c, nu_dot - dc)
-
-    def _at_b(self, root: FloatArray) -> FloatArray:
-        """The root rows (a wrench at the root's origin, its axes) at B in the root's axes.
-
-        The caller turns them into world axes.
-        """
-        if self.nr == 3:
-            f, m = root[:2], root[2]
-            b = self.point_b
-            return np.array([f[0], f[1], m - (b[0] * f[1] - b[1] * f[0])])
-        f, m = root[:3], root[3:]
-        return np.concatenate((f, m - np.cross(self.point_b, f)))
+        """The added-mass wrench at the vehicle frame's origin, its axes (water in them too)."""
+        w = _STILL if water is None else np.ascontiguousarray(water, dtype=float)
+        out: FloatArray = _root_fluid(hyd.added_mass, nu, nu_dot, w)
+        return out
 
 
 def _skew(p: FloatArray) -> FloatArray:

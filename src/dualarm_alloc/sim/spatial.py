@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .._fast.small import cross
 from .._validate import FloatArray
 from .mujoco_tools import WELD_SOLREF, WeldGauge, contact_forces, mujoco_module
 from .plant import Reference
@@ -221,7 +222,7 @@ class SpatialSim:
             fv = self.free_dof
             self.model.opt.wind[:] = water
             return self.wrench_at(self.data.qfrc_fluid[fv : fv + 6], b)
-        v_b = v_o + np.cross(w_v, b - p_o)
+        v_b = v_o + cross(w_v, b - p_o)
         return self.damping.wrench_at_b(  # type: ignore[union-attr]
             R_v, self.robot.point_b, water, np.concatenate((v_b, w_v))
         )
@@ -269,17 +270,19 @@ class SpatialSim:
         M_A = self._added_mass
         if M_A is None:
             return np.zeros(6)
-        from ..hydrodynamics import fluid_wrench
+        from .._fast.closed_tree import root_fluid
 
         d, fv = self.data, self.free_dof
         _, R, v_w, _ = self.vehicle_state()
         w_b = d.qvel[fv + 3 : fv + 6]
         a = d.qacc[fv : fv + 6]
         v_b, c_b = R.T @ v_w, R.T @ np.asarray(water, dtype=float)
-        nu = np.concatenate((v_b - c_b, w_b))
-        # d/dt of the body-axes relative velocity (the water, constant in the world, turns).
-        nu_dot = np.concatenate((R.T @ a[:3] - np.cross(w_b, v_b - c_b), a[3:]))
-        tau = M_A @ nu_dot if self.medium else fluid_wrench(M_A, nu, nu_dot)
+        nu = np.concatenate((v_b, w_b))
+        nu_dot = np.concatenate((R.T @ a[:3] - cross(w_b, v_b), a[3:]))  # body axes
+        if self.medium:  # the acceleration's share alone, relative to the water
+            tau = M_A @ (nu_dot + np.concatenate((cross(w_b, c_b), np.zeros(3))))
+        else:
+            tau = root_fluid(M_A, nu, nu_dot, c_b)
         out: FloatArray = -np.concatenate((R @ tau[:3], tau[3:])) + self._armature * a
         return out
 
@@ -322,7 +325,7 @@ class SpatialSim:
         out = np.zeros(6)
         for f, point in contact_forces(self.mj, self.model, self.data, self.tip):
             out[:3] += f
-            out[3:] += np.cross(point - e, f)
+            out[3:] += cross(point - e, f)
         return out
 
     def wrench_at(self, g: FloatArray, point: FloatArray) -> FloatArray:
@@ -332,7 +335,7 @@ class SpatialSim:
         """
         p_o, R, _, _ = self.vehicle_state()
         f = g[:3]
-        return np.concatenate((f, R @ g[3:] + np.cross(p_o - point, f)))
+        return np.concatenate((f, R @ g[3:] + cross(p_o - point, f)))
 
     def set_target(self, X: FloatArray) -> None:
         """Move the tool's mocap frame to the pose ``X`` (4 x 4, world)."""

@@ -1,0 +1,97 @@
+r"""The closed tree's arithmetic between Pinocchio's calls, compiled.
+
+:meth:`~dualarm_alloc.dynamics.tree.ClosedTree.load` alternates Pinocchio
+(the clamp's Jacobian, its drift, RNEA) with small dense algebra: the
+vehicle's rates and accelerations from the held clamp, and the clamp's
+elimination of the root's rows. The algebra lives here, written once in the
+numpy numba compiles (the interpreter runs the same code without numba):
+
+- :func:`held_rates`: :math:`X = J_{O,\nu}^{-1} J_{O,q}`, :math:`\nu = -X\dot q`;
+- :func:`held_accelerations`: :math:`\dot\nu = -J_{O,\nu}^{-1}(J_{O,q}\ddot q + \dot J_O v)`;
+- :func:`through_the_clamp`: :math:`\tau_\text{in} = Q_q - X^T Q_\nu`, and the
+  root's rows as the momentum rate at B;
+- :func:`root_fluid`: the hull's added-mass wrench on the root, Fossen's form
+  of :mod:`dualarm_alloc.hydrodynamics` compiled.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .fossen import relative_fluid_wrench
+from .jit import jit
+
+__all__ = ["held_accelerations", "held_rates", "root_fluid", "through_the_clamp"]
+
+
+@jit
+def root_fluid(M_A: Any, nu: Any, nu_dot: Any, water: Any) -> Any:
+    """:func:`~dualarm_alloc.hydrodynamics.relative_fluid_wrench`, compiled."""
+    return relative_fluid_wrench(M_A, nu, nu_dot, water)
+
+
+@jit
+def held_rates(J: Any, iv: Any, qd: Any, v: Any) -> Any:
+    """``(inv, X, Jq, nu)`` of the clamp's Jacobian ``J`` (its ``nr`` held rows, all columns).
+
+    ``iv`` are the library's joints' columns; ``v`` (Pinocchio's velocity) gets
+    the root's ``nu`` and the joints' ``qd``. Raises ``LinAlgError`` where the
+    root's block is singular (the clamp does not fix the vehicle).
+    """
+    nr = J.shape[0]
+    n = iv.shape[0]
+    inv = np.linalg.inv(np.ascontiguousarray(J[:, :nr]))
+    Jq = np.empty((nr, n))
+    for k in range(n):
+        for i in range(nr):
+            Jq[i, k] = J[i, iv[k]]
+    X = inv @ Jq
+    nu = -(X @ qd)
+    for i in range(nr):
+        v[i] = nu[i]
+    for k in range(n):
+        v[iv[k]] = qd[k]
+    return inv, X, Jq, nu
+
+
+@jit
+def held_accelerations(inv: Any, Jq: Any, qdd: Any, drift: Any, iv: Any, a: Any) -> Any:
+    """The root's ``nu_dot`` from the clamp's zero acceleration; ``a`` gets it and ``qdd``."""
+    nr = inv.shape[0]
+    nu_dot = -(inv @ (Jq @ qdd + drift))
+    for i in range(nr):
+        a[i] = nu_dot[i]
+    for k in range(iv.shape[0]):
+        a[iv[k]] = qdd[k]
+    return nu_dot
+
+
+@jit
+def through_the_clamp(Q: Any, X: Any, iv: Any, b: Any, R: Any) -> Any:
+    """``(tau_in, wrench_b)``: the tree's forces on the loop's joints, its root's rows at B.
+
+    ``tau_in = Q_q - X^T Q_nu`` (``Q`` as RNEA's, the fluid's on the root
+    included); the root's rows, a wrench at the root's origin in its axes, moved
+    to B (``b`` in the root frame) and turned by ``R^T`` (the world's axes in the
+    root's; the identity for the root's own axes). Planar roots ``(f_x, f_y, m)``.
+    """
+    nr, n = X.shape
+    tau = np.empty(n)
+    for k in range(n):
+        s = Q[iv[k]]
+        for i in range(nr):
+            s -= X[i, k] * Q[i]
+        tau[k] = s
+    if nr == 3:
+        f0, f1 = Q[0], Q[1]
+        return tau, np.array((f0, f1, Q[2] - (b[0] * f1 - b[1] * f0)))
+    f0, f1, f2 = Q[0], Q[1], Q[2]
+    m = np.array((Q[3] - (b[1] * f2 - b[2] * f1), Q[4] - (b[2] * f0 - b[0] * f2),
+                  Q[5] - (b[0] * f1 - b[1] * f0)))  # fmt: skip
+    f = np.array((f0, f1, f2))
+    out = np.empty(6)
+    out[:3] = R.T @ f
+    out[3:] = R.T @ m
+    return tau, out
