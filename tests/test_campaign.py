@@ -440,3 +440,35 @@ def test_rows_written_where_this_machine_cannot_see_are_an_error(tmp_path, monke
     monkeypatch.setattr(store, "write_rows", lambda out, kind, rows: real(elsewhere, kind, rows))
     with pytest.raises(CampaignError, match="filesystem the cluster's workers share"):
         run_campaign(Grid.from_dict(SMALL), tmp_path / "out", engine="serial")
+
+
+def test_the_speed_grid_maps_static_against_dynamic(tmp_path) -> None:
+    pytest.importorskip("mujoco")
+    pytest.importorskip("pinocchio")
+    from importlib.resources import files
+
+    from dualarm_alloc.campaign.figures import speed_map
+
+    fixed = {"duration": 0.9, "method": "exact", "current_speed": 0.6}
+    g = Grid.product("simulate", fixed, task_duration=[1.0], feedforward=["dynamic", "static"])
+    dyn, sta = (evaluate_point("simulate", p) for p in g.points)
+    assert dyn["status"] == sta["status"] == "ok"
+    assert sta["drift_peak"] > 5.0 * dyn["drift_peak"]
+    assert sta["contact_error_peak"] > 2.0 * dyn["contact_error_peak"]
+    shipped = load_grid(files("dualarm_alloc") / "data" / "grids" / "speed.toml")
+    assert len(shipped) == 24 and set(shipped.varied) == {
+        "task_duration", "current_speed", "feedforward"
+    }  # fmt: skip
+    df = pd.DataFrame([dyn, sta])
+    speed_map(df, path=tmp_path / "speed.png")
+    assert (tmp_path / "speed.png").stat().st_size > 10_000
+    # A static point in motion: the same path in 1 s, every allocation with its load.
+    rest = evaluate_point(
+        "scenario", Grid.product("scenario", {"steps": 21, "method": "exact"}).points[0]
+    )
+    moving = evaluate_point(
+        "scenario",
+        Grid.product("scenario", {"steps": 21, "method": "exact", "task_duration": 1.0}).points[0],
+    )
+    assert rest["status"] == moving["status"] == "ok"
+    assert moving["tau_peak"] != rest["tau_peak"]

@@ -128,3 +128,23 @@ def test_a_value_with_a_leading_minus_as_documented(capsys) -> None:
     assert main(["allocate", "--q=-1.1,-1.3,1.0,0.9708,-1.2,-0.9", "--tau-max", "20"]) == 0
     out = capsys.readouterr().out
     assert "method qp" in out and "-1.1000" in out
+
+
+def test_simulate_feedforward_and_the_speed_study(tmp_path, capsys) -> None:
+    pytest.importorskip("mujoco")
+    pytest.importorskip("pinocchio")
+    code = main(["simulate", "--duration", "0.6", "--method", "exact", "--task-duration", "0.6",
+                 "--feedforward", "both", "--speeds", "0.6", "--no-figures",
+                 "--out", str(tmp_path)])  # fmt: skip
+    assert code == 0
+    report = (tmp_path / "report.md").read_text()
+    assert "| exact | dynamic |" in report and "| exact (static) | static |" in report
+    assert "Static against dynamic feedforward" in report and "--speeds 0.6" in report
+    rows = (tmp_path / "speed.csv").read_text().strip().splitlines()
+    assert rows[0].startswith("task_duration,speed,feedforward") and len(rows) == 3
+    capsys.readouterr()
+    assert main(["simulate", "--speeds", "1,x", "--out", str(tmp_path)]) == 2
+    assert "--speeds 1,x" in capsys.readouterr().err
+    assert main(["reproduce", "--robot", "uvms", "--task-duration", "1",
+                 "--out", str(tmp_path)]) == 2  # fmt: skip
+    assert "--task-duration" in capsys.readouterr().err

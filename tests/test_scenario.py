@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from conftest import STATICS_TOL
-from dualarm_alloc import DualArm
+from dualarm_alloc import DualArm, InputError
 from dualarm_alloc.scenario import (
     ArcTask,
     CurrentModel,
@@ -283,3 +283,30 @@ def test_cli_reproduce_writes_everything(tmp_path) -> None:
     rows = list(csv.DictReader((tmp_path / "scenario.csv").open()))
     assert len(rows) == 11 * 5
     assert {r["method"] for r in rows} == {"none", "paper", "exact", "qp", "thrusters"}
+
+
+def test_a_scenario_in_motion_allocates_its_dynamics() -> None:
+    """The arc in 1 s: exact's torque delivers f_e with s = 0 by MuJoCo's inverse dynamics."""
+    pytest.importorskip("pinocchio")
+    pytest.importorskip("mujoco")
+    from dualarm_alloc.scenario.run import motion, path_motion
+    from mujoco_referee import planar_dynamic_referee
+
+    cfg = ScenarioConfig(steps=41, task_duration=1.0)
+    res = run_scenario(cfg)
+    rest = run_scenario(ScenarioConfig(steps=41))
+    assert res.t[-1] == pytest.approx(1.0) and rest.t[-1] == pytest.approx(10.0)
+    qd, qdd, water = path_motion(motion(cfg), res.current)
+    for k in (5, 20, 35):
+        row = next(r for r in res.rows if r["method"] == "exact" and r["step"] == k)
+        still = next(r for r in rest.rows if r["method"] == "exact" and r["step"] == k)
+        tau = np.array([row[f"tau_{i}"] for i in range(6)])
+        assert not np.allclose(tau, [still[f"tau_{i}"] for i in range(6)])
+        ref = planar_dynamic_referee(res.robot, res.q[k])
+        ref.move(qd[k], qdd[k], water[k])
+        w_e, s, _, _ = ref.solve(tau, res.w_d[k])
+        np.testing.assert_allclose(w_e, res.f_e[k], atol=1e-7)
+        np.testing.assert_allclose(s, 0.0, atol=1e-7)
+        assert abs(row["s_x"]) < 1e-9 and abs(row["s_y"]) < 1e-9  # its audit says so too
+    with pytest.raises(InputError, match="task_duration"):
+        ScenarioConfig(task_duration=0.0)

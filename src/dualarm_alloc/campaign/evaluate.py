@@ -33,6 +33,7 @@ Wall-clock times are left out, so that a row depends on its point alone.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from functools import lru_cache
 from typing import Any
 
@@ -177,14 +178,23 @@ def _scenario(p: dict[str, Any]) -> dict[str, float]:
 
     path = _motion(*motion_key("scenario", p))
     current = CurrentModel().centred(p["current_speed"], p["current_direction"])
-    cfg = ScenarioConfig(steps=p["steps"], current=current, peak_force=None)
+    T = p["task_duration"]
+    cfg = ScenarioConfig(steps=p["steps"], current=current, peak_force=None, task_duration=T)
+    if T is not None:  # the same path in T seconds: its clock, and the current's
+        path = replace(path, t=path.t * (T / float(path.t[-1])))
     if p["current_speed"] is None:
         scale: float | None = _paper_scale(p["seed"], p["steps"], p["tangential"])
     else:
         scale = 1.0
-    _, w_d, scale = disturbance_along(cfg, path, p["seed"], scale)
+    series, w_d, scale = disturbance_along(cfg, path, p["seed"], scale)
     robot, q, f_e = path.robot, path.q, path.f_e
-    none = allocate_batch(robot, q, f_e, w_d, method="none")
+    mo: dict[str, Any] = {}
+    if T is not None:  # the robot in motion: every allocation carries its inertial load
+        from ..scenario.run import path_motion
+
+        qd, qdd, water = path_motion(path, series)
+        mo = {"qd": qd, "qdd": qdd, "water": water}
+    none = allocate_batch(robot, q, f_e, w_d, method="none", **mo)
     cap = p["thrust_max"]
     N = q.shape[0]
     thrust = np.zeros((N, 3))
@@ -196,7 +206,8 @@ def _scenario(p: dict[str, Any]) -> dict[str, float]:
         tau, w_e, s_r = np.empty_like(none.tau), np.empty_like(f_e), np.empty_like(f_e)
         statuses = []
         for k in range(N):
-            res = alloc(q[k], f_e[k], w_d[k])
+            one = {key: v[k] for key, v in mo.items()}
+            res = alloc(q[k], f_e[k], w_d[k], **one)
             tau[k], w_e[k] = res.tau, res.audit.w_e
             s_r[k] = res.audit.s if res.s_r is None else res.s_r
             if res.u is not None:
@@ -211,7 +222,7 @@ def _scenario(p: dict[str, Any]) -> dict[str, float]:
         s_r = none.s - thrust
         statuses = [str(s) for s in none.status]
     else:
-        run = none if method == "none" else allocate_batch(robot, q, f_e, w_d, method=method)
+        run = none if method == "none" else allocate_batch(robot, q, f_e, w_d, method=method, **mo)
         tau, w_e, s_r = run.tau, run.w_e, run.s
         statuses = [str(s) for s in run.status]
     return _static_metrics(p, tau, none.tau, w_e, f_e, s_r, thrust, w_d, statuses, scale)
@@ -299,6 +310,8 @@ def _simulate(p: dict[str, Any]) -> dict[str, float]:
         contact=p["contact"],
         estimator=p["estimator"],
         calibrate=p["current_speed"] is None,
+        feedforward=p["feedforward"],
+        task_duration=p["task_duration"],
         **opts,
     )
     nf = 2 if dim == 3 else 3

@@ -1,4 +1,4 @@
-"""A campaign's figures: the capability map and the Monte Carlo Fig. 7.
+"""A campaign's figures: the capability map, the Monte Carlo Fig. 7, the speed map.
 
 Both take the DataFrame of :func:`~dualarm_alloc.campaign.read_results` and
 return a Matplotlib figure (written to ``path`` when given).
@@ -13,7 +13,7 @@ import numpy as np
 
 from ..exceptions import ExtraNotInstalled, InputError
 
-__all__ = ["capability_map", "fig7_bands"]
+__all__ = ["capability_map", "fig7_bands", "speed_map"]
 
 #: Units of the columns the figures label.
 UNITS = {
@@ -29,6 +29,9 @@ UNITS = {
     "added_tau_peak": "N·m",
     "added_tau_mean": "N·m",
     "tau_peak": "N·m",
+    "task_duration": "s",
+    "drift_peak": "m",
+    "contact_error_peak": "N",
 }
 
 
@@ -224,6 +227,68 @@ def fig7_bands(
         f"Fig. 7 over current seeds: median, {band[0]:g}-{band[1]:g} % band, extremes dotted",
         fontsize=10,
     )
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path, dpi=dpi)
+    return fig
+
+
+def speed_map(
+    df: Any,
+    *,
+    values: tuple[str, ...] = ("drift_peak", "contact_error_peak"),
+    method: str | None = None,
+    path: str | Path | None = None,
+    dpi: int = 110,
+) -> Any:
+    """Where the static allocation stops being enough: speed x current, static against dynamic.
+
+    A ``"simulate"`` campaign over ``task_duration`` (the speed is the paper's
+    10 s over it), ``current_speed`` and ``feedforward``: one row of panels per
+    metric in ``values``, one panel per feedforward, a cell per (speed,
+    current) coloured by the metric's largest value over the cell's rows (a
+    shared logarithmic scale per metric, so that the two feedforwards compare).
+    """
+    plt = _plt()
+    from matplotlib.colors import LogNorm
+
+    for column in ("task_duration", "current_speed", "feedforward", *values):
+        if column not in df.columns:
+            raise InputError("df", f"no column {column!r} in the campaign's rows")
+    df = _one(df, "method", method, "methods")
+    df = df[df["status"] == "ok"] if "status" in df.columns else df
+    if df.empty:
+        raise InputError("df", "no row has metrics (every point failed)")
+    feeds = [f for f in ("dynamic", "static") if f in set(df["feedforward"])]
+    speeds = np.sort((10.0 / df["task_duration"].astype(float)).unique())
+    currents = np.sort(df["current_speed"].astype(float).unique())
+    fig, axes = plt.subplots(len(values), len(feeds), figsize=(4.2 * len(feeds) + 1.2,
+                             3.4 * len(values)), squeeze=False)  # fmt: skip
+    for r, value in enumerate(values):
+        grids = {}
+        for f in feeds:
+            sub = df[df["feedforward"] == f]
+            g = np.full((currents.size, speeds.size), np.nan)
+            for i, c in enumerate(currents):
+                for j, sp in enumerate(speeds):
+                    cell = sub[np.isclose(sub["current_speed"], c)
+                               & np.isclose(10.0 / sub["task_duration"], sp)][value]  # fmt: skip
+                    if len(cell):
+                        g[i, j] = float(cell.max())
+            grids[f] = g
+        finite = np.concatenate([g[np.isfinite(g) & (g > 0)] for g in grids.values()])
+        norm = LogNorm(vmin=float(finite.min()), vmax=float(finite.max())) if finite.size else None
+        for c_, f in enumerate(feeds):
+            ax = axes[r, c_]
+            im = ax.pcolormesh(np.arange(speeds.size + 1), np.arange(currents.size + 1),
+                               grids[f], norm=norm, cmap="viridis")  # fmt: skip
+            ax.set_xticks(np.arange(speeds.size) + 0.5, [f"{s:g}x" for s in speeds])
+            ax.set_yticks(np.arange(currents.size) + 0.5, [f"{c:g}" for c in currents])
+            ax.set_xlabel("speed (x the paper's)")
+            ax.set_ylabel(_label("current_speed"))
+            ax.set_title(f"{f} feedforward: {value}")
+            fig.colorbar(im, ax=ax, label=_label(value))
+    fig.suptitle("Where the static allocation stops being enough")
     fig.tight_layout()
     if path is not None:
         fig.savefig(path, dpi=dpi)

@@ -151,6 +151,12 @@ PARAMETERS: dict[str, Parameter] = {
         _p("current_model", str, "drag", "", "the library's drag or MuJoCo's medium",
            kinds=("simulate",), choices=("drag", "medium")),
         _p("duration", float, 2.0, "s", "simulated time", kinds=("simulate",), positive=True),
+        _p("task_duration", float, None, "s", "how long the task's path takes; unset: the "
+           "paper's 10 s, the static run at rest at every step (set: the static run allocates "
+           "the robot in motion)", positive=True),
+        _p("feedforward", str, "dynamic", "", "the planned motion's inertial load in every "
+           "allocation, or a robot at rest", kinds=("simulate",),
+           choices=("dynamic", "static")),
         _p("dt", float, 1e-3, "s", "control and integration step", kinds=("simulate",),
            positive=True),
     )

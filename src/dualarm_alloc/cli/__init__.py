@@ -62,6 +62,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit code (2 for a rejected input, 1 for a failed run)."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)  # the command, for the reports
     try:
         code: int = args.func(args)
     except UsageError as exc:

@@ -7,6 +7,7 @@ import argparse
 from .common import (
     Progress,
     Subparsers,
+    UsageError,
     add_backend,
     add_no_figures,
     add_out,
@@ -54,6 +55,13 @@ def add(sub: Subparsers, fmt: type[argparse.HelpFormatter]) -> None:
         help="time steps over the 10 s task (at least 2; default 1001 for the paper, 201 "
         "for uvms); the current does not change with it",
     )
+    r.add_argument(
+        "--task-duration",
+        type=number(float, positive=True),
+        default=None,
+        help="the arc takes this long [s], and every allocation carries the motion's inertial "
+        "load (the robot in motion; default: at rest at every step, as the paper)",
+    )
     r.add_argument("--no-sweep", action="store_true", help="skip the size-factor sweep")
     add_no_figures(r)
     r.set_defaults(func=run)
@@ -62,6 +70,9 @@ def add(sub: Subparsers, fmt: type[argparse.HelpFormatter]) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the scenario and write its tables, figures and report."""
     if args.robot == "uvms":
+        if args.task_duration is not None:
+            raise UsageError("--task-duration: the spatial scenario runs at rest (use simulate "
+                             "--robot uvms --task-duration for the UVMS in motion)")  # fmt: skip
         return _spatial(args)
     from ..scenario.figures import write_figures
     from ..scenario.report import write_csv, write_report, write_sweep_csv
@@ -69,7 +80,8 @@ def run(args: argparse.Namespace) -> int:
 
     out = out_dir(args.out)
     steps = 1001 if args.steps is None else args.steps
-    config = ScenarioConfig(steps=steps, seed=args.seed, backend=backend_name(args.backend))
+    config = ScenarioConfig(steps=steps, seed=args.seed, backend=backend_name(args.backend),
+                            task_duration=args.task_duration)  # fmt: skip
     res = run_scenario(config, progress=Progress("scenario"))
     write_csv(res, out / "scenario.csv")
     sweep = spread = None

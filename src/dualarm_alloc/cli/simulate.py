@@ -102,11 +102,7 @@ def run(args: argparse.Namespace) -> int:
     if args.tau_max is not None and "qp" not in methods:
         raise UsageError("--tau-max is the torque limit of --method qp, which is not asked for")
     speeds = _durations(args.speeds)
-    if args.task_duration is not None and args.task_duration > args.duration:
-        raise UsageError(
-            f"--task-duration {args.task_duration:g} is longer than --duration "
-            f"{args.duration:g}: the run would stop mid-path"
-        )
+
     robot: Any = None
     if args.robot == "uvms":
         from ..spatial import SpatialDualArm
@@ -149,7 +145,7 @@ def run(args: argparse.Namespace) -> int:
         + f", feedforward: {args.feedforward}"
         + ("" if args.task_duration is None else f", task duration {args.task_duration:g} s")
         + ". Command: `dualarm-alloc "
-        + " ".join(_argv())
+        + " ".join(args.argv)
         + "`."
     )
     extra: list[str] = []
@@ -186,10 +182,3 @@ def _durations(text: str | None) -> list[float]:
             raise UsageError(f"--speeds {text}: task durations must be positive, got {part}")
         out.append(v)
     return out
-
-
-def _argv() -> list[str]:
-    """The command line as given (for the report)."""
-    import sys
-
-    return sys.argv[1:]

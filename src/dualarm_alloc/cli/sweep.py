@@ -22,7 +22,7 @@ def add(sub: Subparsers, fmt: type[argparse.HelpFormatter]) -> None:
         "fixed settings, and [grid] lists or samples = N) and write one row per point to a "
         "Parquet dataset under --out. A rerun with the same --out skips the points already "
         "written; Ctrl-C or SIGTERM leaves only complete rows. --grid also takes the name of "
-        "a shipped grid: capability, fig7_seeds, thrust_season, simulate.",
+        "a shipped grid: capability, fig7_seeds, thrust_season, simulate, speed.",
         formatter_class=fmt,
     )
     w.add_argument("--grid", default=None, help="grid file (TOML), or a shipped grid's name")

@@ -14,7 +14,7 @@ def add(sub: Subparsers, fmt: type[argparse.HelpFormatter]) -> None:
     """The ``sweep-figures`` subcommand."""
     f = sub.add_parser(
         "sweep-figures",
-        help="a campaign's figures: capability map, Fig. 7 bands",
+        help="a campaign's figures: capability map, Fig. 7 bands, speed map",
         description="Draw what a campaign's rows support: the capability map (over vehicle "
         "positions and current directions, for one torque limit) and the Monte Carlo Fig. 7 "
         "(added torque against size factor, bands over seeds).",
@@ -39,7 +39,7 @@ def add(sub: Subparsers, fmt: type[argparse.HelpFormatter]) -> None:
 def run(args: argparse.Namespace) -> int:
     """Draw the figures the campaign's rows support."""
     from ..campaign import PARAMETERS, read_results
-    from ..campaign.figures import capability_map, fig7_bands
+    from ..campaign.figures import capability_map, fig7_bands, speed_map
 
     df = read_results(args.dir)
     # Beside the rows, in a folder the Parquet reader skips (its name starts with "_").
@@ -65,11 +65,15 @@ def run(args: argparse.Namespace) -> int:
         path = out / "fig7_bands.png"
         fig7_bands(df, path=path)
         written.append(path)
+    if {"task_duration", "feedforward"} <= varied and "current_speed" in df.columns:
+        path = out / "speed_map.png"
+        speed_map(df, method=args.method, path=path)
+        written.append(path)
     if not written:
         raise UsageError(
             f"{args.dir}: the campaign varies the parameters {sorted(varied)}; the figures "
-            "need vehicle_dx or vehicle_dy (capability map), or size_factor and seed "
-            "(Fig. 7 bands)"
+            "need vehicle_dx or vehicle_dy (capability map), size_factor and seed "
+            "(Fig. 7 bands), or task_duration and feedforward (the speed map)"
         )
     print("wrote " + ", ".join(str(p) for p in written))
     return 0

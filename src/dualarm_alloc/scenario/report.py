@@ -143,6 +143,14 @@ def _setup(res: ScenarioResult, s: dict[str, float]) -> list[str]:
         "moved to B.",
         f"- QP: torque limit {c.tau_max} N·m on every joint, backend "
         f"{c.backend or 'default'}, strict priority task > compensation > effort.",
+        "- Motion: "
+        + (
+            "the robot at rest at every step (the paper's quasi-static allocation)."
+            if c.task_duration is None
+            else f"the arc in {c.task_duration:g} s; every allocation and audit carries the "
+            "motion's inertial load (the rigid bodies, the hull's added mass in the water): "
+            "`s` is what the vehicle still needs to follow the motion."
+        ),
         "",
     ]
 

@@ -138,6 +138,13 @@ class ScenarioConfig:
         Hold the vehicle still along the path (the task arm alone follows the
         arc, the clamping arm stays put) instead of the paper's minimum change
         of all joints.
+    task_duration : float or None
+        ``None`` (the paper's): the robot at rest at every step, the arc's 10 s
+        only the current's clock. A duration [s]: the arc takes that long, and
+        every allocation and audit carries the motion's inertial load (the
+        joints' rates and accelerations along the path, the water for the added
+        mass; :mod:`dualarm_alloc.dynamics`, the extra ``urdf``). The size sweep
+        and the seed spread stay at rest.
     """
 
     steps: int = 1001
@@ -153,8 +160,13 @@ class ScenarioConfig:
     backend: str | None = None
     vehicle_offset: Sequence[float] = (0.0, 0.0)
     park_vehicle: bool = False
+    task_duration: float | None = None
 
     def __post_init__(self) -> None:
+        if self.task_duration is not None:
+            T = check.scalar("task_duration", self.task_duration, positive=True)
+            object.__setattr__(self, "task_duration", T)
+            object.__setattr__(self, "task", replace(self.task, duration=T))
         object.__setattr__(
             self,
             "vehicle_offset",
@@ -366,15 +378,21 @@ def run_scenario(
     limits = Limits(tau_max=config.tau_max)
     rows: list[dict[str, Any]] = []
     n = config.steps
+    motions = path_motion(path, current) if config.task_duration is not None else None
     for k in range(n):
         kin = robot.kinematics(q[k])
         fe, wd = f_e[k], w_d[k]
-        res_none = allocate(robot, kin, fe, wd, method="none")
+        mo: dict[str, Any] = {}
+        if motions is not None:
+            mo = {"qd": motions[0][k], "qdd": motions[1][k], "water": motions[2][k]}
+        res_none = allocate(robot, kin, fe, wd, method="none", **mo)
         results = {
             "none": res_none,
-            "paper": allocate(robot, kin, fe, wd, method="paper"),
-            "exact": allocate(robot, kin, fe, wd, method="exact"),
-            "qp": allocate(robot, kin, fe, wd, method="qp", limits=limits, backend=config.backend),
+            "paper": allocate(robot, kin, fe, wd, method="paper", **mo),
+            "exact": allocate(robot, kin, fe, wd, method="exact", **mo),
+            "qp": allocate(
+                robot, kin, fe, wd, method="qp", limits=limits, backend=config.backend, **mo
+            ),
             # The arms do the task only; the vehicle's thrusters deliver s = -w_d themselves.
             "thrusters": res_none,
         }
@@ -399,6 +417,20 @@ def run_scenario(
     return ScenarioResult(
         config, robot, t, q, path.poses, f_e, current, w_d, scale, rows, perf_counter() - t_start
     )
+
+
+def path_motion(path: Motion, current: CurrentSeries) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``(qd, qdd, water)`` along a path: its joints' rates and accelerations, the water.
+
+    The rates and accelerations are the path's own (second-order finite
+    differences of ``q`` in time), the water the current's velocity in world
+    axes, ``speed (cos angle, sin angle)``, as the simulation has it.
+    """
+    qd = np.gradient(path.q, path.t, axis=0)
+    qdd = np.gradient(qd, path.t, axis=0)
+    water = current.speed[:, None] * np.column_stack((np.cos(current.angle),
+                                                        np.sin(current.angle)))  # fmt: skip
+    return qd, qdd, water
 
 
 def size_sweep(
