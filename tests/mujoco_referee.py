@@ -251,6 +251,7 @@ class DynamicReferee:
     """
 
     def __init__(self, m, d, joint_dof, vehicle_dof, points, rows, to_world, fluid_force):
+        self.buoyancy = lambda: ()  # (body, force, point) in world axes, set with gravity
         self.m, self.d = m, d
         self.joint_dof, self.vehicle_dof = np.asarray(joint_dof), np.asarray(vehicle_dof)
         self.points, self.rows, self.to_world = points, rows, to_world
@@ -289,8 +290,12 @@ class DynamicReferee:
         m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
         mujoco.mj_inverse(m, d)
         m.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
-        Q = d.qfrc_inverse.copy()
+        Q = d.qfrc_inverse.copy()  # MuJoCo's gravity (where set) in it: every body's weight
         Q += self.fluid_force(water)
+        for body, force, point in self.buoyancy():  # the water's lift helps: less to supply
+            lift = np.zeros(m.nv)
+            mujoco.mj_applyFT(m, d, force, np.zeros(3), point, body, lift)
+            Q -= lift
         self.Q = Q
         return Q
 
@@ -419,4 +424,32 @@ def urdf_dynamic_referee(robot, q):
         return H.T @ M_A @ H
 
     ref.added_mass_world = added_mass_world
+    return ref
+
+
+def with_gravity(ref, g_mj, volumes, rho, extra=()):
+    """The referee with MuJoCo's gravity ``g_mj`` (its world axes) and each body's buoyancy.
+
+    ``volumes`` maps a MuJoCo body's name to its displaced volume [m³]; a body not
+    named is neutrally buoyant (its buoyancy cancels its weight). ``extra`` adds
+    ``(body name, force [N], point in the body frame)`` lifts (a vehicle's buoyancy
+    at its centre of buoyancy).
+    """
+    m, d = ref.m, ref.d
+    m.opt.gravity[:] = g_mj
+
+    def buoyancy():
+        out = []
+        for b in range(1, m.nbody):
+            name = m.body(b).name
+            V = volumes.get(name, m.body_mass[b] / rho)
+            if name in {e[0] for e in extra}:
+                V = 0.0  # its lift is given whole
+            out.append((b, -rho * V * np.asarray(g_mj), d.xipos[b].copy()))
+        for name, force, point in extra:
+            b = m.body(name).id
+            out.append((b, force, d.xpos[b] + d.xmat[b].reshape(3, 3) @ point))
+        return out
+
+    ref.buoyancy = buoyancy
     return ref

@@ -464,3 +464,62 @@ def test_the_dynamic_torque_drives_the_planned_motion_forward() -> None:
     np.testing.assert_allclose(qacc[ij], plan[ij], rtol=1e-6, atol=1e-6 * np.abs(plan[ij]).max())
     # The hold at E pushes the robot with -w_e: lam[3:] is that push.
     np.testing.assert_allclose(-lam[3:], f_e, atol=1e-6 * np.abs(f_e).max())
+
+
+# -- the robot's weight in the water -------------------------------------------
+
+
+def test_the_net_weight_of_every_link_against_mujoco() -> None:
+    """Gravity on, every body's buoyancy applied: the dynamic exact torque by the referee."""
+    from dualarm_alloc.hydrodynamics import Gravity
+    from dualarm_alloc.model import LinkMasses
+    from mujoco_referee import with_gravity
+
+    rho = 1025.0
+    grav = Gravity((3.0, -9.81), rho=rho, volumes={"joint2": 0.0, "task_hand": 0.004})
+    robot = DualArm.paper(masses=LinkMasses(hull_density=1100.0), gravity=grav)
+    box = robot.vehicle
+    vols = {"vehicle": box.width * box.length * box.height, "j2": 0.0, "task_hand": 0.004}
+    rng = np.random.default_rng(41)
+    f_e, w_d = rng.normal(0, 30, 3), rng.normal(0, 60, 3)
+    for q in random_configs(robot_33(), 2, seed=42):
+        for qd, qdd in ((np.zeros(6), np.zeros(6)), _motion(robot, rng)):
+            ref = with_gravity(planar_dynamic_referee(robot, q), (3.0, -9.81, 0.0), vols, rho)
+            Q = ref.move(qd, qdd)
+            scale = max(1.0, float(np.abs(Q).max()))
+            tau = allocate(robot, q, f_e, w_d, "exact", qd=qd, qdd=qdd).tau
+            w_e, s, _, _ = ref.solve(tau, w_d)
+            np.testing.assert_allclose(w_e, f_e, atol=REFEREE_TOL * scale)
+            np.testing.assert_allclose(s, 0.0, atol=REFEREE_TOL * scale)
+            if not qd.any():  # at rest: the weight counts without a motion, and it matters
+                np.testing.assert_array_equal(tau, allocate(robot, q, f_e, w_d, "exact").tau)
+                still = allocate(DualArm.paper(masses=LinkMasses(hull_density=1100.0)), q, f_e,
+                                 w_d, "exact").tau  # fmt: skip
+                assert np.abs(ref.solve(still, w_d)[1]).max() > 1.0
+    # The UVMS: gravity in the clamp's axes, the RexROV's buoyancy at its centre of buoyancy.
+    uv = SpatialDualArm.uvms()
+    g = np.array([0.0, 0.0, -9.81])
+    heavy = SpatialDualArm.from_urdf(
+        uv.urdf, vehicle=uv.vehicle, clamp=uv.clamp, tool=uv.tool, point_b=uv.point_b,
+        hydrodynamics=uv.hydrodynamics,
+        gravity=Gravity(g, volumes={"left_arm/forearm": 0.002, "right_arm/upper_arm": 0.0}),
+    )  # fmt: skip
+    q = uvms_data.HOME + rng.normal(0, 0.2, 12)
+    qd, qdd = _motion(heavy, rng, 0.5)
+    f6, w6 = rng.normal(0, 50, 6), rng.normal(0, 100, 6)
+    ref = urdf_dynamic_referee(heavy, q)
+    Rc = ref.d.xmat[ref.m.body(heavy.clamp).id].reshape(3, 3)
+    hyd = heavy.hydrodynamics
+    lift = (heavy.vehicle, -hyd.buoyancy * (Rc @ g) / 9.81, np.asarray(hyd.centre_of_buoyancy))
+    vols6 = {"left_arm/forearm": 0.002, "right_arm/upper_arm": 0.0}
+    with_gravity(ref, Rc @ g, vols6, 1025.0, extra=(lift,))
+    Q = ref.move(qd, qdd)
+    scale = max(1.0, float(np.abs(Q).max()))
+    tau = allocate(heavy, q, f6, w6, "exact", qd=qd, qdd=qdd).tau
+    w_e, s, _, _ = ref.solve(tau, w6)
+    np.testing.assert_allclose(w_e, f6, atol=REFEREE_TOL * scale)
+    np.testing.assert_allclose(s, 0.0, atol=REFEREE_TOL * scale)
+    with pytest.raises(InputError, match="gravity"):
+        DualArm.paper(gravity=Gravity((0.0, 0.0, -9.81)))
+    with pytest.raises(InputError, match="volumes"):
+        Gravity((0.0, -9.81), volumes={"joint0": -1.0})

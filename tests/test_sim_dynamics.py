@@ -204,3 +204,39 @@ def test_bad_feedforward_and_task_duration_are_typed() -> None:
     ):
         with pytest.raises(InputError, match=field):
             simulate(duration=0.01, **kwargs)
+
+
+def test_the_plants_carry_the_robots_weight_in_the_water() -> None:
+    """Gravity and buoyancy per link in both plants; the allocation carries them too."""
+    from dualarm_alloc.hydrodynamics import Gravity
+    from dualarm_alloc.model import LinkMasses
+    from dualarm_alloc.sim.planar import PlanarSim
+
+    grav = Gravity((0.0, -9.81), volumes={"joint2": 0.0})
+    robot = DualArm.paper(masses=LinkMasses(hull_density=1100.0), gravity=grav)
+    sim = PlanarSim(robot, np.array([-1.1, -1.3, 1.0, np.pi / 2 - 0.6, -1.2, -0.9]))
+    m, d = sim.model, sim.data
+    box = robot.vehicle
+    hull = (1100.0 - 1025.0) * box.width * box.length * box.height
+    np.testing.assert_allclose(d.xfrc_applied[m.body("vehicle").id, :3], [0, -9.81 * hull, 0])
+    np.testing.assert_allclose(d.xfrc_applied[m.body("j2").id, :3], [0, -9.81 * 2.0, 0])
+    assert not d.xfrc_applied[m.body("j1").id].any()  # neutral: its weight and lift cancel
+    runs = {ff: simulate(robot, "exact", duration=1.5, feedforward=ff)
+            for ff in ("dynamic", "static")}  # fmt: skip
+    a = runs["dynamic"].t > 0.5
+    assert runs["dynamic"].drift[a].max() <= 1e-3
+    err = np.linalg.norm(runs["dynamic"].w_e - runs["dynamic"].f_e, axis=1)[a]
+    assert err.max() <= 0.02 * (50.0 + np.linalg.norm(runs["dynamic"].w_d, axis=1).max())
+    # The UVMS: its links' net weights and the RexROV's buoyancy at its centre of buoyancy.
+    uv = SpatialDualArm.uvms()
+    heavy = SpatialDualArm.from_urdf(
+        uv.urdf, vehicle=uv.vehicle, clamp=uv.clamp, tool=uv.tool, point_b=uv.point_b,
+        hydrodynamics=uv.hydrodynamics,
+        gravity=Gravity((0.0, 0.0, -9.81), volumes={"left_arm/forearm": 0.002}),
+    )  # fmt: skip
+    heavy.name = uv.name  # the shipped UVMS's plan (its start away from the wrist's alignment)
+    runs = {ff: simulate(heavy, "exact", duration=2.0, feedforward=ff)
+            for ff in ("dynamic", "static")}  # fmt: skip
+    a = runs["dynamic"].t > 0.5
+    dyn, sta = (float(runs[f].drift[a].max()) for f in ("dynamic", "static"))
+    assert dyn <= 2e-3 and sta >= 3.0 * dyn

@@ -218,6 +218,8 @@ def allocate_batch(
         opts["limits"] = limits
     req = request(robot, method, None, opts)
     motion = _motion(robot, Q, qd, qdd, water)
+    if motion is None and robot.gravity is not None:  # its weight in the water, at rest too
+        motion = (np.zeros_like(Q), np.zeros_like(Q), None)
     route = routes.batch_route(req)
     if route == "batch-rows":
         return _rows(req, Q, F, D, t0, motion)

@@ -37,6 +37,7 @@ approximation MuJoCo's fluid model makes of a hull too.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -49,6 +50,7 @@ from .exceptions import InputError
 
 __all__ = [
     "RHO_SEA",
+    "Gravity",
     "Hydrodynamics",
     "ellipsoid_added_mass",
     "fluid_wrench",
@@ -220,6 +222,68 @@ class Hydrodynamics:
         return fluid_wrench(
             self.added_mass, check.vector("nu_r", nu_r, d), check.vector("nu_r_dot", nu_r_dot, d)
         )
+
+
+@dataclass(frozen=True, eq=False)
+class Gravity:
+    r"""The robot's weight in the water: gravity and buoyancy on every link.
+
+    By default the library has neither (neutral buoyancy: they cancel). A
+    ``Gravity`` on the robot (``DualArm(gravity=...)``,
+    ``DualArm.from_urdf(..., gravity=...)``) applies, on every link, its net
+    weight :math:`(m - \rho V)\,g` at its centre of mass; every allocation
+    and audit then carries it (:mod:`dualarm_alloc.dynamics`, a robot at rest
+    included).
+
+    Parameters
+    ----------
+    vector : (2,) or (3,) array_like
+        The gravity acceleration in world axes [m/s²] (a planar robot's: in its
+        plane, ``(g_x, g_y)``; a robot in a horizontal plane has none).
+    rho : float
+        The water's density [kg/m³].
+    volumes : mapping of str to float, optional
+        Displaced volumes [m³] by link name (a URDF's link names; the planar
+        robot's ``"joint0"``, ..., ``"clamp_hand"``, ``"task_hand"``). A link
+        not named is neutrally buoyant. The vehicle's buoyancy is its
+        :class:`Hydrodynamics`' (``buoyancy`` at ``centre_of_buoyancy``) where
+        given; the planar hull's is the box's volume.
+
+    Raises
+    ------
+    InputError
+        For a vector that is not finite or of the wrong length, a non-positive
+        density, or a negative or non-finite volume.
+    """
+
+    vector: Any
+    rho: float = RHO_SEA
+    volumes: Mapping[str, float] | None = None
+
+    def __post_init__(self) -> None:
+        g = check.real_array("vector", self.vector)
+        if g.ndim != 1 or g.shape[0] not in (2, 3):
+            raise InputError("vector", f"expected 2 (planar) or 3 components, got {g.shape}")
+        g = check.vector("vector", g, g.shape[0]).copy()
+        g.setflags(write=False)
+        object.__setattr__(self, "vector", g)
+        object.__setattr__(self, "rho", check.scalar("rho", self.rho, positive=True))
+        vols: dict[str, float] = {}
+        for name, v in (self.volumes or {}).items():
+            if not isinstance(name, str):
+                raise InputError("volumes", f"link names must be strings, got {name!r}")
+            x = check.scalar(f"volumes[{name!r}]", v)
+            if x < 0:
+                raise InputError(f"volumes[{name!r}]", f"a volume must be non-negative, got {x}")
+            vols[name] = x
+        object.__setattr__(self, "volumes", vols)
+
+    def net_mass(self, name: str, mass: float) -> float:
+        """``m - rho V`` of the link ``name`` [kg] (0 for a link not named: neutral)."""
+        assert self.volumes is not None  # for mypy: a dict after __post_init__
+        if name not in self.volumes:
+            return 0.0
+        return mass - self.rho * self.volumes[name]
 
 
 def fluid_wrench(M_A: FloatArray, nu: FloatArray, nu_dot: FloatArray) -> FloatArray:

@@ -22,7 +22,7 @@ from . import _validate as check
 from ._newton import newton
 from ._validate import FloatArray
 from .exceptions import ConvergenceError, GeometryError, InputError, UnreachablePoseError
-from .hydrodynamics import RHO_SEA, Hydrodynamics
+from .hydrodynamics import RHO_SEA, Gravity, Hydrodynamics
 from .kinematics import (
     Chain,
     PlanarKinematics,
@@ -144,6 +144,10 @@ class DualArm(Robot):
         along its left normal, yaw), about B in the platform link's axes;
         :meth:`paper` gives the box's (:meth:`Hydrodynamics.box
         <dualarm_alloc.hydrodynamics.Hydrodynamics.box>`). ``None``: none.
+    gravity : Gravity, optional
+        The robot's weight in the water, in its plane (``Gravity((g_x, g_y))``):
+        every link's net weight joins every allocation and audit. ``None`` (the
+        default): neutral buoyancy, weight and buoyancy cancel.
     dependent : sequence of int, optional
         The three dependent joints (paper order, 0-based). Default: the three
         clamp joints nearest the clamp, or, for a shorter clamping arm, all of
@@ -166,6 +170,7 @@ class DualArm(Robot):
     dependent: Sequence[int] | None = None
     masses: LinkMasses = field(default_factory=LinkMasses)
     hydrodynamics: Hydrodynamics | None = None
+    gravity: Gravity | None = None
     _n: int = field(init=False, repr=False, compare=False)
     chain: Chain = field(init=False, repr=False, compare=False)
     #: Cache slot: the Pinocchio tree of the dynamics, built when first needed.
@@ -196,6 +201,9 @@ class DualArm(Robot):
             raise InputError(
                 "hydrodynamics", f"expected a planar (3 x 3) Hydrodynamics, got {hyd!r}"
             )
+        grav = self.gravity
+        if grav is not None and (not isinstance(grav, Gravity) or grav.vector.shape != (2,)):
+            raise InputError("gravity", f"expected a planar Gravity (2-vector), got {grav!r}")
         n = self.n_task + self.n_clamp
         if n < 4:
             raise GeometryError("joints", f"a closed chain needs at least 4 joints, got {n}")

@@ -261,10 +261,17 @@ class Robot(abc.ABC):
         the clamping arm's.
     dependent : tuple of int
         The ``dim`` joints whose rates follow from the others through the loop.
+    hydrodynamics : Hydrodynamics or None
+        The vehicle's added mass, damping and buoyancy (the dynamics'); ``None``: none.
+    gravity : Gravity or None
+        The robot's weight in the water: with one, every allocation and audit
+        carries every link's net weight; ``None`` (the default): neutral buoyancy.
     """
 
     dim: ClassVar[int]
     dependent: Any
+    hydrodynamics: Any = None
+    gravity: Any = None
 
     @property
     @abc.abstractmethod

@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike
 from . import _validate as check
 from ._fast.small import lu_solve
 from ._validate import FloatArray
-from .dynamics import motion_arrays
+from .dynamics import at_rest, motion_arrays
 from .exceptions import GeometryError
 from .kinematics import chain_points
 from .model import DualArm
@@ -174,6 +174,8 @@ def audit(
     _require_joints(n, d)
     if load is None:
         motion = motion_arrays(robot, qd, qdd, water)
+        if motion is None:
+            motion = at_rest(robot)  # its weight in the water, where it counts
         if motion is not None:
             load = robot.inertial_load(kin.q, *motion)
     JeT, JBT = kin._JeT, kin._JBT

@@ -68,7 +68,7 @@ from .. import _validate as check
 from .._fast import Later
 from .._fast.codes import CLOSED_FORMS, NO_MOTION, QP
 from .._validate import FloatArray
-from ..dynamics import zero_motion
+from ..dynamics import at_rest, zero_motion
 from ..dynamics.tree import InertialLoad
 from ..exceptions import InputError, SingularConfigurationError, SolverError
 from ..limits import torque_bounds
@@ -223,6 +223,8 @@ class AllocationProblem:
         self.backend: Backend = request.backend
         self.load: InertialLoad | None = None
         self.t_in: FloatArray = NO_MOTION
+        if motion is None and request.robot.gravity is not None:  # its weight, at rest too
+            motion = at_rest(request.robot)
         if motion is not None:
             robot = request.robot
             if isinstance(motion, InertialLoad):  # found by the caller (a simulation's plan)

@@ -38,7 +38,7 @@ from .tree import ClosedTree, InertialLoad
 if TYPE_CHECKING:
     from ..robot import Robot
 
-__all__ = ["ClosedTree", "InertialLoad", "inertial_load", "motion_arrays"]
+__all__ = ["ClosedTree", "InertialLoad", "at_rest", "inertial_load", "motion_arrays"]
 
 
 def motion_arrays(
@@ -114,6 +114,18 @@ def inertial_load(
     assert m is not None  # for mypy: both given
     out: InertialLoad = robot.inertial_load(q, *m)
     return out
+
+
+def at_rest(robot: Robot) -> tuple[Any, Any, None] | None:
+    """A robot at rest: ``(0, 0, None)`` where its weight in the water counts, else ``None``.
+
+    With a :class:`~dualarm_alloc.hydrodynamics.Gravity` on the robot every
+    allocation and audit carries its net weight, the robot at rest included.
+    """
+    if getattr(robot, "gravity", None) is None:
+        return None
+    z = np.zeros(robot.n_joints)
+    return z, z.copy(), None
 
 
 def zero_motion(load: InertialLoad) -> bool:

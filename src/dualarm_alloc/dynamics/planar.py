@@ -41,6 +41,10 @@ def planar_tree(robot: Any, pin: Any) -> ClosedTree:
     m_v, i_v = masses.hull(box)
     hull = np.array([0.0, box.offset, 0.0])  # the box centre, along the platform's left normal
     model.appendBodyToJoint(root, pin.Inertia(m_v, hull, np.diag([i_v] * 3)), pin.SE3.Identity())
+    grav = robot.gravity
+    weights: list[tuple[int, float, FloatArray]] = []
+    if grav is not None:  # the hull's net weight: its density against the water's
+        weights.append((root, m_v - grav.rho * box.width * box.length * box.height, hull))
 
     def point(mass: float, inertia: float, at: FloatArray) -> Any:
         return pin.Inertia(mass, at, np.diag([inertia] * 3))
@@ -60,6 +64,8 @@ def planar_tree(robot: Any, pin: Any) -> ClosedTree:
             model.appendBodyToJoint(
                 jid, point(masses.joint, masses.joint_inertia, np.zeros(3)), pin.SE3.Identity()
             )
+            if grav is not None:
+                weights.append((jid, grav.net_mass(f"joint{j}", masses.joint), np.zeros(3)))
             idx_v[j] = int(model.joints[jid].idx_v)
             parent, origin = jid, pts[k]
         # The hand: its mass at its midpoint, its end a frame.
@@ -67,6 +73,9 @@ def planar_tree(robot: Any, pin: Any) -> ClosedTree:
             parent, point(masses.hand, masses.hand_inertia, 0.5 * (end - origin)),
             pin.SE3.Identity(),
         )  # fmt: skip
+        if grav is not None:
+            hand = "clamp_hand" if end_name == "O" else "task_hand"
+            weights.append((parent, grav.net_mass(hand, masses.hand), 0.5 * (end - origin)))
         parents[end_name] = (parent, end - origin)
 
     arm(list(range(nc - 1, -1, -1)), clamp_point, "O")  # the clamping arm, from its shoulder to O
@@ -76,7 +85,15 @@ def planar_tree(robot: Any, pin: Any) -> ClosedTree:
         frames[name] = model.addFrame(
             pin.Frame(name, jid, 0, pin.SE3(np.eye(3), at), pin.FrameType.OP_FRAME)
         )
-    return ClosedTree(pin, model, int(frames["O"]), np.zeros(3), idx_v, robot.hydrodynamics)
+    hyd = robot.hydrodynamics
+    buoy = None
+    if grav is not None and hyd is not None and hyd.buoyancy is not None:
+        # The hull's buoyancy as given replaces the box's volume: its weight whole.
+        weights[0] = (root, m_v, hull)
+        buoy = (root, float(hyd.buoyancy), np.array([*hyd.centre_of_buoyancy[:2], 0.0]))
+    g3 = None if grav is None else np.array([grav.vector[0], grav.vector[1], 0.0])
+    return ClosedTree(pin, model, int(frames["O"]), np.zeros(3), idx_v, hyd,
+                      weights=weights, buoyancy=buoy, gravity=g3)  # fmt: skip
 
 
 def root_configuration(x_b: FloatArray, q: FloatArray, tree: ClosedTree) -> FloatArray:

@@ -48,8 +48,24 @@ class SpatialTree:
         self.fc = int(model.getFrameId(robot.clamp))
         hyd = robot.hydrodynamics
         placed = None if np.allclose(R, np.eye(3)) and np.allclose(p, 0.0) else (R, p)
+        grav = getattr(robot, "gravity", None)
+        weights, buoy = [], None
+        if grav is not None:
+            for name, mass, com in _inertials(robot.urdf):
+                if not model.existFrame(name):
+                    continue
+                fr = model.frames[model.getFrameId(name)]
+                c = np.asarray(fr.placement.rotation) @ com + np.asarray(fr.placement.translation)
+                net = grav.net_mass(name, mass)
+                if name == robot.vehicle and hyd is not None and hyd.buoyancy is not None:
+                    net = mass  # its weight whole; its buoyancy as given, below
+                weights.append((int(fr.parentJoint), net, c))
+            if hyd is not None and hyd.buoyancy is not None:
+                jv = int(model.frames[fv].parentJoint)
+                buoy = (jv, float(hyd.buoyancy), p + R @ np.asarray(hyd.centre_of_buoyancy))
         self.tree = ClosedTree(pin, model, self.fc, point_b, self.idx_v, hyd, vehicle=placed,
-                               world_axes=True)  # fmt: skip
+                               world_axes=True, weights=weights, buoyancy=buoy,
+                               gravity=None if grav is None else grav.vector)  # fmt: skip
         self._plain_k, self._plain_q = self.plain[:, 0].copy(), self.plain[:, 1].copy()
         self._any_cont = bool(len(self.cont))
         # Where the joints sit in Pinocchio's configuration in order, one slice writes them.
@@ -81,3 +97,20 @@ def spatial_load(
 ) -> InertialLoad:
     """The inertial load of a spatial robot at ``q``, world (clamp) axes."""
     return tree.tree.load(tree.configuration(q), qd, qdd, water)
+
+
+def _inertials(urdf: str) -> list[tuple[str, float, FloatArray]]:
+    """Every URDF link's ``(name, mass, centre of mass in its frame)``, massless ones left out."""
+    import xml.etree.ElementTree as ET
+
+    out = []
+    for link in ET.fromstring(urdf).iter("link"):
+        inertial = link.find("inertial")
+        if inertial is None:
+            continue
+        mass_el, origin = inertial.find("mass"), inertial.find("origin")
+        mass = float(mass_el.get("value", "0")) if mass_el is not None else 0.0
+        xyz = origin.get("xyz", "0 0 0") if origin is not None else "0 0 0"
+        if mass > 0.0:
+            out.append((link.get("name", ""), mass, np.array([float(v) for v in xyz.split()])))
+    return out

@@ -113,6 +113,14 @@ class ClosedTree:
     world_axes : bool
         The world is the clamp's frame (a spatial robot): :meth:`load` takes the
         water and returns the momentum rate in its axes.
+    weights : sequence of (joint, net mass, centre), optional
+        Every body's net weight in the water, ``m - rho V`` [kg] at its centre
+        in its joint's frame [m] (bodies whose weight cancels may be left out).
+    buoyancy : (joint, force, centre), optional
+        The vehicle's buoyancy [N] at its centre of buoyancy in its joint's frame [m].
+    gravity : (3,) ndarray, optional
+        Gravity in the world's axes [m/s²] (the clamp's with ``world_axes``);
+        ``None``: neutral buoyancy, no weights.
     """
 
     def __init__(
@@ -125,6 +133,9 @@ class ClosedTree:
         hydrodynamics: Hydrodynamics | None,
         vehicle: tuple[FloatArray, FloatArray] | None = None,
         world_axes: bool = False,
+        weights: Any = (),
+        buoyancy: tuple[int, float, FloatArray] | None = None,
+        gravity: FloatArray | None = None,
     ) -> None:
         self.pin, self.model, self.data = pin, model, model.createData()
         self.fc = frame_clamp
@@ -133,6 +144,11 @@ class ClosedTree:
         self.hyd = hydrodynamics
         self.vehicle = vehicle
         self.world_axes = world_axes
+        # The robot's weight in the water (None: neutral buoyancy, the default).
+        self.gravity = None if gravity is None else np.asarray(gravity, dtype=float)
+        self.weights = [(int(j), float(m), np.asarray(c, dtype=float)) for j, m, c in weights
+                        if m != 0.0]  # fmt: skip
+        self.buoyancy = buoyancy
         self.nr = model.nv - len(self.iv)  # the root's rates: 6, or 3 in the plane
         self.rows = np.array([0, 1, 5]) if self.nr == 3 else np.arange(6)
         self._local = pin.ReferenceFrame.LOCAL
@@ -177,11 +193,38 @@ class ClosedTree:
             drift = drift[rows]
         a = self._zero.copy()
         nu_dot = _held_accelerations(inv, Jq, qdd, drift, iv, a)
-        Q = pin.rnea(model, data, q_pin, v, a).copy()
+        if self.gravity is None:
+            Q = pin.rnea(model, data, q_pin, v, a).copy()
+        else:  # the net weights act on the bodies: RNEA subtracts their generalised forces
+            g = self.gravity if Rc is None else Rc @ self.gravity
+            Q = pin.rnea(model, data, q_pin, v, a, self._weight_forces(g)).copy()
         if self.hyd is not None:
             Q[:nr] += self._fluid(nu, nu_dot, water)
         tau, at_b = _through_the_clamp(Q, X, iv, self.point_b, self._eye3 if Rc is None else Rc)
         return InertialLoad(tau, at_b, nu, nu_dot)
+
+    def _weight_forces(self, g: FloatArray) -> Any:
+        """Every joint's external force of the bodies' net weights, in its frame (Pinocchio's).
+
+        ``g`` is gravity in Pinocchio's world axes [m/s²]; the joints' placements
+        are those the last kinematics computed.
+        """
+        pin, data = self.pin, self.data
+        fext = pin.StdVec_Force()
+        forces = [np.zeros(6) for _ in range(self.model.njoints)]
+        items = list(self.weights)
+        if self.buoyancy is not None:  # the vehicle's buoyancy: up, against gravity
+            j, B, c = self.buoyancy
+            gn = float(np.linalg.norm(g))
+            if gn > 0.0:
+                items.append((j, -B / gn, c))  # a "mass" whose weight is the buoyancy
+        for j, m, c in items:
+            f = np.asarray(data.oMi[j].rotation).T @ (m * g)
+            forces[j][:3] += f
+            forces[j][3:] += cross(c, f)
+        for w in forces:
+            fext.append(pin.Force(w[:3], w[3:]))
+        return fext
 
     def inertia(self, q_pin: FloatArray) -> FloatArray:
         r"""The closed chain's joint-space inertia :math:`G^T (M + M_A) G`, :math:`G = [-X; I]`.

@@ -49,6 +49,7 @@ from .._fast.planar_sim import (
     pack_reference,
 )
 from .._validate import FloatArray
+from ..exceptions import InputError
 from ..hydrodynamics import RHO_SEA
 from ..kinematics import walk
 from ..limits import Thrusters
@@ -236,6 +237,7 @@ class PlanarSim:
             self.model.opt.density = RHO_SEA
         m.opt.timestep = 1e-3 if reference is None else reference.dt
         self._tip0 = np.zeros(2)
+        self._weigh(robot)
         # MuJoCo's arrays as views, read once: each attribute read makes a new view.
         d = self.data
         self._qpos, self._qvel, self._qacc, self._ctrl = d.qpos, d.qvel, d.qacc, d.ctrl
@@ -255,6 +257,33 @@ class PlanarSim:
                 reference.t_in,
             )  # fmt: skip
             self._u0 = np.zeros(0 if thrusters is None else thrusters.m)
+
+    def _weigh(self, robot: DualArm) -> None:
+        """Every body's net weight in the water, ``(m - rho V) g`` at its centre: ``xfrc_applied``.
+
+        The robot's :class:`~dualarm_alloc.hydrodynamics.Gravity` (none: neutral
+        buoyancy, nothing applied): the hull's volume is the box's; the joints'
+        and the hands' their ``volumes`` (neutral where not named). Constant in
+        the world, MuJoCo applies them at the bodies' centres every step.
+        """
+        grav = robot.gravity
+        if grav is None:
+            return
+        if robot.hydrodynamics is not None and robot.hydrodynamics.buoyancy is not None:
+            raise InputError(
+                "hydrodynamics", "the planar plant takes the hull's buoyancy from its box's "
+                "volume: leave Hydrodynamics.buoyancy unset",
+            )  # fmt: skip
+        m, d, box = self.model, self.data, robot.vehicle
+        g = np.array([grav.vector[0], grav.vector[1], 0.0])
+        masses = robot.masses
+        net = {"vehicle": masses.hull(box)[0] - grav.rho * box.width * box.length * box.height,
+               "clamp_hand": grav.net_mass("clamp_hand", masses.hand),
+               "task_hand": grav.net_mass("task_hand", masses.hand)}  # fmt: skip
+        for j in range(robot.n_joints):
+            net[f"j{j}"] = grav.net_mass(f"joint{j}", masses.joint)
+        for name, mass in net.items():
+            d.xfrc_applied[m.body(name).id, :3] = mass * g
 
     # -- the Plant protocol (see .plant) -------------------------------------
 

@@ -70,9 +70,12 @@ def planar_plan(
     cfg = ScenarioConfig(
         steps=1001, seed=seed, peak_force=PAPER_PEAK_FORCE if calibrate else None, **extra
     )
-    if rob != DualArm.paper():
+    paper = DualArm.paper()
+    if replace(rob, masses=paper.masses, hydrodynamics=paper.hydrodynamics, gravity=None) != paper:
         raise InputError(
-            "robot", "simulate runs the paper's scenario on the paper's robot for now"
+            "robot",
+            "simulate runs the paper's scenario on the paper's robot (its masses, "
+            "hydrodynamics and gravity may differ) for now",
         )
     path = motion(cfg)
     if contact == "friction":
@@ -97,8 +100,8 @@ def planar_plan(
         dt=h,
         qdd=_interp_rows(tc, t_path, qdd_path) * moving,
     )
-    if dynamic:
-        ref = planned_loads(rob, ref)
+    if dynamic or rob.gravity is not None:  # the static feedforward still knows the weight
+        ref = planned_loads(rob, ref, at_rest=not dynamic)
     plant = PlanarSim(
         rob, path.q[0], KP, KD, contact=contact, mu=FRICTION_MU, medium=medium,
         reference=ref, drag=cfg.drag, thrusters=thrusters,
@@ -107,13 +110,16 @@ def planar_plan(
     return plant, ref
 
 
-def planned_loads(robot: Any, ref: Reference, every: int = 0) -> Reference:
+def planned_loads(
+    robot: Any, ref: Reference, every: int = 0, *, at_rest: bool = False
+) -> Reference:
     """The reference with the planned motion's inertial load at every control step.
 
     :func:`~dualarm_alloc.dynamics.inertial_load` of the plan's ``(q, qd, qdd)``
     in its water, found on every ``every``-th step (by default about a
     thousand knots over the run) and interpolated linearly between them, as
-    the plan itself is.
+    the plan itself is. ``at_rest``: the robot at rest in still water at the
+    plan's joints (its weight in the water alone, the static feedforward's).
     """
     from ..dynamics import inertial_load
 
@@ -122,13 +128,15 @@ def planned_loads(robot: Any, ref: Reference, every: int = 0) -> Reference:
     K = ref.q.shape[0]
     step = every or max(1, K // 1000)
     knots = np.unique(np.concatenate((np.arange(0, K, step), [K - 1]))).astype(int)
-    loads = [inertial_load(robot, ref.q[k], ref.qd[k], ref.qdd[k], water=ref.water[k])
+    z = np.zeros(ref.q.shape[1])
+    loads = [inertial_load(robot, ref.q[k], z, z) if at_rest else
+             inertial_load(robot, ref.q[k], ref.qd[k], ref.qdd[k], water=ref.water[k])
              for k in knots]  # fmt: skip
     ks = np.arange(K, dtype=float)
     kf = knots.astype(float)
     t_in = _interp_rows(ks, kf, np.array([ld.tau for ld in loads]))
     wrench_b = _interp_rows(ks, kf, np.array([ld.wrench_b for ld in loads]))
-    return replace(ref, t_in=t_in, wrench_b=wrench_b)
+    return replace(ref, t_in=t_in, wrench_b=wrench_b, dynamic=not at_rest)
 
 
 def _static_press(path: Any, robot: DualArm) -> Any:
@@ -215,8 +223,8 @@ def spatial_plan(
         dt=h,
         qdd=_interp_rows(tc, t_path, qdd_path) * moving,
     )
-    if dynamic:
-        ref = planned_loads(rob, ref)
+    if dynamic or rob.gravity is not None:  # the static feedforward still knows the weight
+        ref = planned_loads(rob, ref, at_rest=not dynamic)
     plant = SpatialSim(
         rob, plan.q[0], KP_SPATIAL, KD_SPATIAL, contact=contact, mu=FRICTION_MU,
         hull=_uvms.HULL if medium else None, reference=ref, damping=cfg.damping,

@@ -52,8 +52,11 @@ class Reference:
     t_in, wrench_b : (K, n) and (K, d) ndarray, or None
         With the dynamic feedforward: the planned motion's inertial load at
         every step (:class:`~dualarm_alloc.dynamics.InertialLoad`'s ``tau`` and
-        ``wrench_b``), found once along the plan; ``None``: the static
-        feedforward.
+        ``wrench_b``), found once along the plan; with the static one, the
+        robot's weight in the water at rest where it has a
+        :class:`~dualarm_alloc.hydrodynamics.Gravity`; ``None``: neither.
+    dynamic : bool
+        The loads are the planned motion's (the dynamic feedforward).
     """
 
     q: FloatArray
@@ -67,6 +70,7 @@ class Reference:
     qdd: FloatArray | None = None
     t_in: FloatArray | None = None
     wrench_b: FloatArray | None = None
+    dynamic: bool = False
 
     def load(self, k: int) -> Any:
         """Step ``k``'s planned inertial load, or ``None`` (the static feedforward)."""

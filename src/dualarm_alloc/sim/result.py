@@ -149,9 +149,10 @@ class _Record:
 
         r = self.r
         t0 = perf_counter()
-        dynamic = reference is not None and reference.t_in is not None
+        loaded = reference is not None and reference.t_in is not None
+        dynamic = reference is not None and reference.dynamic
         loads = None
-        if dynamic:
+        if loaded:
             assert reference is not None and reference.t_in is not None  # for mypy
             assert reference.wrench_b is not None
             ks = self.k[:r]

@@ -196,6 +196,7 @@ class SpatialSim:
             m.opt.density = RHO_SEA
         m.opt.timestep = 1e-3 if reference is None else reference.dt
         self._tip0 = d.xpos[self.tool].copy()
+        self._buoyancy = self._weigh(robot)
         self._normal = X0[:3, 0].copy()  # the plate's normal: the tool's x axis at the start
         self._target = X0.copy()
         self._b = np.zeros(3)
@@ -245,6 +246,11 @@ class SpatialSim:
         push = np.zeros(6) if self.medium else w_d.copy()  # the medium acts by itself
         fv = self.free_dof
         qfrc[fv : fv + 6] += self.hull_inertia(ref.water[k])
+        if self._buoyancy is not None:  # the vehicle's buoyancy at its centre of buoyancy
+            B, cob = self._buoyancy
+            p_o, R_v, _, _ = self.vehicle_state()
+            self.mj.mj_applyFT(self.model, self.data, -B * self._g_unit, np.zeros(3),
+                               p_o + R_v @ cob, self.vehicle, qfrc)  # fmt: skip
         known[fv : fv + 6] = qfrc[fv : fv + 6]
         if u is not None and self.thrusters is not None:
             R, B = self._R, self.thrusters.B_u
@@ -258,6 +264,34 @@ class SpatialSim:
         self._target[:3, 3] = ref.target[k]
         self.set_target(self._target)
         return known
+
+    def _weigh(self, robot: SpatialDualArm) -> tuple[float, FloatArray] | None:
+        """Every link's net weight in the water at its centre (``xfrc_applied``), constant.
+
+        The robot's :class:`~dualarm_alloc.hydrodynamics.Gravity` (none: neutral
+        buoyancy, nothing applied), links by their URDF names. Where the
+        vehicle's :class:`~dualarm_alloc.hydrodynamics.Hydrodynamics` gives its
+        buoyancy, the vehicle's weight is applied whole and the buoyancy
+        ``(force, centre in the vehicle frame)`` is returned, applied each step
+        at the centre of buoyancy (:meth:`command`).
+        """
+        grav = robot.gravity
+        if grav is None:
+            return None
+        m, d = self.model, self.data
+        g = np.asarray(grav.vector, dtype=float)
+        hyd = robot.hydrodynamics
+        lift = None if hyd is None or hyd.buoyancy is None else (
+            float(hyd.buoyancy), np.asarray(hyd.centre_of_buoyancy, dtype=float)
+        )  # fmt: skip
+        for b in range(1, m.nbody):
+            name, mass = m.body(b).name, float(m.body_mass[b])
+            net = mass if (name == robot.vehicle and lift is not None) else grav.net_mass(
+                name, mass
+            )  # fmt: skip
+            d.xfrc_applied[b, :3] = net * g
+        self._g_unit = g / max(float(np.linalg.norm(g)), 1e-300)
+        return lift
 
     def hull_inertia(self, water: FloatArray) -> FloatArray:
         r"""The hull's added-mass force beyond its armature, on the free joint's coordinates.

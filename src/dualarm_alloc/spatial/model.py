@@ -41,7 +41,7 @@ from numpy.typing import ArrayLike
 from .. import _validate as check
 from .._validate import FloatArray
 from ..exceptions import ConvergenceError, GeometryError, InputError, UnreachablePoseError
-from ..hydrodynamics import Hydrodynamics
+from ..hydrodynamics import Gravity, Hydrodynamics
 from ..robot import Robot
 from . import urdf as _urdf
 from .kinematics import SpatialKinematics, frozen, rotation_log
@@ -118,6 +118,8 @@ class SpatialDualArm(Robot):
         self._to_pinocchio = to_pinocchio
         #: The vehicle's hydrodynamics (:meth:`from_urdf`), None for none.
         self.hydrodynamics: Hydrodynamics | None = None
+        #: The robot's weight in the water (:meth:`from_urdf`), None for neutral buoyancy.
+        self.gravity: Gravity | None = None
         self._dyn: Any = None  # cache slot: the free-flyer tree of the dynamics
 
     # -- construction --------------------------------------------------------
@@ -132,6 +134,7 @@ class SpatialDualArm(Robot):
         tool: str,
         point_b: ArrayLike | None = None,
         hydrodynamics: Hydrodynamics | None = None,
+        gravity: Gravity | None = None,
     ) -> SpatialDualArm:
         """Read a dual arm from a URDF.
 
@@ -147,6 +150,12 @@ class SpatialDualArm(Robot):
         hydrodynamics : Hydrodynamics, optional
             The vehicle's added mass, damping and buoyancy (6 x 6, in the
             vehicle frame about its origin), for the dynamics; ``None``: none.
+        gravity : Gravity, optional
+            The robot's weight in the water (``Gravity((0, 0, -9.81))`` in the
+            world, the clamp's, axes; link volumes by URDF link name, the
+            vehicle's buoyancy from ``hydrodynamics``): every link's net weight
+            joins every allocation and audit. ``None`` (the default): neutral
+            buoyancy.
 
         Raises
         ------
@@ -168,9 +177,14 @@ class SpatialDualArm(Robot):
             raise InputError(
                 "hydrodynamics", f"expected a spatial (6 x 6) Hydrodynamics, got {hydrodynamics!r}"
             )
+        if gravity is not None and (
+            not isinstance(gravity, Gravity) or gravity.vector.shape != (3,)
+        ):
+            raise InputError("gravity", f"expected a spatial Gravity (3-vector), got {gravity!r}")
         loaded = _urdf.load(source, vehicle, clamp, tool, pb)
         out = cls(loaded, vehicle, clamp, tool, pb)
         out.hydrodynamics = hydrodynamics
+        out.gravity = gravity
         return out
 
     @classmethod
