@@ -2,8 +2,8 @@
 <!--
   uvms.urdf: a work-class UVMS of dualarm_alloc, two 6-joint arms on a RexROV-class vehicle.
 
-  Kinematics and statics only need the joints, frames and effort limits; masses and
-  inertias are given so that dynamic simulators (MuJoCo) can load the file too.
+  Kinematics and statics only need the joints, frames and effort limits; the masses and
+  inertias are what the dynamics (dualarm_alloc.dynamics, through Pinocchio) and MuJoCo read.
 
   Sources
   [V1] Vehicle: the RexROV of the UUV Simulator (github.com/uuvsimulator/uuv_simulator,
@@ -17,6 +17,11 @@
   [V2] Thrusters: the eight vectored RexROV thrusters (uuv_descriptions/urdf/
        rexrov_actuators.xacro): positions and orientations in the vehicle frame, thrust
        along each thruster frame's x axis. Used by dualarm_alloc.spatial.uvms.thrusters().
+  [V3] Hydrodynamics (not in this file: dualarm_alloc.hydrodynamics.Hydrodynamics.rexrov(),
+       which SpatialDualArm.uvms() gives the robot): the RexROV's 6 x 6 added mass about its
+       origin, its linear and quadratic damping, its volume 1.83826 m^3 and centre of
+       buoyancy (0, 0, 0.3) m, from the UUV Simulator's uuv_descriptions/models/rexrov/urdf/
+       rexrov.gazebo.xacro, itself from Berg 2012 (added mass p. 28, damping pp. 30-31).
   [A1] Arms: the Oberon 7 manipulator of Project DAVE (github.com/Field-Robotics-Lab/dave,
        urdf/manipulators/dave_oberon7_description/urdf/serial_arm.xacro, Apache-2.0):
        joint origins and axes of azimuth, shoulder, elbow, roll and pitch, their position
