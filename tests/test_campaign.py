@@ -472,3 +472,111 @@ def test_the_speed_grid_maps_static_against_dynamic(tmp_path) -> None:
     )
     assert rest["status"] == moving["status"] == "ok"
     assert moving["tau_peak"] != rest["tau_peak"]
+
+
+# --- a store that proves its rows; one folder, one campaign -------------------------------
+
+
+def _small(tmp_path, **grid):
+    g = Grid.product("scenario", {"steps": 5, "method": "exact"},
+                     **(grid or {"current_direction": [0.0, 1.0, 2.0]}))  # fmt: skip
+    out = tmp_path / "c"
+    run_campaign(g, out, engine="serial")
+    return g, out
+
+
+def _damage(f: Path, how: str) -> None:
+    data = f.read_bytes()
+    if how == "truncated":
+        f.write_bytes(data[: len(data) // 2])
+    elif how == "flipped":  # bytes inside the body: the footer still reads
+        mid = len(data) // 3
+        f.write_bytes(
+            data[:mid] + bytes(b ^ 0xFF for b in data[mid : mid + 16]) + data[mid + 16 :]
+        )
+    elif how == "empty":
+        f.write_bytes(b"")
+    elif how == "foreign":  # a valid Parquet file of another program, no record of ours
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        pq.write_table(pa.table({"point_id": ["x"], "a": [1.0]}), f)
+        f.with_name("_" + f.name.removesuffix(".parquet") + ".json").unlink()
+
+
+@pytest.mark.parametrize("how", ["truncated", "flipped", "empty", "foreign"])
+def test_a_damaged_chunk_is_found_moved_aside_and_recomputed(tmp_path, how) -> None:
+    g, out = _small(tmp_path)
+    chunk = parts(out)[0]
+    _damage(chunk, how)
+    with pytest.raises(InputError, match=chunk.name):
+        read_results(out)  # never a partial table
+    s = run_campaign(g, out, engine="serial")
+    assert len(s.damaged) == 1 and s.damaged[0][0] == chunk.name
+    assert s.computed == 3 - s.reused and s.reused < 3
+    assert (out / "_damaged" / chunk.name).exists()
+    df = read_results(out)
+    assert sorted(df.point_id) == sorted(g.ids)
+    assert len(pd.read_parquet(out)) == 3  # the readers skip the records and _damaged/
+
+
+def test_one_folder_holds_one_campaign(tmp_path, capsys) -> None:
+    _, out = _small(tmp_path)
+    other = Grid.product("scenario", {"steps": 5, "method": "qp"},
+                         current_direction=[0.0, 1.0, 2.0])  # fmt: skip
+    with pytest.raises(InputError, match=r"another campaign.*method"):
+        run_campaign(other, out, engine="serial")
+    more = Grid.product("scenario", {"steps": 5, "method": "exact"},
+                        current_direction=[0.0, 1.0, 2.0, 3.0])  # fmt: skip
+    with pytest.raises(InputError, match="another campaign"):
+        run_campaign(more, out, engine="serial")
+    s = run_campaign(more, out, engine="serial", extend=True)
+    assert s.reused == 3 and s.computed == 1
+    with pytest.raises(InputError, match="superset"):
+        run_campaign(other, out, engine="serial", extend=True)
+    assert len(read_results(out)) == 4
+    # The CLI: one line, exit code 2.
+    grid = tmp_path / "g.toml"
+    grid.write_text(
+        'kind = "scenario"\nsteps = 5\nmethod = "qp"\n[grid]\ncurrent_direction = [0.0]\n'
+    )
+    assert main(["sweep", "--grid", str(grid), "--out", str(out), "--engine", "serial"]) == 2
+    err = capsys.readouterr().err
+    errors = [line for line in err.splitlines() if "error" in line]
+    assert len(errors) == 1 and "another campaign" in errors[0] and "Traceback" not in err
+
+
+def test_a_scheduler_address_that_answers_http_is_one_line(tmp_path) -> None:
+    pytest.importorskip("distributed")
+    import http.server
+    import threading
+
+    server = http.server.HTTPServer(("127.0.0.1", 0), http.server.SimpleHTTPRequestHandler)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    try:
+        g = Grid.product("scenario", {"steps": 5}, current_direction=[0.0])
+        addr = f"tcp://127.0.0.1:{server.server_address[1]}"
+        with pytest.raises(InputError, match="scheduler") as info:
+            run_campaign(g, tmp_path / "c", engine="dask", scheduler=addr)
+        assert len(str(info.value).splitlines()) == 1
+    finally:
+        server.shutdown()
+
+
+def test_a_huge_grid_is_refused_before_it_is_made(capsys, tmp_path) -> None:
+    table = {"kind": "scenario", "grid": {"current_direction": {"start": 0.0, "stop": 1.0,
+             "num": 10_000}, "seed": list(range(1000))}}  # fmt: skip
+    with pytest.raises(GridError, match="10,000,000 points"):
+        Grid.from_dict(table)
+    assert len(Grid.from_dict({"kind": "scenario", "samples": 10}, max_points=10)) == 10
+    with pytest.raises(GridError, match="limit"):
+        Grid.from_dict({"kind": "scenario", "samples": 11}, max_points=10)
+    with pytest.raises(GridError, match="at most"):
+        Grid.from_dict({"kind": "scenario", "current_direction": 1e300})
+    grid = tmp_path / "g.toml"
+    grid.write_text(
+        'kind = "scenario"\n[grid]\nseed = [0, 1]\n'
+        "current_direction = { start = 0.0, stop = 1.0, num = 2000000 }\n"
+    )
+    assert main(["sweep", "--grid", str(grid), "--out", str(tmp_path / "o")]) == 2
+    assert "points, over the" in capsys.readouterr().err

@@ -344,3 +344,19 @@ def test_every_error_pickles_with_its_message_and_fields() -> None:
         assert type(back) is type(exc) and str(back) == str(exc)
         assert vars(back) == vars(exc)
     assert pickle.loads(pickle.dumps(made[5])).row == 17
+
+
+def test_close_loop_checks_its_tolerance_and_iterations() -> None:
+    import numpy as np
+    import pytest
+
+    from dualarm_alloc import DualArm, InputError
+
+    robot = DualArm.paper()
+    q0 = np.array([-1.1, -1.3, 1.0, np.pi / 2 - 0.6, -1.2, -0.9])
+    pose = robot.task_pose(q0)
+    for kw, field in (({"tol": -1.0}, "tol"), ({"tol": float("nan")}, "tol"),
+                      ({"max_iter": -1}, "max_iter"), ({"max_iter": 2.5}, "max_iter"),
+                      ({"max_iter": True}, "max_iter")):  # fmt: skip
+        with pytest.raises(InputError, match=field):
+            robot.close_loop(q0, pose, **kw)

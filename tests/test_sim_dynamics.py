@@ -240,3 +240,27 @@ def test_the_plants_carry_the_robots_weight_in_the_water() -> None:
     a = runs["dynamic"].t > 0.5
     dyn, sta = (float(runs[f].drift[a].max()) for f in ("dynamic", "static"))
     assert dyn <= 2e-3 and sta >= 3.0 * dyn
+
+
+def test_a_run_too_long_for_memory_is_refused_up_front() -> None:
+    from dualarm_alloc.campaign import Grid, evaluate_point
+    from dualarm_alloc.cli import main
+
+    with pytest.raises(InputError, match="GiB"):
+        simulate(duration=1e9)
+    assert main(["simulate", "--duration", "1e9", "--out", "/tmp/never-written"]) == 2
+    row = evaluate_point("simulate", Grid.product("simulate", {"duration": 1e9}).points[0])
+    assert row["status"] == "failed" and "GiB" in row["error"]
+
+
+def test_a_coarse_dt_is_refused_or_warned_and_a_short_run_says_its_window(tmp_path) -> None:
+    from dualarm_alloc.cli import main
+
+    with pytest.raises(InputError, match="dt"):
+        simulate(dt=1.0, duration=5.0)
+    with pytest.warns(UserWarning, match="softens"):
+        r = simulate(dt=2e-3, duration=0.02)
+    assert r.t[0] == 0.0 and r.t[-1] == pytest.approx(0.02)  # the first and the last step
+    assert main(["simulate", "--duration", "0.3", "--method", "exact", "--no-figures",
+                 "--out", str(tmp_path)]) == 0  # fmt: skip
+    assert "Peaks over the whole run" in (tmp_path / "report.md").read_text()

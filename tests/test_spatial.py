@@ -8,6 +8,7 @@ by the cvxpy + Clarabel reference cascade.
 
 from __future__ import annotations
 
+import re
 import sys
 
 import numpy as np
@@ -485,3 +486,34 @@ def test_rate_and_asymmetric_limits_on_a_spatial_robot() -> None:
     got = {lv.name: float(np.linalg.norm(lv.value)) for lv in res.levels}
     for level in ("task", "compensation", "effort"):
         assert got[level] <= norms[level] + 1e-8 * max(1.0, norms[level]), level
+
+
+def test_urdf_joints_are_read_strictly(tmp_path) -> None:
+    """A zero axis, a negative effort, a mimic on a chain, two parents, a directory."""
+    text = generic_urdf(3)
+    kw = {"vehicle": "vehicle", "clamp": "clamp", "tool": "tool"}
+    j = '<joint name="tool_j1" type="revolute">'
+    assert j in text
+    i = text.index(j)
+    k = text.index("</joint>", i)
+    joint = text[i:k]
+    zero = text[:i] + re.sub(r'<axis xyz="[^"]*"/>', '<axis xyz="0 0 0"/>', joint) + text[k:]
+    with pytest.raises(URDFError, match=r"tool_j1.*axis"):
+        DualArm.from_urdf(zero, **kw)
+    neg = text[:i] + joint.replace('effort="', 'effort="-') + text[k:]
+    with pytest.raises(URDFError, match=r"tool_j1.*effort"):
+        DualArm.from_urdf(neg, **kw)
+    mimic = text[:i] + joint + '<mimic joint="tool_j0" multiplier="1"/>' + text[k:]
+    with pytest.raises(URDFError, match=r"tool_j1.*mimic"):
+        DualArm.from_urdf(mimic, **kw)
+    # A mimic off the chains is locked like any other joint: it loads.
+    f = '<joint name="finger_joint" type="revolute">'
+    fi = text.index(f) + len(f)
+    off = text[:fi] + '<mimic joint="tool_j0"/>' + text[fi:]
+    assert DualArm.from_urdf(off, **kw).n_joints == 12
+    two = text.replace("</robot>", '<joint name="extra" type="fixed"><parent link="camera"/>'
+                       '<child link="tool_link3"/></joint></robot>')  # fmt: skip
+    with pytest.raises(URDFError, match="two parents"):
+        DualArm.from_urdf(two, **kw)
+    with pytest.raises(URDFError, match="directory"):
+        DualArm.from_urdf(tmp_path, **kw)

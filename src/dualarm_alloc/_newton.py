@@ -2,13 +2,26 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
 from ._validate import FloatArray
+from .exceptions import InputError
 
-__all__ = ["newton"]
+__all__ = ["check_newton", "newton"]
+
+
+def check_newton(tol: Any, max_iter: Any) -> None:
+    """``tol`` a positive finite number and ``max_iter`` a positive integer, or InputError."""
+    if isinstance(tol, bool) or not isinstance(tol, (int, float, np.floating, np.integer)):
+        raise InputError("tol", f"expected a positive number, got {tol!r}")
+    if not (math.isfinite(float(tol)) and float(tol) > 0.0):
+        raise InputError("tol", f"expected a positive finite number, got {tol!r}")
+    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
+        raise InputError("max_iter", f"expected a positive integer, got {max_iter!r}")
 
 
 def newton(
@@ -32,6 +45,7 @@ def newton(
     x, g(x), iterations
         Converged iff ``max |g(x)| <= tol``; the caller raises otherwise.
     """
+    check_newton(tol, max_iter)
     x = x0.copy()
     r = g(x)
     iterations = 0

@@ -71,6 +71,9 @@ class CampaignSummary:
     other_versions : dict
         Of the reused points, how many each other library version wrote (its rows
         are kept as they are: delete the folder to recompute them).
+    damaged : tuple of (str, str)
+        The chunk files that did not prove themselves (``file``, ``why``): moved to
+        ``_damaged/``, their points computed again.
     """
 
     out: Path
@@ -82,6 +85,7 @@ class CampaignSummary:
     engine: str
     startup: float = 0.0
     other_versions: dict[str, int] = field(default_factory=dict)
+    damaged: tuple[tuple[str, str], ...] = ()
 
     @property
     def done(self) -> int:
@@ -92,6 +96,8 @@ class CampaignSummary:
         extra = f", {self.not_ok} without metrics (see status)" if self.not_ok else ""
         for version, count in sorted(self.other_versions.items()):
             extra += f", {count} of them written by version {version}"
+        if self.damaged:
+            extra += f", {len(self.damaged)} damaged chunk(s) recomputed"
         return f"done: {self.done} points ({self.reused} reused{extra})"
 
     @property
@@ -135,6 +141,7 @@ def run_campaign(
     scheduler: str | None = None,
     workers: int | None = None,
     progress: Callable[[int, int], None] | None = None,
+    extend: bool = False,
 ) -> CampaignSummary:
     """Compute every point of ``grid`` not yet written under ``out``.
 
@@ -152,6 +159,10 @@ def run_campaign(
         Worker processes of ``engine="local"`` (default: one per core).
     progress : callable, optional
         ``progress(done, total)`` after every chunk, in points to compute.
+    extend : bool
+        ``out`` holds another grid's campaign and this grid adds points to it
+        (every point it holds is in this grid): run it there. Without, a folder
+        of another grid is refused (one folder, one campaign).
 
     Returns
     -------
@@ -161,7 +172,7 @@ def run_campaign(
     ------
     InputError
         For a bad engine, scheduler or worker count, or an ``out`` that holds
-        another kind of campaign.
+        another campaign (another kind, or another grid without ``extend``).
     CampaignError
         If chunks raised (the others are written; a rerun retries the rest),
         or the workers wrote where this machine cannot see.
@@ -190,9 +201,10 @@ def run_campaign(
     start = perf_counter()
     path = Path(out)
     path.mkdir(parents=True, exist_ok=True)
-    store.check_manifest(path, grid)
+    store.check_manifest(path, grid, extend)
     store.remove_partial(path)
-    written = store.written_ids(path)
+    damaged: list[tuple[str, str]] = []
+    written = store.written_ids(path, damaged)
     todo = [p for p, i in zip(grid.points, grid.ids, strict=True) if i not in written]
     from .. import __version__
 
@@ -206,7 +218,7 @@ def run_campaign(
     def summary() -> CampaignSummary:
         return CampaignSummary(
             path, len(grid), reused, state["computed"], state["not_ok"],
-            perf_counter() - start, engine, state["startup"], dict(others),
+            perf_counter() - start, engine, state["startup"], dict(others), tuple(damaged),
         )  # fmt: skip
 
     def finished(name: str, rows: int, not_ok: int) -> None:
@@ -234,6 +246,40 @@ def run_campaign(
         store.remove_partial(path)
         raise CampaignInterrupted(summary()) from exc
     return summary()
+
+
+def _probe_scheduler(address: str, wait: float = 3.0) -> None:
+    """Refuse, in one line, a ``tcp://`` address that is not a Dask scheduler's.
+
+    A Dask scheduler speaks first: it sends its handshake on every new connection.
+    A server that accepts and stays silent (an HTTP server, such as the
+    dashboard's port) is not one; distributed would otherwise wait on it, or
+    read its reply as a frame length. Other protocols are left to distributed.
+    """
+    import socket
+
+    if not address.startswith("tcp://"):
+        return
+    host, _, port = address[len("tcp://") :].rstrip("/").rpartition(":")
+    try:
+        port_n = int(port)
+    except ValueError:
+        raise InputError("scheduler", f"{address}: expected tcp://HOST:PORT") from None
+    try:
+        with socket.create_connection((host.strip("[]"), port_n), timeout=wait) as sock:
+            sock.settimeout(wait)
+            first = sock.recv(1)
+    except TimeoutError:
+        raise InputError(
+            "scheduler", f"{address} accepts connections but does not speak Dask's protocol "
+            "(an HTTP server, the dashboard's port? a scheduler listens on tcp://HOST:8786 by "
+            "default)"
+        ) from None  # fmt: skip
+    except OSError as exc:
+        raise InputError("scheduler", f"cannot reach a Dask scheduler at {address}: "
+                         f"{exc.strerror or exc}") from None  # fmt: skip
+    if not first:
+        raise InputError("scheduler", f"{address} closed the connection: not a Dask scheduler")
 
 
 @contextmanager
@@ -285,10 +331,19 @@ def _run_dask(
             )
         client = distributed.Client(cluster)
     else:
+        _probe_scheduler(str(scheduler))
         try:
             client = distributed.Client(scheduler, timeout="10s")
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise InputError("scheduler", f"cannot reach {scheduler}: {exc}") from exc
+        except (OSError, TimeoutError, ValueError, EOFError) as exc:
+            why = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+            raise InputError("scheduler", f"cannot reach a Dask scheduler at {scheduler}: {why}"
+                             ) from None  # fmt: skip
+        except MemoryError:  # a server that answers, but not Dask's protocol (HTTP: a length)
+            raise InputError(
+                "scheduler",
+                f"{scheduler} answers, but not as a Dask scheduler (the dashboard's "
+                "HTTP port? the scheduler listens on tcp://HOST:8786 by default)",
+            ) from None
     errors: list[str] = []
     futures: list[Any] = []
     try:

@@ -45,6 +45,8 @@ __all__ = ["KINDS", "PARAMETERS", "Grid", "Parameter", "load_grid", "point_id"]
 
 #: The kinds of run a campaign is made of.
 KINDS = ("scenario", "simulate")
+#: The most points a grid makes unless asked for more (``max_points``; the CLI's ``--yes``).
+MAX_POINTS = 1_000_000
 #: Top-level keys of a grid file that are not parameters.
 SETTINGS = ("kind", "samples", "sample_seed", "chunk", "grid", "name")
 
@@ -69,8 +71,8 @@ class Parameter:
         The kinds of run that take it.
     choices : tuple of str, optional
         The values a ``str`` parameter takes.
-    low : float, optional
-        Smallest value allowed.
+    low, high : float, optional
+        Smallest and largest value allowed.
     positive : bool
         Must be strictly positive.
     """
@@ -84,6 +86,7 @@ class Parameter:
     choices: tuple[str, ...] | None = None
     low: float | None = None
     positive: bool = False
+    high: float | None = None
 
     def check(self, value: Any, where: str) -> Any:
         """``value`` as this parameter's type, or :class:`GridError` naming ``where``."""
@@ -104,6 +107,8 @@ class Parameter:
             raise GridError(f"{where}: must be positive, got {value}")
         if self.low is not None and value < self.low:
             raise GridError(f"{where}: must be at least {self.low:g}, got {value}")
+        if self.high is not None and value > self.high:
+            raise GridError(f"{where}: must be at most {self.high:g}, got {value}")
         return value
 
 
@@ -128,7 +133,7 @@ PARAMETERS: dict[str, Parameter] = {
            "calibration (planar: 201.07 N peak drag at B on the nominal path; the UVMS: its "
            "scenario's 0.3 m/s)", low=0.0),
         _p("current_direction", float, None, "rad", "mean direction the water flows to "
-           "(side angle, the UVMS's heading); unset: the model's default"),
+           "(side angle, the UVMS's heading); unset: the model's default", low=-1e3, high=1e3),
         _p("size_factor", float, 1.0, "", "the paper's Fig. 7 scale of the arms",
            kinds=("scenario",), positive=True),
         _p("vehicle_dx", float, 0.0, "m", "B's start offset from the nominal, world x",
@@ -215,8 +220,12 @@ class Grid:
         return cls.from_dict({"kind": kind, **(fixed or {}), "grid": grid})
 
     @classmethod
-    def from_dict(cls, table: Mapping[str, Any]) -> Grid:
-        """A grid from the table a TOML grid file parses to (see the module's doc)."""
+    def from_dict(cls, table: Mapping[str, Any], *, max_points: int | None = MAX_POINTS) -> Grid:
+        """A grid from the table a TOML grid file parses to (see the module's doc).
+
+        A grid of more than ``max_points`` points (:data:`MAX_POINTS`; ``None``:
+        no limit) is refused before its points are made.
+        """
         if not isinstance(table, Mapping):
             raise GridError(f"expected a table, got {type(table).__name__}")
         kind = table.get("kind")
@@ -245,11 +254,16 @@ class Grid:
             if "sample_seed" in table:
                 raise GridError("sample_seed needs samples = N")
             axes = {n: _values(params[n], v, f"grid.{n}") for n, v in grid.items()}
+            _size(math.prod(len(v) for v in axes.values()), max_points)
             points = tuple(
                 {**base, **dict(zip(axes, combo, strict=True))}
                 for combo in itertools.product(*axes.values())
             )
         else:
+            if isinstance(samples, int) and not isinstance(samples, bool):
+                plain = [len(v) for v in grid.values() if isinstance(v, Sequence)
+                         and not isinstance(v, (str, bytes))]  # fmt: skip
+                _size(samples * math.prod(plain), max_points)
             points = _draw(params, base, grid, samples, table.get("sample_seed", 0), fixed)
         if not points:
             raise GridError("the grid has no points")
@@ -264,6 +278,15 @@ class Grid:
             raise GridError(f"chunk: expected a positive integer, got {chunk!r}")
         source = json.dumps(dict(table), sort_keys=True, default=str)
         return cls(kind, points, chunk, tuple(grid), source)
+
+
+def _size(count: int, max_points: int | None) -> None:
+    """Refuse a grid of more than ``max_points`` points before it is made."""
+    if max_points is not None and count > max_points:
+        raise GridError(
+            f"the grid makes {count:,} points, over the {max_points:,} limit: a smaller grid, "
+            "or --yes (Grid.from_dict(table, max_points=None)) to run it"
+        )
 
 
 def _values(param: Parameter, value: Any, where: str) -> list[Any]:
@@ -338,8 +361,8 @@ def _draw(
     return tuple(out)
 
 
-def load_grid(path: str | Path) -> Grid:
-    """Read a grid file (TOML; see the module's doc).
+def load_grid(path: str | Path, *, max_points: int | None = MAX_POINTS) -> Grid:
+    """Read a grid file (TOML; see the module's doc; ``max_points`` as :meth:`Grid.from_dict`).
 
     Raises
     ------
@@ -359,4 +382,4 @@ def load_grid(path: str | Path) -> Grid:
         table = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise GridError(f"{path}: not valid TOML ({exc})") from exc
-    return Grid.from_dict(table)
+    return Grid.from_dict(table, max_points=max_points)

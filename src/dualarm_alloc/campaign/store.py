@@ -1,12 +1,20 @@
-"""A campaign's results on disk: a Parquet dataset, one file per finished chunk.
+"""A campaign's results on disk: a Parquet dataset, one file per finished chunk, proven.
 
 Each task writes its chunk's rows to ``part-<hash>.parquet`` under the output
 folder (the hash names the chunk's points), first to a hidden temporary file
 and then renamed into place, so a file is either complete or absent: a run
 stopped at any instant leaves only complete rows, and a chunk retried after
-its worker died writes the same file again. ``pandas.read_parquet(DIR)`` reads
-the dataset (it skips the hidden files and ``_campaign.json``, which records
-the grid).
+its worker died writes the same file again.
+
+Beside each chunk, ``_part-<hash>.json`` records what it must hold: its row
+count, its points' ids and the SHA-256 of its bytes, written (atomically)
+before the chunk itself. A chunk counts only when it proves itself against
+that record (:func:`validate`): its bytes hash to the checksum, its Parquet
+footer reads, its rows are the recorded points. A rerun moves a chunk that
+does not aside to ``_damaged/`` and computes its points again;
+:func:`read_results` refuses a folder with one. ``pandas.read_parquet(DIR)``
+reads the dataset: it skips the files whose names start with ``_`` or ``.``
+(the records, ``_damaged/``, and ``_campaign.json``, which records the grid).
 """
 
 from __future__ import annotations
@@ -23,11 +31,21 @@ from ..exceptions import ExtraNotInstalled, InputError
 from .evaluate import METRICS
 from .grid import Grid, parameters
 
-__all__ = ["MANIFEST", "check_manifest", "read_results", "schema", "write_rows", "written_ids"]
+__all__ = [
+    "MANIFEST",
+    "check_manifest",
+    "read_results",
+    "schema",
+    "validate",
+    "write_rows",
+    "written_ids",
+]
 
 #: The file that records a campaign's grid beside its rows.
 MANIFEST = "_campaign.json"
 _PART = "part-"
+#: Where a rerun moves the chunks that do not prove themselves.
+DAMAGED = "_damaged"
 
 
 def _pa() -> Any:
@@ -50,15 +68,41 @@ def schema(kind: str) -> Any:
     return pa.schema(fields)
 
 
+def _record(chunk: Path) -> Path:
+    """The chunk's record: ``_part-<hash>.json`` beside it."""
+    return chunk.with_name("_" + chunk.name.removesuffix(".parquet") + ".json")
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _atomic_text(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex}.tmp")
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
 def write_rows(out: Path, kind: str, rows: Sequence[dict[str, Any]]) -> Path:
-    """Write one chunk's rows as a complete file, atomically; returns its path."""
+    """Write one chunk's rows as a complete file and its record, atomically; returns its path."""
     pa = _pa()
     table = pa.Table.from_pylist(list(rows), schema=schema(kind))
-    digest = hashlib.sha256("".join(r["point_id"] for r in rows).encode()).hexdigest()[:20]
+    ids = [r["point_id"] for r in rows]
+    digest = hashlib.sha256("".join(ids).encode()).hexdigest()[:20]
     final = out / f"{_PART}{digest}.parquet"
     tmp = out / f".{final.name}.{uuid.uuid4().hex}.tmp"
     try:
         pa.parquet.write_table(table, tmp)
+        record = {"kind": kind, "rows": len(ids), "point_ids": ids, "sha256": _sha256(tmp)}
+        _atomic_text(_record(final), json.dumps(record) + "\n")  # the record first
         os.replace(tmp, final)
     finally:
         if tmp.exists():
@@ -67,15 +111,61 @@ def write_rows(out: Path, kind: str, rows: Sequence[dict[str, Any]]) -> Path:
 
 
 def parts(out: Path) -> list[Path]:
-    """The complete chunk files under ``out``."""
+    """The chunk files under ``out`` (proven or not: see :func:`validate`)."""
     return sorted(out.glob(f"{_PART}*.parquet"))
 
 
-def written_ids(out: Path) -> dict[str, str]:
-    """Every row already written under ``out``: its ``point_id`` and the library version."""
+def validate(chunk: Path) -> tuple[list[str], str | None]:
+    """``(point ids, None)`` of a chunk that proves itself, or ``([], why not)``.
+
+    It must have its record, hash to the recorded checksum, have a Parquet
+    footer that reads, and hold exactly the recorded points.
+    """
+    pa = _pa()
+    rec_path = _record(chunk)
+    try:
+        record = json.loads(rec_path.read_text())
+        want, rows, digest = list(record["point_ids"]), int(record["rows"]), record["sha256"]
+    except FileNotFoundError:
+        return [], "no checksum record (written by an older version, or by another program)"
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        return [], f"its record {rec_path.name} is unreadable ({exc})"
+    try:
+        if chunk.stat().st_size == 0:
+            return [], "empty file"
+        if _sha256(chunk) != digest:
+            return [], "its bytes differ from the checksum written with it (damaged)"
+        meta = pa.parquet.ParquetFile(chunk).metadata
+        if meta.num_rows != rows:
+            return [], f"{meta.num_rows} rows where {rows} were written"
+        got = pa.parquet.read_table(chunk, columns=["point_id"]).column(0).to_pylist()
+    except (OSError, pa.ArrowException) as exc:
+        return [], f"unreadable Parquet ({str(exc).splitlines()[0] if str(exc) else exc})"
+    if got != want:
+        return [], "its rows are not the points recorded for it"
+    return got, None
+
+
+def written_ids(out: Path, damaged: list[tuple[str, str]] | None = None) -> dict[str, str]:
+    """Every row already written under ``out`` and proven: its ``point_id`` and library version.
+
+    A chunk that does not prove itself (:func:`validate`) is moved to
+    ``_damaged/`` with its record, and named in ``damaged`` as ``(file, why)``:
+    its points are not written, the campaign computes them again.
+    """
     pa = _pa()
     ids: dict[str, str] = {}
     for f in parts(out):
+        _, why = validate(f)
+        if why is not None:
+            aside = out / DAMAGED
+            aside.mkdir(exist_ok=True)
+            os.replace(f, aside / f.name)
+            if _record(f).exists():
+                os.replace(_record(f), aside / _record(f).name)
+            if damaged is not None:
+                damaged.append((f.name, why))
+            continue
         t = pa.parquet.read_table(f, columns=["point_id", "version"])
         ids.update(zip(t.column(0).to_pylist(), t.column(1).to_pylist(), strict=True))
     return ids
@@ -84,45 +174,107 @@ def written_ids(out: Path) -> dict[str, str]:
 def remove_partial(out: Path) -> int:
     """Delete the temporary files of chunks that never finished; returns how many."""
     n = 0
-    for f in out.glob(f".{_PART}*.tmp"):
-        f.unlink(missing_ok=True)
-        n += 1
+    for pattern in (f".{_PART}*.tmp", f"._{_PART}*.tmp"):  # the chunks' and their records'
+        for f in out.glob(pattern):
+            f.unlink(missing_ok=True)
+            n += 1
     return n
 
 
-def check_manifest(out: Path, grid: Grid) -> None:
-    """Record ``grid`` under ``out``, or check that what is there is a campaign of its kind.
+def check_manifest(out: Path, grid: Grid, extend: bool = False) -> None:
+    """Record ``grid`` under ``out``, or check that the folder is this grid's campaign.
+
+    One folder holds one campaign. A folder with another grid's record is
+    refused, naming the difference; with ``extend`` a grid that holds every
+    point of the recorded one (more seeds, a longer list) replaces the record.
 
     Raises
     ------
     InputError
-        If ``out`` holds the rows of another kind of run (their columns differ).
+        If ``out`` holds another kind of run, another grid (unless ``extend``
+        and a superset), chunk files without a record, or an unreadable record.
     """
     from .. import __version__
 
     path = out / MANIFEST
+    record = {"kind": grid.kind, "version": __version__, "grid": json.loads(grid.source),
+              "points": len(grid)}  # fmt: skip
     if path.exists():
         try:
-            kind = json.loads(path.read_text()).get("kind")
-        except (OSError, ValueError) as exc:
+            old = json.loads(path.read_text())
+            kind, table = old.get("kind"), old.get("grid")
+        except (OSError, ValueError, AttributeError) as exc:
             raise InputError("out", f"{path}: unreadable campaign record ({exc})") from exc
         if kind != grid.kind:
             raise InputError("out", f"{out} holds a {kind!r} campaign; this grid is {grid.kind!r}")
-        return
+        if table == json.loads(grid.source):
+            return
+        diff = _difference(table, json.loads(grid.source))
+        if extend:
+            from .grid import Grid as _Grid
+
+            try:
+                old_ids = set(_Grid.from_dict(table).ids)
+            except Exception as exc:  # an old record this version cannot rebuild
+                raise InputError("out", f"{path}: cannot read its grid ({exc})") from exc
+            missing = len(old_ids - set(grid.ids))
+            if missing:
+                raise InputError(
+                    "out", f"--extend: this grid leaves out {missing} of the {len(old_ids)} "
+                    f"points {out} holds ({diff}): a superset only"
+                )  # fmt: skip
+            _atomic_text(path, json.dumps(record, indent=2, sort_keys=True) + "\n")
+            return
+        raise InputError(
+            "out", f"{out} holds another campaign ({diff}): one folder, one campaign (a new "
+            "--out, or --extend for a grid that adds points to it)"
+        )  # fmt: skip
     if parts(out):
         raise InputError("out", f"{out} holds chunk files but no {MANIFEST}: not a campaign")
-    record = {"kind": grid.kind, "version": __version__, "grid": json.loads(grid.source)}
-    path.write_text(json.dumps(record, indent=2, sort_keys=True) + "\n")
+    _atomic_text(path, json.dumps(record, indent=2, sort_keys=True) + "\n")
+
+
+def _difference(old: Any, new: Any) -> str:
+    """What differs between two grid tables, in a few words."""
+    if not isinstance(old, dict):
+        return "its record has no grid"
+    out = []
+    for key in sorted(set(old) | set(new)):
+        if key == "grid":
+            continue
+        if old.get(key) != new.get(key):
+            out.append(f"{key}: {old.get(key)!r} there, {new.get(key)!r} here")
+    og, ng = old.get("grid", {}) or {}, new.get("grid", {}) or {}
+    for key in sorted(set(og) | set(ng)):
+        if og.get(key) != ng.get(key):
+            out.append(f"grid.{key}: {og.get(key)!r} there, {ng.get(key)!r} here")
+    return "; ".join(out[:3]) + ("; ..." if len(out) > 3 else "") if out else "another table"
 
 
 def read_results(out: str | Path) -> Any:
-    """The campaign's rows as a pandas DataFrame (``pandas.read_parquet(out)``)."""
+    """The campaign's rows as a pandas DataFrame, every chunk proven first.
+
+    Raises
+    ------
+    InputError
+        If ``out`` has no rows, or a chunk that does not prove itself (named,
+        with why: a rerun of the campaign moves it aside and recomputes it).
+    """
     _pa()
     try:
         import pandas as pd
     except ImportError as exc:
         raise ExtraNotInstalled("campaign results as a DataFrame", "pandas", "campaign") from exc
     p = Path(out)
-    if not parts(p):
+    chunks = parts(p)
+    if not chunks:
         raise InputError("out", f"{out}: no campaign rows there")
+    bad = [(c.name, why) for c in chunks if (why := validate(c)[1]) is not None]
+    if bad:
+        name, why = bad[0]
+        more = f" (and {len(bad) - 1} more)" if len(bad) > 1 else ""
+        raise InputError(
+            "out", f"{out}: chunk {name} is not whole: {why}{more}; rerun the campaign to "
+            "recompute it"
+        )  # fmt: skip
     return pd.read_parquet(p)

@@ -46,6 +46,17 @@ def add(sub: Subparsers, fmt: type[argparse.HelpFormatter]) -> None:
         default=None,
         help="worker processes of --engine local (default: one per core)",
     )
+    w.add_argument(
+        "--yes",
+        action="store_true",
+        help=f"run a grid of more than {1_000_000:,} points (refused without)",
+    )
+    w.add_argument(
+        "--extend",
+        action="store_true",
+        help="--out holds another grid's campaign and this grid adds points to it (more "
+        "seeds, a longer list): run it there (one folder holds one campaign otherwise)",
+    )
     w.set_defaults(func=run)
 
 
@@ -85,13 +96,14 @@ def parameters_table() -> str:
 def run(args: argparse.Namespace) -> int:
     """Run the campaign's points not yet written, with a progress bar."""
     from ..campaign import CampaignInterrupted, load_grid, run_campaign
+    from ..campaign.grid import MAX_POINTS
 
     if args.parameters:
         print(parameters_table())
         return 0
     if args.grid is None or args.out is None:
         raise UsageError("sweep needs --grid and --out (or --parameters to list them)")
-    grid = load_grid(grid_path(args.grid))
+    grid = load_grid(grid_path(args.grid), max_points=None if args.yes else MAX_POINTS)
     out = out_dir(args.out)
     if args.engine == "dask" and not args.scheduler:
         raise UsageError("--engine dask needs --scheduler tcp://HOST:PORT")
@@ -117,12 +129,16 @@ def run(args: argparse.Namespace) -> int:
             scheduler=args.scheduler,
             workers=args.workers,
             progress=Progress("campaign", unit="points"),
+            extend=args.extend,
         )
     except CampaignInterrupted as exc:
         print(f"dualarm-alloc: {exc}", file=sys.stderr)
         return 130
     finally:
         signal.signal(signal.SIGTERM, previous)
+    for name, why in summary.damaged:
+        print(f"dualarm-alloc: {name}: {why}; moved to _damaged/, its points computed again",
+              file=sys.stderr)  # fmt: skip
     start = f", the engine's start {summary.startup:.1f} s" if summary.startup else ""
     print(f"{summary} in {summary.elapsed:.1f} s{start}; read with pandas.read_parquet('{out}')")
     return 0

@@ -156,6 +156,13 @@ def write_sim_report(
     extra: Sequence[str] = (),
 ) -> None:
     """A Markdown report: the settings, one row per method, the figures, then ``extra`` lines."""
+    longest = max(float(r.t[-1]) for r in runs.values())
+    window = (
+        f"Peaks after the first {SETTLE:g} s."
+        if longest > SETTLE
+        else f"Peaks over the whole run: it is no longer than the first {SETTLE:g} s that the "
+        "claims otherwise leave out (the start's transient is in them)."
+    )
     lines = [
         "# The allocator in the loop: MuJoCo simulation of the paper's scenario",
         "",
@@ -164,8 +171,7 @@ def write_sim_report(
         "Measured in the simulation: the vehicle's drift from its planned pose, and the wrench "
         "on the work piece from MuJoCo's constraint force on the task-hand weld; 'audit miss' "
         "compares that wrench with the audit's prediction for the torque applied (the "
-        "dynamic audit with the dynamic feedforward). "
-        f"Peaks after the first {SETTLE:g} s.",
+        "dynamic audit with the dynamic feedforward). " + window,
         "",
         "| method | feedforward | max drift [mm] | max abs(w_e - f_e) [N] | max audit miss [N] "
         "| max PD torque [N·m] | max tau [N·m] | max thrust | real-time factor |",

@@ -40,12 +40,20 @@ from ..allocators.options import METHODS
 from ..exceptions import AllocationError, InputError, SimulationError
 from ..model import DualArm
 from ..robot import Robot
-from .mujoco_tools import divergence_counter
+from .mujoco_tools import WELD_SOLREF, divergence_counter
 from .observer import MomentumObserver
 from .plant import Plant, Reference
 from .result import SimResult, _Record
 
 __all__ = ["CONTACTS", "ESTIMATORS", "FEEDFORWARDS", "SimResult", "run_loop", "simulate"]
+
+#: The most a run's plan on the control grid and its record may take [bytes]: a longer
+#: run (or a finer ``dt``) is refused up front, with the number, instead of failing in
+#: numpy's allocation.
+MEMORY_BUDGET = 2 * 1024**3
+
+#: The coarsest control step the models take [s]: their servos and welds are faster.
+MAX_DT = 0.01
 
 #: The feedforwards :func:`simulate` runs: the planned motion's inertial load, or none.
 FEEDFORWARDS = ("dynamic", "static")
@@ -189,6 +197,19 @@ def _check_inputs(
     h = check.scalar("dt", dt, positive=True)
     if h > d:
         raise InputError("dt", f"must not exceed the duration ({d:g} s), got {h:g}")
+    if h > MAX_DT:
+        raise InputError(
+            "dt", f"{h:g} s is too coarse for the model: its welds act in {WELD_SOLREF[0]:g} s "
+            f"(MuJoCo softens them to 2 dt) and its joint servos faster than 0.01 s; at most "
+            f"{MAX_DT:g} s"
+        )  # fmt: skip
+    if h > 0.5 * WELD_SOLREF[0]:
+        import warnings
+
+        warnings.warn(
+            f"dt = {h:g} s: MuJoCo softens the welds' {WELD_SOLREF[0]:g} s to 2 dt = {2 * h:g} s, "
+            "so the vehicle gives way more than at 1 kHz", UserWarning, stacklevel=3,
+        )  # fmt: skip
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise InputError("seed", f"expected a non-negative integer, got {seed!r}")
     if contact not in CONTACTS:
@@ -206,6 +227,22 @@ def _check_inputs(
             "robot", "MuJoCo's medium needs the hull: the planar robot or the shipped UVMS"
         )
     return d, h
+
+
+def _check_memory(robot: Robot, duration: float, dt: float, record_every: int) -> None:
+    """Refuse a run whose plan and record would not fit :data:`MEMORY_BUDGET`."""
+    steps = duration / dt + 1.0
+    n, d = robot.n_joints, robot.dim
+    plan = steps * (6 * n + 3 * d + 8)  # the reference's rows: q, qd, qdd, loads, wrench, ...
+    record = (steps / record_every + 2.0) * (4 * d + 3 * n + 8)
+    need = 8.0 * (plan + record)
+    if not need <= MEMORY_BUDGET:
+        raise InputError(
+            "duration", f"{duration:g} s at dt = {dt:g} s is {steps:.3g} control steps: its plan "
+            f"and record would take {need / 1024**3:.3g} GiB, over the "
+            f"{MEMORY_BUDGET / 1024**3:g} GiB budget (sim.run.MEMORY_BUDGET): a shorter duration "
+            "or a larger dt"
+        )  # fmt: skip
 
 
 def simulate(
@@ -297,7 +334,8 @@ def simulate(
     ------
     InputError
         For a bad argument (``dt <= 0``, a duration that is not finite, an
-        unknown method, contact or estimator, options a method does not take).
+        unknown method, contact or estimator, options a method does not take),
+        or a run whose plan and record would exceed :data:`MEMORY_BUDGET`.
     SimulationError
         If an allocation fails during the run, or MuJoCo's integration diverges
         (``mjWARN_BADQACC``: MuJoCo would reset the state and carry on); it
@@ -311,6 +349,7 @@ def simulate(
     T, h = _check_inputs(rob, method, duration, dt, seed, contact, estimator, current_model)
     if isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < 1:
         raise InputError("record_every", f"expected a positive integer, got {record_every!r}")
+    _check_memory(rob, T, h, record_every)
     if not isinstance(calibrate, (bool, np.bool_)):
         raise InputError("calibrate", f"expected a bool, got {calibrate!r}")
     if feedforward not in FEEDFORWARDS:

@@ -39,6 +39,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .. import _validate as check
+from .._newton import check_newton
 from .._validate import FloatArray
 from ..exceptions import ConvergenceError, GeometryError, InputError, UnreachablePoseError
 from ..hydrodynamics import Gravity, Hydrodynamics
@@ -382,6 +383,7 @@ class SpatialDualArm(Robot):
         if not np.allclose(Rt.T @ Rt, np.eye(3), atol=1e-9) or np.linalg.det(Rt) <= 0.0:
             raise GeometryError("X_e", "its rotation block is not a rotation matrix")
         lam = check.scalar("damping", damping, positive=True)
+        check_newton(tol, max_iter)
 
         def error(kin: SpatialKinematics) -> FloatArray:
             R = kin.X_e[:3, :3]

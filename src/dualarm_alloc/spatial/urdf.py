@@ -63,6 +63,8 @@ def read_source(source: str | os.PathLike[str]) -> str:
         text = source
     elif isinstance(source, (str, os.PathLike)):
         path = Path(source)
+        if path.is_dir():
+            raise URDFError(f"{path} is a directory, not a URDF file")
         if not path.is_file():
             raise FileNotFoundError(f"URDF file not found: {path}")
         text = path.read_text(encoding="utf-8")
@@ -138,6 +140,57 @@ def _chain(model: Any, joint: int, top: int, role: str, name: str) -> list[int]:
     return out[::-1]
 
 
+def check_joints(text: str) -> set[str]:
+    """Every joint read strictly: its axis, its effort, its child's one parent; the mimics.
+
+    Returns the names of the ``<mimic>`` joints (:func:`load` refuses one on a
+    chain: a coupled coordinate the library does not model; off the chains it
+    is locked like every other).
+
+    Raises
+    ------
+    URDFError
+        Naming the joint: a zero (or near-zero) axis, a negative or non-numeric
+        effort, or a link that two joints have as their child.
+    """
+    root = ET.fromstring(text)
+    parents: dict[str, str] = {}
+    mimics: set[str] = set()
+    for joint in root.iter("joint"):
+        name, kind = joint.get("name", "?"), joint.get("type", "")
+        child = joint.find("child")
+        link = None if child is None else child.get("link")
+        if link is not None:
+            if link in parents:
+                raise URDFError(
+                    f"link {link!r} has two parents, the joints {parents[link]!r} and {name!r}: "
+                    "a URDF is a tree"
+                )
+            parents[link] = name
+        if kind == "fixed" or kind == "floating":
+            continue
+        if joint.find("mimic") is not None:
+            mimics.add(name)
+        axis = joint.find("axis")
+        if axis is not None:
+            try:
+                a = np.array([float(v) for v in axis.get("xyz", "1 0 0").split()])
+            except ValueError:
+                raise URDFError(f"joint {name!r}: its axis is not three numbers") from None
+            if a.shape != (3,) or not np.all(np.isfinite(a)) or np.linalg.norm(a) < 1e-9:
+                raise URDFError(f"joint {name!r}: its axis {axis.get('xyz')!r} is not a direction")
+        limit = joint.find("limit")
+        if limit is not None and limit.get("effort") is not None:
+            raw = limit.get("effort", "")
+            try:
+                effort = float(raw)
+            except ValueError:
+                raise URDFError(f"joint {name!r}: effort limit {raw!r} is not a number") from None
+            if not effort >= 0:
+                raise URDFError(f"joint {name!r}: effort limit must be non-negative, got {raw}")
+    return mimics
+
+
 def check_inertials(text: str) -> None:
     """Every link's mass non-negative and, with mass, an inertia positive definite and physical.
 
@@ -205,6 +258,7 @@ def load(
     """
     text = read_source(source)
     check_inertials(text)
+    mimics = check_joints(text)
     pin = pinocchio()
     said: list[str] = []
     try:
@@ -233,6 +287,11 @@ def load(
         if not chain:
             raise URDFError(f"no joint between the vehicle {vehicle!r} and the {role} {name!r}")
         for j in chain:
+            if str(full.names[j]) in mimics:
+                raise URDFError(
+                    f"joint {full.names[j]!r} on the {role} chain mimics another (<mimic>): a "
+                    "coupled coordinate is not modelled; make it independent or fixed"
+                )
             kind = full.joints[j].shortname()
             if kind not in _REVOLUTE + _CONTINUOUS + _PRISMATIC:
                 raise URDFError(
