@@ -61,6 +61,9 @@ MISTAKES = [
     (("simulate", "--dt", "0"), "--dt"),
     (("simulate", "--duration", "inf"), "--duration"),
     (("simulate", "--out", "AFILE"), "--out"),
+    (("simulate", "--dt", "1", "--duration", "5"), "dt"),
+    (("simulate", "--duration", "1e9"), "GiB"),
+    (("allocate", "--robot", ".", "--vehicle", "v", "--clamp", "c", "--tool", "t"), "directory"),
 ]  # fmt: skip
 
 
@@ -68,7 +71,7 @@ MISTAKES = [
 def test_a_mistake_is_one_line_without_traceback(args, names, tmp_path) -> None:
     (tmp_path / "AFILE").write_text("not a folder")
     proc = _run(*args, cwd=tmp_path)
-    assert proc.returncode != 0
+    assert proc.returncode == 2, proc.stderr  # a user's mistake: 2, as argparse's own
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1, proc.stderr
     assert "Traceback" not in proc.stderr and lines[0].startswith("dualarm-alloc")

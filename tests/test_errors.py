@@ -360,3 +360,20 @@ def test_close_loop_checks_its_tolerance_and_iterations() -> None:
                       ({"max_iter": True}, "max_iter")):  # fmt: skip
         with pytest.raises(InputError, match=field):
             robot.close_loop(q0, pose, **kw)
+
+
+def test_contact_limits_name_their_mistakes() -> None:
+    import pytest
+
+    from dualarm_alloc import InputError, WrenchLimits
+
+    with pytest.raises(InputError, match="half_size"):
+        WrenchLimits.contact(0.5, [1, 0, 0], half_size=0.05, torsion=0.01)
+    with pytest.raises(InputError, match="half_size"):
+        WrenchLimits.contact(0.5, [1, 0, 0], half_size=(0.05, 0.05, 0.05), torsion=0.01)
+    with pytest.raises(InputError, match="half_size"):
+        WrenchLimits.contact(0.5, [1, 0, 0], half_size=(0.05, -0.05), torsion=0.01)
+    with pytest.raises(InputError, match="preload"):
+        WrenchLimits.contact(0.5, [1, 0, 0], half_size=(0.05, 0.05), torsion=0.01, preload=-1.0)
+    with pytest.raises(InputError, match="preload"):
+        WrenchLimits.friction(0.5, [1.0, 0.0], preload=-1.0)

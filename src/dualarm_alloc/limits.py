@@ -412,11 +412,14 @@ class WrenchLimits:
             raise InputError("tangent", "must not be parallel to the normal")
         t1 /= np.linalg.norm(t1)
         t2 = np.cross(n, t1)
-        a1, a2 = (
-            check.scalar(f"half_size[{i}]", v, positive=True) for i, v in enumerate(half_size)
-        )
+        a1, a2 = check.vector("half_size", half_size, 2)  # two half extents, finite
+        for i, v in enumerate((a1, a2)):
+            if v <= 0:
+                raise InputError(f"half_size[{i}]", f"must be positive, got {v}")
         tors = check.scalar("torsion", torsion, positive=True)
         p = check.scalar("preload", preload)
+        if p < 0:
+            raise InputError("preload", f"a squeeze preload must be non-negative, got {p}")
         z = np.zeros(3)
         mu_k = mu_ / np.sqrt(2.0)
         # Each row: G @ w <= h, with f_n = n.f + p moved to the right-hand side.
@@ -470,6 +473,8 @@ class WrenchLimits:
             raise InputError("normal", "must be a non-zero direction")
         nx, ny = nv / norm
         p = check.scalar("preload", preload)
+        if p < 0:
+            raise InputError("preload", f"a squeeze preload must be non-negative, got {p}")
         rows = [
             [-nx, -ny, 0.0],
             [-ny - mu_ * nx, nx - mu_ * ny, 0.0],

@@ -71,6 +71,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except AllocationError as exc:
         print(f"{parser.prog}: error: {type(exc).__name__}: {exc}", file=sys.stderr)
         return 2
+    except FileNotFoundError as exc:  # an input that is not there: the user's, like a typo
+        print(f"{parser.prog}: error: {exc}", file=sys.stderr)
+        return 2
     except OSError as exc:
         print(f"{parser.prog}: error: {exc}", file=sys.stderr)
         return 1
