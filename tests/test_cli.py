@@ -151,3 +151,11 @@ def test_simulate_feedforward_and_the_speed_study(tmp_path, capsys) -> None:
     assert main(["reproduce", "--robot", "uvms", "--task-duration", "1",
                  "--out", str(tmp_path)]) == 2  # fmt: skip
     assert "--task-duration" in capsys.readouterr().err
+
+
+def test_warmup_compiles_every_shape(capsys) -> None:
+    assert main(["warmup"]) == 0
+    captured = capsys.readouterr()
+    assert "warm: every kernel compiled" in captured.out
+    for name in ("planar QP (3 + 3)", "planar QP with thrusters", "QP of the 4 + 5 robot"):
+        assert name in captured.err

@@ -377,3 +377,35 @@ def test_contact_limits_name_their_mistakes() -> None:
         WrenchLimits.contact(0.5, [1, 0, 0], half_size=(0.05, 0.05), torsion=0.01, preload=-1.0)
     with pytest.raises(InputError, match="preload"):
         WrenchLimits.friction(0.5, [1.0, 0.0], preload=-1.0)
+
+
+def test_a_cold_kernel_cache_is_announced_once(tmp_path, capsys, monkeypatch) -> None:
+    import importlib.util
+
+    import pytest
+
+    pytest.importorskip("numba")
+    from dualarm_alloc._fast import jit as J
+
+    src = tmp_path / "kern.py"
+    src.write_text("def kernel(x):\n    return x + 1\n")
+    spec = importlib.util.spec_from_file_location("kern", src)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    monkeypatch.setattr(J, "_announced", [False])
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    J._announce_if_cold(mod.kernel)
+    J._announce_if_cold(mod.kernel)
+    err = capsys.readouterr().err
+    assert err.count("compiling its numba kernels") == 1 and "warmup" in err
+    # A kernel whose compiled code is on disk (the suite has run it) says nothing.
+    import numpy as np
+
+    from dualarm_alloc._fast import closed_tree
+    from dualarm_alloc.dynamics import inertial_load
+    from dualarm_alloc.model import DualArm
+
+    inertial_load(DualArm.paper(), np.zeros(6) + 0.3, np.zeros(6), np.zeros(6))
+    monkeypatch.setattr(J, "_announced", [False])
+    J._announce_if_cold(closed_tree.held_rates.py_func)
+    assert capsys.readouterr().err == ""

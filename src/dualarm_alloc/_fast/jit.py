@@ -43,5 +43,28 @@ else:
         return fn
 
     def jit(fn: F) -> F:
-        """``fn`` compiled in nopython mode, cached on disk."""
+        """``fn`` compiled in nopython mode, cached on disk (a cold cache is announced once)."""
+        _announce_if_cold(fn)
         return cast(F, _njit(cache=True, nogil=True)(fn))
+
+
+#: Said once per process, on the first kernel whose compiled code is not on disk yet.
+COLD_NOTICE = (
+    "dualarm_alloc: compiling its numba kernels for this machine (once: they are cached on "
+    "disk; a few minutes in all on a slow machine). `dualarm-alloc warmup` does it ahead."
+)
+_announced = [False]
+
+
+def _announce_if_cold(fn: Callable[..., Any]) -> None:
+    """One line on stderr when ``fn``'s compiled code is not in numba's disk cache."""
+    import os
+    import sys
+    from pathlib import Path
+
+    if _announced[0] or os.environ.get("NUMBA_CACHE_DIR") or os.environ.get("NUMBA_DISABLE_JIT"):
+        return  # a cache elsewhere: not ours to look into
+    src = Path(fn.__code__.co_filename)
+    if not list((src.parent / "__pycache__").glob(f"{src.stem}.{fn.__name__}-*.nbi")):
+        _announced[0] = True
+        print(COLD_NOTICE, file=sys.stderr)

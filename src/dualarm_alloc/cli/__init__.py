@@ -18,6 +18,9 @@
     configuration of the paper robot (the defaults are the worked example),
     of the shipped UVMS (``--robot uvms``) or of any URDF
     (``--robot PATH.urdf --vehicle LINK --clamp LINK --tool LINK``).
+``warmup`` (:mod:`.warmup`)
+    Compile every kernel ahead (numba caches them on disk), so that no first
+    call waits.
 
 What the commands share (the parser, the argument types, the options
 ``--out``, ``--seed``, ``--backend`` and ``--no-figures``) is :mod:`.common`.
@@ -34,13 +37,13 @@ from collections.abc import Sequence
 
 from .. import __version__
 from ..exceptions import AllocationError
-from . import allocate, reproduce, simulate, sweep, sweep_figures
+from . import allocate, reproduce, simulate, sweep, sweep_figures, warmup
 from .common import Parser, UsageError
 
 __all__ = ["COMMANDS", "UsageError", "build_parser", "main"]
 
 #: The command modules, in the order ``--help`` lists them.
-COMMANDS = (reproduce, simulate, sweep, sweep_figures, allocate)
+COMMANDS = (reproduce, simulate, sweep, sweep_figures, allocate, warmup)
 
 
 def build_parser() -> argparse.ArgumentParser:
