@@ -580,3 +580,18 @@ def test_a_huge_grid_is_refused_before_it_is_made(capsys, tmp_path) -> None:
     )
     assert main(["sweep", "--grid", str(grid), "--out", str(tmp_path / "o")]) == 2
     assert "points, over the" in capsys.readouterr().err
+
+
+def test_a_campaign_states_its_work_first_and_a_day_of_it_needs_yes(tmp_path, capsys) -> None:
+    g = Grid.product("scenario", {"steps": 101}, seed=[0, 1])
+    assert g.work() == pytest.approx(2 * 101 * 1.5e-3)
+    grid = tmp_path / "g.toml"
+    grid.write_text('kind = "simulate"\nduration = 100.0\nrobot = "uvms"\nsamples = 3000\n')
+    assert main(["sweep", "--grid", str(grid), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "h of one worker's time: --yes" in err and len(err.strip().splitlines()) == 1
+    small = tmp_path / "s.toml"
+    small.write_text('kind = "scenario"\nsteps = 5\n[grid]\nseed = [0]\n')
+    assert main(["sweep", "--grid", str(small), "--out", str(tmp_path / "s"), "--engine",
+                 "serial"]) == 0  # fmt: skip
+    assert "of one worker's time (a rough estimate)" in capsys.readouterr().err

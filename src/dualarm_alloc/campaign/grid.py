@@ -168,6 +168,23 @@ PARAMETERS: dict[str, Parameter] = {
 }  # fmt: skip
 
 
+#: The work estimate's cost of one unit [s] (measured on the developers' 2-core machine, one
+#: worker): a static point's step (four methods allocated and audited), a simulated control
+#: step of the planar robot and of the UVMS.
+COST_STATIC_STEP = 1.5e-3
+COST_SIM_STEP = {"paper": 4e-5, "uvms": 4e-4}
+#: A campaign estimated to take longer than this [s] of one worker's time needs ``--yes``.
+MAX_WORK = 86400.0
+
+
+def estimate_seconds(kind: str, point: Mapping[str, Any]) -> float:
+    """A rough estimate of one point's work for one worker [s] (see :data:`COST_SIM_STEP`)."""
+    if kind == "scenario":
+        return float(point["steps"]) * COST_STATIC_STEP
+    steps = float(point["duration"]) / float(point["dt"])
+    return steps * COST_SIM_STEP.get(str(point["robot"]), COST_SIM_STEP["uvms"]) + 0.2
+
+
 def parameters(kind: str) -> dict[str, Parameter]:
     """The parameters a ``kind`` of run takes, by name."""
     return {n: p for n, p in PARAMETERS.items() if kind in p.kinds}
@@ -208,6 +225,10 @@ class Grid:
 
     def __len__(self) -> int:
         return len(self.points)
+
+    def work(self) -> float:
+        """The estimated work of every point, for one worker [s] (:func:`estimate_seconds`)."""
+        return float(sum(estimate_seconds(self.kind, p) for p in self.points))
 
     @property
     def ids(self) -> list[str]:

@@ -96,7 +96,7 @@ def parameters_table() -> str:
 def run(args: argparse.Namespace) -> int:
     """Run the campaign's points not yet written, with a progress bar."""
     from ..campaign import CampaignInterrupted, load_grid, run_campaign
-    from ..campaign.grid import MAX_POINTS
+    from ..campaign.grid import MAX_POINTS, MAX_WORK
 
     if args.parameters:
         print(parameters_table())
@@ -115,10 +115,18 @@ def run(args: argparse.Namespace) -> int:
     def stop(signum: int, frame: Any) -> None:
         raise KeyboardInterrupt
 
+    work = grid.work()
+    if work > MAX_WORK and not args.yes:
+        raise UsageError(
+            f"--grid {args.grid}: {len(grid):,} points, about {work / 3600:.0f} h of one "
+            "worker's time: --yes to run it"
+        )
     previous = signal.signal(signal.SIGTERM, stop)
     print(
         f"{grid.kind} campaign: {len(grid)} points in chunks of {grid.chunk}, engine "
-        f"{args.engine}" + (f" ({args.workers} workers)" if args.workers else ""),
+        f"{args.engine}"
+        + (f" ({args.workers} workers)" if args.workers else "")
+        + f"; about {_duration(work)} of one worker's time (a rough estimate)",
         file=sys.stderr,
     )
     try:
@@ -142,3 +150,12 @@ def run(args: argparse.Namespace) -> int:
     start = f", the engine's start {summary.startup:.1f} s" if summary.startup else ""
     print(f"{summary} in {summary.elapsed:.1f} s{start}; read with pandas.read_parquet('{out}')")
     return 0
+
+
+def _duration(seconds: float) -> str:
+    """A work estimate in words: seconds, minutes or hours."""
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
