@@ -6,7 +6,8 @@ vehicle's rates and accelerations from the held clamp, and the clamp's
 elimination of the root's rows. The algebra lives here, written once in the
 numpy numba compiles (the interpreter runs the same code without numba):
 
-- :func:`held_rates`: :math:`X = J_{O,\nu}^{-1} J_{O,q}`, :math:`\nu = -X\dot q`;
+- :func:`held_rates`: :math:`X = J_{O,\nu}^{-1} J_{O,q}`, :math:`\nu = -X\dot q`
+  (the root's block factored once, by :func:`.linalg.qr`);
 - :func:`held_accelerations`: :math:`\dot\nu = -J_{O,\nu}^{-1}(J_{O,q}\ddot q + \dot J_O v)`;
 - :func:`through_the_clamp`: :math:`\tau_\text{in} = Q_q - X^T Q_\nu`, and the
   root's rows as the momentum rate at B;
@@ -22,6 +23,7 @@ import numpy as np
 
 from .fossen import relative_fluid_wrench
 from .jit import jit
+from .linalg import apply_qt, back, qr
 
 __all__ = ["held_accelerations", "held_rates", "root_fluid", "through_the_clamp"]
 
@@ -34,36 +36,68 @@ def root_fluid(M_A: Any, nu: Any, nu_dot: Any, water: Any) -> Any:
 
 @jit
 def held_rates(J: Any, iv: Any, qd: Any, v: Any) -> Any:
-    """``(inv, X, Jq, nu)`` of the clamp's Jacobian ``J`` (its ``nr`` held rows, all columns).
+    """``(ok, R, V, beta, X, Jq, nu)`` of the clamp's Jacobian ``J`` (its ``nr`` held rows).
 
-    ``iv`` are the library's joints' columns; ``v`` (Pinocchio's velocity) gets
-    the root's ``nu`` and the joints' ``qd``. Raises ``LinAlgError`` where the
-    root's block is singular (the clamp does not fix the vehicle).
+    The root's block ``J[:, :nr]`` is factored once (Householder QR,
+    :func:`.linalg.qr`: ``R``, ``V``, ``beta``), ``X`` solves it against the
+    library's joints' columns ``Jq = J[:, iv]`` and ``nu = -X qd``; ``v``
+    (Pinocchio's velocity) gets ``nu`` and ``qd``. ``ok`` is False where the
+    block is singular (the clamp does not fix the vehicle): nothing else is
+    then meaningful.
     """
     nr = J.shape[0]
     n = iv.shape[0]
-    inv = np.linalg.inv(np.ascontiguousarray(J[:, :nr]))
+    Jv = np.empty((nr, nr))
     Jq = np.empty((nr, n))
+    for i in range(nr):
+        for c in range(nr):
+            Jv[i, c] = J[i, c]
+        for k in range(n):
+            Jq[i, k] = J[i, iv[k]]
+    R, V, beta, _, rank = qr(Jv, False)
+    X = np.zeros((nr, n))
+    nu = np.zeros(nr)
+    if rank < nr:
+        return False, R, V, beta, X, Jq, nu
+    col = np.empty(nr)
     for k in range(n):
         for i in range(nr):
-            Jq[i, k] = J[i, iv[k]]
-    X = inv @ Jq
-    nu = -(X @ qd)
+            col[i] = Jq[i, k]
+        apply_qt(V, beta, nr, col)
+        x = back(R, col, nr)
+        for i in range(nr):
+            X[i, k] = x[i]
     for i in range(nr):
+        s = 0.0
+        for k in range(n):
+            s += X[i, k] * qd[k]
+        nu[i] = -s
         v[i] = nu[i]
     for k in range(n):
         v[iv[k]] = qd[k]
-    return inv, X, Jq, nu
+    return True, R, V, beta, X, Jq, nu
 
 
 @jit
-def held_accelerations(inv: Any, Jq: Any, qdd: Any, drift: Any, iv: Any, a: Any) -> Any:
-    """The root's ``nu_dot`` from the clamp's zero acceleration; ``a`` gets it and ``qdd``."""
-    nr = inv.shape[0]
-    nu_dot = -(inv @ (Jq @ qdd + drift))
+def held_accelerations(
+    R: Any, V: Any, beta: Any, Jq: Any, qdd: Any, drift: Any, iv: Any, a: Any
+) -> Any:
+    """The root's ``nu_dot`` from the clamp's zero acceleration; ``a`` gets it and ``qdd``.
+
+    ``J_O,nu nu_dot = -(J_O,q qdd + Jdot_O v)``, on :func:`held_rates`' factors.
+    """
+    nr, n = Jq.shape
+    rhs = np.empty(nr)
+    for i in range(nr):
+        s = drift[i]
+        for k in range(n):
+            s += Jq[i, k] * qdd[k]
+        rhs[i] = -s
+    apply_qt(V, beta, nr, rhs)
+    nu_dot = back(R, rhs, nr)
     for i in range(nr):
         a[i] = nu_dot[i]
-    for k in range(iv.shape[0]):
+    for k in range(n):
         a[iv[k]] = qdd[k]
     return nu_dot
 

@@ -70,7 +70,13 @@ def motion_arrays(
     else:
         v = check.vector("qd", qd, n)
         a = check.vector("qdd", qdd, n)
-    w = None if water is None else check.vector("water", water, 2 if robot.dim == 3 else 3)
+    k = 2 if robot.dim == 3 else 3
+    if water is None:
+        w = None
+    elif check.is_f64_vector(water, k) and np.isfinite(water).all():
+        w = np.array(water)  # the common case, checked at once
+    else:
+        w = check.vector("water", water, k)
     return v, a, w
 
 

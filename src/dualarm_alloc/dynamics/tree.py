@@ -42,7 +42,6 @@ from typing import Any
 
 import numpy as np
 
-from .._fast import Later
 from .._fast.small import cross
 from .._validate import FloatArray
 from ..exceptions import SingularConfigurationError
@@ -51,17 +50,13 @@ from ..hydrodynamics import Hydrodynamics
 __all__ = ["ClosedTree", "InertialLoad"]
 
 
-def _kernels(name: str) -> Any:
-    from .._fast import closed_tree
+def _kernels() -> tuple[Any, Any, Any, Any]:
+    """The compiled algebra between Pinocchio's calls (numba loads with it, on first use)."""
+    from .._fast import closed_tree as k
 
-    return getattr(closed_tree, name)
+    return k.held_rates, k.held_accelerations, k.through_the_clamp, k.root_fluid
 
 
-# The compiled algebra between Pinocchio's calls, loaded when first used (numba).
-_held_rates = Later(lambda: _kernels("held_rates"))
-_held_accelerations = Later(lambda: _kernels("held_accelerations"))
-_through_the_clamp = Later(lambda: _kernels("through_the_clamp"))
-_root_fluid = Later(lambda: _kernels("root_fluid"))
 _STILL = np.zeros(0)  # still water
 
 
@@ -154,6 +149,7 @@ class ClosedTree:
         self._local = pin.ReferenceFrame.LOCAL
         self._zero = np.zeros(model.nv)
         self._eye3 = np.eye(3)
+        self._k: tuple[Any, Any, Any, Any] | None = None
 
     def load(
         self,
@@ -180,19 +176,17 @@ class ClosedTree:
         J = pin.getFrameJacobian(model, data, self.fc, self._local)
         if nr == 3:
             J = J[rows]
-        try:
-            inv, X, Jq, nu = _held_rates(J, iv, qd, v)
-        except np.linalg.LinAlgError:  # the held clamp does not fix the vehicle's motion
-            raise SingularConfigurationError(
-                "the clamp's Jacobian on the vehicle", math.inf, 0.0
-            ) from None
+        rates, accelerations, through, _ = self._k or self._load_kernels()
+        ok, R, V, beta, X, Jq, nu = rates(J, iv, qd, v)
+        if not ok:  # the held clamp does not fix the vehicle's motion
+            raise SingularConfigurationError("the clamp's Jacobian on the vehicle", math.inf, 0.0)
         # The clamp's acceleration with the rates alone (no accelerations): Jdot v.
         pin.forwardKinematics(model, data, q_pin, v, self._zero)
         drift = pin.getFrameAcceleration(model, data, self.fc, self._local).vector
         if nr == 3:
             drift = drift[rows]
         a = self._zero.copy()
-        nu_dot = _held_accelerations(inv, Jq, qdd, drift, iv, a)
+        nu_dot = accelerations(R, V, beta, Jq, qdd, drift, iv, a)
         if self.gravity is None:
             Q = pin.rnea(model, data, q_pin, v, a).copy()
         else:  # the net weights act on the bodies: RNEA subtracts their generalised forces
@@ -200,7 +194,7 @@ class ClosedTree:
             Q = pin.rnea(model, data, q_pin, v, a, self._weight_forces(g)).copy()
         if self.hyd is not None:
             Q[:nr] += self._fluid(nu, nu_dot, water)
-        tau, at_b = _through_the_clamp(Q, X, iv, self.point_b, self._eye3 if Rc is None else Rc)
+        tau, at_b = through(Q, X, iv, self.point_b, self._eye3 if Rc is None else Rc)
         return InertialLoad(tau, at_b, nu, nu_dot)
 
     def _weight_forces(self, g: FloatArray) -> Any:
@@ -268,19 +262,29 @@ class ClosedTree:
             # Two frames of one body: body-frame rates and their derivatives map alike.
             nv_, av_ = to_v(nu), to_v(nu_dot)
             wv = None if water is None else R.T @ water
-            fv = ClosedTree._fluid_at(self.hyd, nv_, av_, wv, 6)
+            fv = self._fluid_at(self.hyd, nv_, av_, wv, 6)
             f = R @ fv[:3]
             return np.concatenate((f, R @ fv[3:] + cross(p, f)))
-        return ClosedTree._fluid_at(self.hyd, nu, nu_dot, water, self.nr)
+        return self._fluid_at(self.hyd, nu, nu_dot, water, self.nr)
 
-    @staticmethod
     def _fluid_at(
-        hyd: Hydrodynamics, nu: FloatArray, nu_dot: FloatArray, water: FloatArray | None, nr: int
+        self,
+        hyd: Hydrodynamics,
+        nu: FloatArray,
+        nu_dot: FloatArray,
+        water: FloatArray | None,
+        nr: int,
     ) -> FloatArray:
         """The added-mass wrench at the vehicle frame's origin, its axes (water in them too)."""
         w = _STILL if water is None else np.ascontiguousarray(water, dtype=float)
-        out: FloatArray = _root_fluid(hyd.added_mass, nu, nu_dot, w)
+        fluid = (self._k or self._load_kernels())[3]
+        out: FloatArray = fluid(hyd.added_mass, nu, nu_dot, w)
         return out
+
+    def _load_kernels(self) -> tuple[Any, Any, Any, Any]:
+        """The compiled kernels, kept on the tree once loaded (no lookup per call)."""
+        self._k = _kernels()
+        return self._k
 
 
 def _skew(p: FloatArray) -> FloatArray:
