@@ -6,6 +6,11 @@ import numpy as np
 import pytest
 
 from dualarm_alloc import DualArm, SingularConfigurationError
+from dualarm_alloc.sim.mujoco_tools import choose_gl
+
+# MuJoCo reads MUJOCO_GL once, when first imported (some tests import it directly):
+# choose the offscreen OpenGL before any does, as the library would.
+choose_gl()
 
 #: Central finite differences with step FD_STEP have truncation error
 #: ~ h^2 |f'''| ~ 1e-10 m for links of 0.3 m and rounding ~ eps/h ~ 1e-10.

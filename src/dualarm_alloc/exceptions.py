@@ -22,6 +22,7 @@ __all__ = [
     "InfeasibleError",
     "InputError",
     "LoopClosureError",
+    "RenderingError",
     "SimulationError",
     "SingularConfigurationError",
     "SolverError",
@@ -161,6 +162,10 @@ class ExtraNotInstalled(AllocationError, ImportError):
         )
         self.package = package
         self.extra = extra
+
+
+class RenderingError(AllocationError, RuntimeError):
+    """No OpenGL context for offscreen rendering: the message says what to install or set."""
 
 
 class URDFError(GeometryError):

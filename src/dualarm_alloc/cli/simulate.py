@@ -84,6 +84,20 @@ def add(sub: Subparsers, fmt: type[argparse.HelpFormatter]) -> None:
         help="also the speed study: exact with both feedforwards at each of these task "
         "durations [s] (say 10,5,2,1,0.5); writes speed.csv, speed.png and a report section",
     )
+    s.add_argument(
+        "--video",
+        default=None,
+        metavar="FILE",
+        help="also render each run to a video (.mp4, .mkv, .webm or .gif; 25 fps, 640x480) "
+        "offscreen; with several runs FILE-<method>.mp4 each (needs dualarm_alloc[video])",
+    )
+    s.add_argument(
+        "--bag",
+        default=None,
+        metavar="DIR",
+        help="also write each run as a ROS 2 bag (rosbag2, MCAP storage) into DIR; with "
+        "several runs DIR/<method> each (needs dualarm_alloc[ros])",
+    )
     add_out(s, "out_sim")
     add_no_figures(s)
     s.set_defaults(func=run)
@@ -102,6 +116,7 @@ def run(args: argparse.Namespace) -> int:
     if args.tau_max is not None and "qp" not in methods:
         raise UsageError("--tau-max is the torque limit of --method qp, which is not asked for")
     speeds = _durations(args.speeds)
+    _check_outputs(args.video, args.bag)
 
     robot: Any = None
     if args.robot == "uvms":
@@ -131,6 +146,7 @@ def run(args: argparse.Namespace) -> int:
                 task_duration=args.task_duration,
                 **opts,
             )
+    written = _write_media(runs, args.video, args.bag)
     write_sim_csv(runs, out / "sim.csv")
     figures = [] if args.no_figures else write_sim_figures(runs, out, robot)
     what = (
@@ -160,12 +176,66 @@ def run(args: argparse.Namespace) -> int:
         rows = speed_study(robot, speeds, seed=args.seed, dt=args.dt, progress=tick)
         _, speed_figs, extra = write_speed(rows, out, figures=not args.no_figures)
         figures = [*figures, *speed_figs]
+    if written:
+        extra = [*extra, "## Videos and bags", "",
+                 *(f"- `{p}`" for p in written), ""]  # fmt: skip
     write_sim_report(runs, out / "report.md", [f for f in figures if f.stem != "speed"],
                      settings, extra)  # fmt: skip
     rt = min(r.realtime_factor for r in runs.values())
     print(f"wrote {out / 'sim.csv'}, {len(figures)} figures and {out / 'report.md'} "
           f"(slowest run {rt:.1f}x real time)")  # fmt: skip
+    for p in written:
+        print(f"wrote {p}")
     return 0
+
+
+def _check_outputs(video: str | None, bag: str | None) -> None:
+    """``--video`` and ``--bag`` checked before a run: the format, the extras, a free path."""
+    from pathlib import Path
+
+    from ..exceptions import ExtraNotInstalled
+
+    if video is not None:
+        from ..sim.video import VIDEO_FORMATS
+
+        suffix = Path(video).suffix.lower()
+        if suffix not in VIDEO_FORMATS:
+            raise UsageError(f"--video {video}: expected a file ending {', '.join(VIDEO_FORMATS)}")
+        try:
+            from ..sim.video import _ffmpeg, _pillow
+
+            _pillow()
+            if VIDEO_FORMATS[suffix] is not None:
+                _ffmpeg()
+        except ExtraNotInstalled as exc:
+            raise UsageError(f"--video: {exc}") from None
+    if bag is not None:
+        if Path(bag).exists():
+            raise UsageError(f"--bag {bag}: exists; give a new directory")
+        from ..ros._messages import rosbags_module
+
+        try:
+            rosbags_module()
+        except ExtraNotInstalled as exc:
+            raise UsageError(f"--bag: {exc}") from None
+
+
+def _write_media(runs: dict[str, Any], video: str | None, bag: str | None) -> list[Any]:
+    """Each run's video and bag: at the paths given with one run, one per method with several."""
+    from pathlib import Path
+
+    written = []
+    several = len(runs) > 1
+    for name, result in runs.items():
+        slug = name.replace(" (", "-").replace(")", "").replace(" ", "-")
+        if video is not None:
+            v = Path(video)
+            target = v.with_name(f"{v.stem}-{slug}{v.suffix}") if several else v
+            written.append(result.render(target, progress=Progress(f"video {name}", "frames")))
+        if bag is not None:
+            target = Path(bag) / slug if several else Path(bag)
+            written.append(result.write_bag(target, progress=Progress(f"bag {name}")))
+    return written
 
 
 def _durations(text: str | None) -> list[float]:

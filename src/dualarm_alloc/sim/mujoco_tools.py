@@ -13,6 +13,7 @@ __all__ = [
     "WELD_LEAD",
     "WELD_SOLREF",
     "WeldGauge",
+    "choose_gl",
     "contact_forces",
     "diverged",
     "divergence_counter",
@@ -31,8 +32,43 @@ WELD_SOLREF = (0.002, 1.0)
 WELD_LEAD = 2.0 * WELD_SOLREF[0] * WELD_SOLREF[1]
 
 
+def choose_gl() -> str | None:
+    """Choose MuJoCo's OpenGL for offscreen rendering, before ``mujoco`` is first imported.
+
+    MuJoCo reads ``MUJOCO_GL`` once, when it is imported. Where the user has
+    not set it, on Linux without a display: EGL on a GPU (a ``/dev/dri`` render
+    node and ``libEGL``), else OSMesa (``libOSMesa``, Debian's ``libosmesa6``)
+    where it is installed, else EGL's software path. Returns what ``MUJOCO_GL``
+    is (``None``: MuJoCo's own default, GLFW on a display).
+    """
+    import ctypes.util
+    import glob
+    import os
+    import sys
+
+    if "MUJOCO_GL" in os.environ or "mujoco" in sys.modules:
+        return os.environ.get("MUJOCO_GL")
+    if not sys.platform.startswith("linux") or os.environ.get("DISPLAY"):
+        return None
+    egl = ctypes.util.find_library("EGL") is not None
+    if egl and glob.glob("/dev/dri/renderD*"):
+        choice = "egl"
+    elif ctypes.util.find_library("OSMesa") is not None:
+        choice = "osmesa"
+    elif egl:
+        choice = "egl"
+    else:
+        return None
+    os.environ["MUJOCO_GL"] = choice
+    return choice
+
+
 def mujoco_module() -> Any:
-    """The ``mujoco`` module, or :class:`ExtraNotInstalled` with the pip hint."""
+    """The ``mujoco`` module, or :class:`ExtraNotInstalled` with the pip hint.
+
+    The first call chooses the offscreen OpenGL (:func:`choose_gl`).
+    """
+    choose_gl()
     try:
         import mujoco
     except ImportError as exc:  # pragma: no cover - the test environment installs it

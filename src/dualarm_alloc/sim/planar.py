@@ -57,6 +57,7 @@ from ..model import DualArm
 from ..scenario.drag import Drag
 from .mujoco_tools import WELD_SOLREF, WeldGauge, contact_forces, mujoco_module
 from .plant import Reference
+from .scene import Scene, yaw_quat
 
 __all__ = ["PlanarSim"]
 
@@ -127,6 +128,8 @@ class PlanarSim:
         m_v, iz = masses.hull(box)
         # The hull's centre: offset from B along the platform's left normal.
         cx, cy = -box.offset * math.sin(bth), box.offset * math.cos(bth)
+        hull_box = np.concatenate(([box.width / 2, box.length / 2, box.height / 2, cx, cy, 0.0],
+                                   yaw_quat(bth)))  # fmt: skip
         joint = f'mass="{masses.joint:.17g}" diaginertia="{_diag(masses.joint_inertia)}"'
         hand = f'mass="{masses.hand:.17g}" diaginertia="{_diag(masses.hand_inertia)}"'
         M_A = _world_added_mass(robot, bth)
@@ -237,6 +240,15 @@ class PlanarSim:
             self.model.opt.density = RHO_SEA
         m.opt.timestep = 1e-3 if reference is None else reference.dt
         self._tip0 = np.zeros(2)
+        self._scene = Scene(
+            xml=self.xml, vehicle="vehicle", clamp="clamp_hand", tool="task_hand",
+            b_offset=np.concatenate(([0.0, 0.0, 0.0], yaw_quat(bth))),
+            e_offset=np.concatenate(([ex, ey, 0.0], yaw_quat(float(x_e[2])))),
+            target_offset=np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]),
+            hull=hull_box,
+            workpiece="workpiece" if contact == "friction" else None, planar=True,
+            joint_names=tuple(f"q{j}" for j in range(n)),
+        )  # fmt: skip
         self._weigh(robot)
         # MuJoCo's arrays as views, read once: each attribute read makes a new view.
         d = self.data
@@ -284,6 +296,10 @@ class PlanarSim:
             net[f"j{j}"] = grav.net_mass(f"joint{j}", masses.joint)
         for name, mass in net.items():
             d.xfrc_applied[m.body(name).id, :3] = mass * g
+
+    def scene(self) -> Scene:
+        """The model and the library's frames on it, to pose the robot again (:mod:`.scene`)."""
+        return self._scene
 
     # -- the Plant protocol (see .plant) -------------------------------------
 

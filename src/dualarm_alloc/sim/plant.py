@@ -142,3 +142,7 @@ class Plant(Protocol):
     def drift(self, k: int) -> tuple[float, float]:
         """How far B is from its plan at step ``k`` [m], and by how much it turned [rad]."""
         ...
+
+    def scene(self) -> Any:
+        """The model and the library's frames on it (a :class:`~.scene.Scene`)."""
+        ...

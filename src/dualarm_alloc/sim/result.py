@@ -3,14 +3,19 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from time import perf_counter
+from typing import Any
 
 import numpy as np
 
 from .._validate import FloatArray
+from ..exceptions import InputError
 from ..robot import Robot
 from .plant import Reference
+from .scene import Scene
 
 __all__ = ["SimResult"]
 
@@ -48,6 +53,8 @@ class SimResult:
         The PD's share of them: how hard the PD fights.
     q : (N, n) ndarray
         The joints, as simulated [rad, m].
+    qd : (N, n) ndarray or None
+        Their rates [rad/s, m/s].
     slip : (N,) ndarray or None
         With ``contact="friction"``: how far the tool tip has slid along the
         work piece from where it started [m] (``None`` with a weld).
@@ -68,6 +75,14 @@ class SimResult:
     feedforward : str
         ``"dynamic"`` (the allocation carried the planned motion's inertial
         load) or ``"static"``.
+    qpos : (N, nq) ndarray or None
+        MuJoCo's whole configuration at every row (the vehicle's pose included).
+    mocap : (N, 7) ndarray or None
+        The tool's target at every row: position [m], quaternion ``(w, x, y, z)``.
+    scene : Scene or None
+        The plant's model and the library's frames on it
+        (:class:`~dualarm_alloc.sim.scene.Scene`): with ``qpos``, what
+        :meth:`frames`, :meth:`render` and :meth:`write_bag` pose the robot from.
     """
 
     t: FloatArray
@@ -88,16 +103,59 @@ class SimResult:
     method: str
     routes: dict[str, int] = field(default_factory=dict)
     feedforward: str = "static"
+    qd: FloatArray | None = None
+    qpos: FloatArray | None = None
+    mocap: FloatArray | None = None
+    scene: Scene | None = None
+
+    def _posed(self) -> tuple[Scene, FloatArray, FloatArray]:
+        if self.scene is None or self.qpos is None or self.mocap is None:
+            raise InputError("result", "this SimResult has no recorded poses (qpos, scene)")
+        return self.scene, self.qpos, self.mocap
+
+    def frames(self) -> dict[str, FloatArray]:
+        """The poses of the vehicle, B, O, E and the tool's target at every row.
+
+        ``{name: (N, 7)}``: position [m] and quaternion ``(w, x, y, z)`` in the
+        world (:data:`~dualarm_alloc.sim.scene.FRAMES`).
+        """
+        scene, qpos, mocap = self._posed()
+        return scene.frames(qpos, mocap)
+
+    def render(
+        self,
+        path: str | Path,
+        *,
+        fps: float = 25.0,
+        size: tuple[int, int] = (640, 480),
+        progress: bool | Callable[[int, int], None] = True,
+    ) -> Path:
+        """Render the run offscreen to a video (``.mp4``, ``.webm``, ...) or a ``.gif``.
+
+        See :func:`dualarm_alloc.sim.video.render`, which this calls.
+        """
+        from .video import render
+
+        return render(self, path, fps=fps, size=size, progress=progress)
+
+    def write_bag(self, path: str | Path, **options: Any) -> Path:
+        """Write the run as a rosbag2 (MCAP storage): see :func:`dualarm_alloc.ros.write_bag`."""
+        from ..ros import write_bag
+
+        return write_bag(self, path, **options)
 
 
 class _Record:
     """A simulation's record: a row of each :class:`SimResult` series every few steps."""
 
-    def __init__(self, N: int, dim: int, n: int, m: int | None, dt: float = 0.0) -> None:
+    def __init__(
+        self, N: int, dim: int, n: int, m: int | None, dt: float = 0.0, nq: int = 0
+    ) -> None:
         self.N, self.r, self.dt = N, 0, dt
+        self.qpos, self.mocap = np.empty((N, nq)), np.empty((N, 7))
         self.t, self.drift, self.drift_angle, self.slip = (np.zeros(N) for _ in range(4))
         self.w_e, self.f_e, self.w_d, self.w_d_estimate = (np.empty((N, dim)) for _ in range(4))
-        self.tau, self.tau_pd, self.q = (np.empty((N, n)) for _ in range(3))
+        self.tau, self.tau_pd, self.q, self.qd = (np.empty((N, n)) for _ in range(4))
         self.u = None if m is None else np.empty((N, m))
         self.k = np.zeros(N, dtype=np.int64)  # the control step of each row
 
@@ -113,9 +171,18 @@ class _Record:
         tau_pd: FloatArray,
         q: FloatArray,
         u: FloatArray | None,
+        pose: tuple[FloatArray, FloatArray, FloatArray] | None = None,
+        qd: FloatArray | None = None,
     ) -> None:
-        """One row; ``tau`` is the torque applied (the allocation's and the PD's)."""
+        """One row; ``tau`` is the torque applied (the allocation's and the PD's).
+
+        ``pose`` is MuJoCo's ``qpos`` and the target's ``mocap_pos`` and ``mocap_quat``.
+        """
         r = self.r
+        if pose is not None:
+            self.qpos[r], self.mocap[r, :3], self.mocap[r, 3:] = pose
+        if qd is not None:
+            self.qd[r] = qd
         self.k[r] = round(t / self.dt) if self.dt else 0
         self.t[r], (self.drift[r], self.drift_angle[r]) = t, drift
         self.w_e[r], slip = measured
@@ -137,6 +204,7 @@ class _Record:
         method: str,
         routes: dict[str, int],
         reference: Reference | None = None,
+        scene: Scene | None = None,
     ) -> SimResult:
         """The rows written, as a :class:`SimResult`, with the audit of every torque applied.
 
@@ -178,4 +246,8 @@ class _Record:
             method=method,
             routes=routes,
             feedforward="dynamic" if dynamic else "static",
+            qd=self.qd[:r],
+            qpos=self.qpos[:r] if scene is not None else None,
+            mocap=self.mocap[:r] if scene is not None else None,
+            scene=scene,
         )

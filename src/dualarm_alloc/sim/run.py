@@ -104,7 +104,9 @@ def run_loop(
     robot, opts = allocator.robot, allocator.options
     n, dim = robot.n_joints, robot.dim
     u_m = None if opts.thrusters is None else opts.thrusters.m
-    rec = _Record(steps // record_every + 2, dim, n, u_m, h)
+    rec = _Record(steps // record_every + 2, dim, n, u_m, h, m.nq)
+    scene = plant.scene()
+    mocap_pos, mocap_quat = d.mocap_pos[0], d.mocap_quat[0]
     est = MomentumObserver(mj, m, d, h) if observer else None
     kp, kd = plant.kp, plant.kd
     Q, QD, F = reference.q, reference.qd, reference.f_e
@@ -158,7 +160,7 @@ def run_loop(
             pd = kp * (Q[k] - q) + kd * (QD[k] - qd)
             mj.mj_forward(m, d)
             rec.add(k * h, plant.drift(k), plant.measure(), F[k], w_d, w_told, tau + pd, pd,
-                    q, u)  # fmt: skip
+                    q, u, (d.qpos, mocap_pos, mocap_quat), qd)  # fmt: skip
             if progress is not None:
                 progress(rec.r, total)
         t0 = perf_counter()
@@ -175,7 +177,7 @@ def run_loop(
         routes[f"{fast.route} (compiled loop step)"] = taken
     return rec.result(
         robot, friction, steps * h, perf_counter() - wall, stepping, allocator.method, routes,
-        reference,
+        reference, scene,
     )  # fmt: skip
 
 
@@ -234,7 +236,7 @@ def _check_memory(robot: Robot, duration: float, dt: float, record_every: int) -
     steps = duration / dt + 1.0
     n, d = robot.n_joints, robot.dim
     plan = steps * (6 * n + 3 * d + 8)  # the reference's rows: q, qd, qdd, loads, wrench, ...
-    record = (steps / record_every + 2.0) * (4 * d + 3 * n + 8)
+    record = (steps / record_every + 2.0) * (4 * d + 5 * n + 22)  # with qd, qpos, mocap
     need = 8.0 * (plan + record)
     if not need <= MEMORY_BUDGET:
         raise InputError(

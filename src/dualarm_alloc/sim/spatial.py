@@ -31,6 +31,7 @@ from .._fast.small import cross
 from .._validate import FloatArray
 from .mujoco_tools import WELD_SOLREF, WeldGauge, contact_forces, mujoco_module
 from .plant import Reference
+from .scene import Scene, urdf_box
 
 if TYPE_CHECKING:
     from ..limits import Thrusters
@@ -153,6 +154,14 @@ class SpatialSim:
             act.set_to_position(kp=kp, kv=kv)
         self.model = spec.compile()
         self.data = mj.MjData(self.model)
+        ident = np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+        self._scene = Scene(
+            xml=spec.to_xml(), vehicle=robot.vehicle, clamp=robot.clamp, tool=robot.tool,
+            b_offset=np.concatenate((robot.point_b, [1.0, 0.0, 0.0, 0.0])), e_offset=ident,
+            target_offset=ident, hull=urdf_box(robot.urdf, robot.vehicle),
+            workpiece="__plate__" if contact == "friction" else None, planar=False,
+            joint_names=tuple(robot.joint_names),
+        )  # fmt: skip
         m = self.model
         hyd = robot.hydrodynamics
         self._added_mass = None if hyd is None else hyd.added_mass
@@ -201,6 +210,10 @@ class SpatialSim:
         self._target = X0.copy()
         self._b = np.zeros(3)
         self._R = np.eye(3)
+
+    def scene(self) -> Scene:
+        """The model and the library's frames on it, to pose the robot again (:mod:`.scene`)."""
+        return self._scene
 
     # -- the Plant protocol (see .plant) -------------------------------------
 

@@ -1,0 +1,142 @@
+"""The simulated robot posed again after a run: :class:`Scene` and the frames it gives.
+
+A :class:`~dualarm_alloc.sim.SimResult` keeps MuJoCo's whole ``qpos`` and the
+tool target's pose at every recorded row, and the plant's :class:`Scene`: its
+model as MJCF and where the library's frames sit on its bodies. From them
+:meth:`Scene.frames` gives the poses of the frames a user looks at (the
+vehicle, B, O, E and the tool's target) in the world, the video
+(:mod:`dualarm_alloc.sim.video`) draws the robot, and the rosbag writer
+(:mod:`dualarm_alloc.ros`) sends them as ``tf2_msgs/TFMessage``.
+
+The world is the library's: the clamp's frame O at the origin, x forward,
+z up (REP 103); the planar robot lives in its x-y plane.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .._validate import FloatArray
+
+__all__ = ["FRAMES", "Scene"]
+
+#: The frames :meth:`Scene.frames` gives, in this order: the vehicle's body, B on it,
+#: O (the clamp's frame, the world's origin), E (the tool's frame) and the tool's
+#: target (where the weld or the plan carries E).
+FRAMES = ("vehicle", "B", "O", "E", "target")
+
+
+@dataclass(frozen=True, eq=False)
+class Scene:
+    """What it takes to pose a simulated robot again from its recorded ``qpos``.
+
+    Attributes
+    ----------
+    xml : str
+        The plant's MuJoCo model (MJCF).
+    vehicle, clamp, tool : str
+        The bodies of the vehicle, the clamping hand and the task hand.
+    b_offset, e_offset : (7,) ndarray
+        B on the vehicle's body and E on the task hand's: position [m] and
+        quaternion ``(w, x, y, z)`` in the body's frame.
+    target_offset : (7,) ndarray
+        E's frame on the target's mocap body (the identity but for the planar
+        target, whose body carries E's angle itself).
+    hull : (10,) ndarray or None
+        The hull's box in the vehicle's frame: half sizes and centre [m], then
+        its quaternion ``(w, x, y, z)``.
+    workpiece : str or None
+        The work piece's geom (a frictional contact's), if the model has one.
+    planar : bool
+        The planar robot (its wrenches are ``(fx, fy, mz)``).
+    joint_names : tuple of str
+        The library's joints, in its order.
+    """
+
+    xml: str
+    vehicle: str
+    clamp: str
+    tool: str
+    b_offset: FloatArray
+    e_offset: FloatArray
+    target_offset: FloatArray
+    hull: FloatArray | None
+    workpiece: str | None
+    planar: bool
+    joint_names: tuple[str, ...]
+
+    def model(self) -> Any:
+        """The model, compiled from :attr:`xml`."""
+        from .mujoco_tools import mujoco_module
+
+        mj = mujoco_module()
+        return mj.MjModel.from_xml_string(self.xml)
+
+    def frames(self, qpos: FloatArray, mocap: FloatArray) -> dict[str, FloatArray]:
+        """Every :data:`FRAMES` pose at every row: ``(N, 7)`` position and ``(w, x, y, z)``.
+
+        ``qpos`` is ``(N, nq)`` and ``mocap`` ``(N, 7)``, as
+        :class:`~dualarm_alloc.sim.SimResult` records them.
+        """
+        from .mujoco_tools import mujoco_module
+
+        mj = mujoco_module()
+        m = self.model()
+        d = mj.MjData(m)
+        vb, tb = m.body(self.vehicle).id, m.body(self.tool).id
+        N = qpos.shape[0]
+        out = {name: np.empty((N, 7)) for name in FRAMES}
+        out["O"][:] = (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
+        for r in range(N):
+            d.qpos[:] = qpos[r]
+            mj.mj_kinematics(m, d)
+            out["vehicle"][r, :3], out["vehicle"][r, 3:] = d.xpos[vb], d.xquat[vb]
+            out["B"][r] = compose(d.xpos[vb], d.xquat[vb], self.b_offset)
+            out["E"][r] = compose(d.xpos[tb], d.xquat[tb], self.e_offset)
+            out["target"][r] = compose(mocap[r, :3], mocap[r, 3:], self.target_offset)
+        return out
+
+
+def compose(p: FloatArray, quat: FloatArray, offset: FloatArray) -> FloatArray:
+    """The pose ``offset`` (position, ``(w, x, y, z)``) of a body at ``(p, quat)``, as (7,)."""
+    from .mujoco_tools import mujoco_module
+
+    mj = mujoco_module()
+    out = np.empty(7)
+    R = np.empty(9)
+    mj.mju_quat2Mat(R, quat)
+    out[:3] = p + R.reshape(3, 3) @ offset[:3]
+    mj.mju_mulQuat(out[3:], quat, offset[3:])
+    return out
+
+
+def urdf_box(urdf: str, link: str) -> FloatArray | None:
+    """The first box of ``link`` in a URDF (collision, else visual) as :attr:`Scene.hull`."""
+    import xml.etree.ElementTree as ET
+
+    from scipy.spatial.transform import Rotation
+
+    root = ET.fromstring(urdf)
+    for el in root.iter("link"):
+        if el.get("name") != link:
+            continue
+        for tag in ("collision", "visual"):
+            for shape in el.findall(tag):
+                box = shape.find("geometry/box")
+                if box is None:
+                    continue
+                size = np.array([float(v) for v in (box.get("size") or "0 0 0").split()]) / 2
+                origin = shape.find("origin")
+                xyz = [0.0, 0.0, 0.0] if origin is None else origin.get("xyz", "0 0 0").split()
+                rpy = [0.0, 0.0, 0.0] if origin is None else origin.get("rpy", "0 0 0").split()
+                x, y, z, w = Rotation.from_euler("xyz", [float(v) for v in rpy]).as_quat()
+                return np.concatenate((size, [float(v) for v in xyz], [w, x, y, z]))
+    return None
+
+
+def yaw_quat(theta: float) -> FloatArray:
+    """The quaternion ``(w, x, y, z)`` of a turn by ``theta`` about z [rad]."""
+    return np.array([np.cos(theta / 2), 0.0, 0.0, np.sin(theta / 2)])

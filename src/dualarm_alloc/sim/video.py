@@ -1,0 +1,396 @@
+"""A simulation as a video: :func:`render`, MuJoCo's offscreen renderer frame by frame.
+
+Each frame poses the plant's model (its :class:`~dualarm_alloc.sim.scene.Scene`)
+at a recorded row and draws, on top of MuJoCo's own scene:
+
+- the robot: a capsule along every link, from each body to its children;
+- the vehicle's hull (its box from the URDF or the planar plant), the fixed
+  structure at O that the clamping hand holds, and the work piece: the path
+  the tool's target follows (the arc, the plate's circle) and, with a
+  frictional contact, the slab the tool presses;
+- arrows at their points of application, the forces of the wrenches in world
+  axes: the task's f_e (green) and the contact's w_e as MuJoCo measures it
+  (red) at E, drawn to one scale so that a gap between them is the task
+  missed, and the current's drag w_d (blue) at B, to its own scale;
+- an inset of B's drift [mm] over the run with a cursor at the frame's time,
+  and the method and the time.
+
+OpenGL comes from :func:`~dualarm_alloc.sim.mujoco_tools.choose_gl` (EGL or
+OSMesa, chosen before MuJoCo is imported); encoding from ``imageio-ffmpeg``
+(the ffmpeg it ships: H.264 in ``.mp4`` and ``.mkv``, VP9 in ``.webm``) or,
+for a ``.gif``, Pillow. Both are the ``video`` extra:
+``pip install 'dualarm_alloc[video]'``.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .._validate import FloatArray
+from ..exceptions import ExtraNotInstalled, InputError, RenderingError
+from .mujoco_tools import mujoco_module
+from .scene import Scene
+
+if TYPE_CHECKING:
+    from .result import SimResult
+
+__all__ = ["VIDEO_FORMATS", "render"]
+
+#: The containers :func:`render` writes, with the codec ffmpeg is given (``None``: Pillow).
+VIDEO_FORMATS = {".mp4": "libx264", ".mkv": "libx264", ".webm": "libvpx-vp9", ".gif": None}
+
+#: Colours (RGBA) of the robot, the hull, the structure and the work piece.
+ROBOT_RGBA = (0.85, 0.55, 0.15, 1.0)
+HULL_RGBA = (0.95, 0.85, 0.2, 0.35)
+STRUCTURE_RGBA = (0.45, 0.45, 0.5, 1.0)
+PATH_RGBA = (0.2, 0.2, 0.2, 0.8)
+WORKPIECE_RGBA = (0.7, 0.7, 0.75, 0.35)
+#: The arrows' colours (RGBA): f_e, the measured w_e, the current's w_d.
+ARROWS = {
+    "f_e": (0.1, 0.75, 0.2, 0.9),
+    "w_e": (0.9, 0.15, 0.1, 0.6),
+    "w_d": (0.15, 0.35, 0.95, 0.9),
+}
+LABELS = {"f_e": "f_e task", "w_e": "w_e measured", "w_d": "w_d current at B"}
+
+
+def render(
+    result: SimResult,
+    path: str | Path,
+    *,
+    fps: float = 25.0,
+    size: tuple[int, int] = (640, 480),
+    progress: bool | Callable[[int, int], None] = True,
+) -> Path:
+    """Render a simulation offscreen to a video file.
+
+    Parameters
+    ----------
+    result : SimResult
+        A run of :func:`~dualarm_alloc.sim.simulate` (it keeps the poses).
+    path : str or Path
+        The file: ``.mp4``, ``.mkv``, ``.webm`` (ffmpeg) or ``.gif`` (Pillow).
+    fps : float
+        Frames per second of simulated time (a frame shows the recorded row
+        nearest its time; rows are 100 Hz by default).
+    size : (int, int)
+        Width and height [px], 16 to 4096 (even for ffmpeg's formats).
+    progress : bool or callable
+        A progress bar on stderr, or ``progress(done, total)`` per frame.
+
+    Returns
+    -------
+    Path
+        The file written.
+
+    Raises
+    ------
+    InputError
+        An unknown format, a bad ``fps`` or ``size``, a result without poses.
+    ExtraNotInstalled
+        Without ``imageio-ffmpeg`` or Pillow (``pip install 'dualarm_alloc[video]'``).
+    RenderingError
+        Without an OpenGL context to render offscreen (the message says what
+        to install: Debian's ``libosmesa6``).
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in VIDEO_FORMATS:
+        raise InputError("path", f"expected one of {', '.join(VIDEO_FORMATS)}, got {path.name!r}")
+    if isinstance(fps, bool) or not isinstance(fps, int | float) or not 0 < fps <= 240:
+        raise InputError("fps", f"expected frames per second in (0, 240], got {fps!r}")
+    w, h = _size(size, even=suffix != ".gif")
+    scene, qpos, mocap = result._posed()
+    Image, ImageDraw = _pillow()
+    encoder = None if VIDEO_FORMATS[suffix] is None else _ffmpeg()
+    mj = mujoco_module()
+    model = visual_model(scene, w, h, mocap[:, :3])
+    data = mj.MjData(model)
+    renderer = _renderer(mj, model, w, h)
+    rows = _rows(result.t, fps)
+    bar = _bar(progress)
+    draw = _Overlay(result, w, h, Image, ImageDraw)
+    arrows = _arrows(result)
+    cam = _camera(mj, result, scene)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    frames: list[Any] = []
+    writer = None
+    if encoder is not None:
+        writer = encoder.write_frames(
+            str(path), (w, h), fps=fps, codec=VIDEO_FORMATS[suffix], quality=7,
+            pix_fmt_out="yuv420p", macro_block_size=2, ffmpeg_log_level="error",
+        )  # fmt: skip
+        writer.send(None)
+    try:
+        for i, r in enumerate(rows):
+            data.qpos[:] = qpos[r]
+            data.mocap_pos[0], data.mocap_quat[0] = mocap[r, :3], mocap[r, 3:]
+            mj.mj_kinematics(model, data)
+            renderer.update_scene(data, cam)
+            for start, vec, width, rgba in arrows(r):
+                _arrow(mj, renderer.scene, start, vec, width, rgba)
+            frame = draw(renderer.render(), r)
+            if writer is not None:
+                writer.send(np.ascontiguousarray(frame))
+            else:
+                frames.append(Image.fromarray(frame).quantize(colors=128))
+            if bar is not None:
+                bar(i + 1, len(rows))
+    finally:
+        renderer.close()
+        if writer is not None:
+            writer.close()
+    if frames:
+        frames[0].save(
+            path, save_all=True, append_images=frames[1:], duration=round(1000 / fps), loop=0
+        )
+    return path
+
+
+def visual_model(
+    scene: Scene, width: int = 640, height: int = 480, path: FloatArray | None = None
+) -> Any:
+    """The plant's model with what the video draws: link capsules, hull, structure, path.
+
+    ``path`` is the tool target's positions over the run ``(N, 3)`` [m], drawn
+    as a thin line in the world: the work piece's surface the tool follows.
+
+    The geoms added are visual only (no contact, no mass: every body has its
+    inertia given), so the model poses exactly as the simulated one.
+    """
+    mj = mujoco_module()
+    spec = mj.MjSpec.from_string(scene.xml)
+    spec.visual.quality.shadowsize = 0  # no shadow map, no multisampling: 3 ms a frame
+    spec.visual.quality.offsamples = 0
+    spec.visual.global_.offwidth, spec.visual.global_.offheight = width, height
+    base = mj.MjModel.from_xml_string(scene.xml)
+    d = mj.MjData(base)
+    mj.mj_kinematics(base, d)
+    extent = _extent(d.xpos[1:], d.site_xpos)
+    radius = 0.012 * extent
+    body = {b.name: b for b in spec.bodies}
+    for i in range(1, base.nbody):
+        b = base.body(i)
+        if base.body_mocapid[i] >= 0:
+            continue
+        ends = [base.body_pos[c] for c in range(base.nbody) if base.body_parentid[c] == i]
+        ends += [base.site_pos[s] for s in range(base.nsite) if base.site_bodyid[s] == i]
+        ends = [e for e in ends if np.linalg.norm(e) > 1e-6]
+        sb = body[b.name]
+        for e in ends:
+            sb.add_geom(type=mj.mjtGeom.mjGEOM_CAPSULE, fromto=[0, 0, 0, *e], size=[radius, 0, 0],
+                        rgba=ROBOT_RGBA, contype=0, conaffinity=0, group=1)  # fmt: skip
+        sb.add_geom(type=mj.mjtGeom.mjGEOM_SPHERE, size=[1.4 * radius, 0, 0],
+                    rgba=ROBOT_RGBA, contype=0, conaffinity=0, group=1)  # fmt: skip
+    if scene.workpiece is not None:  # seen through, so that the tool's arrows show
+        spec.geom(scene.workpiece).rgba = WORKPIECE_RGBA
+    if scene.hull is not None:
+        half, centre, quat = scene.hull[:3], scene.hull[3:6], scene.hull[6:]
+        if scene.planar:
+            half = np.array([half[0], half[1], 0.15 * extent])
+        body[scene.vehicle].add_geom(type=mj.mjtGeom.mjGEOM_BOX, size=half, pos=centre,
+                                     quat=quat, rgba=HULL_RGBA, contype=0, conaffinity=0,
+                                     group=1)  # fmt: skip
+    spec.worldbody.add_geom(type=mj.mjtGeom.mjGEOM_BOX, size=[0.04 * extent] * 3,
+                            rgba=STRUCTURE_RGBA, contype=0, conaffinity=0, group=1)  # fmt: skip
+    if path is not None and len(path) > 1:
+        pts = path[np.unique(np.linspace(0, len(path) - 1, 80).round().astype(int))]
+        for a, b in itertools.pairwise(pts):
+            if np.linalg.norm(b - a) > 1e-6:
+                spec.worldbody.add_geom(type=mj.mjtGeom.mjGEOM_CAPSULE, fromto=[*a, *b],
+                                        size=[0.3 * radius, 0, 0], rgba=PATH_RGBA, contype=0,
+                                        conaffinity=0, group=1)  # fmt: skip
+    sky = spec.add_texture(name="__sea__", type=mj.mjtTexture.mjTEXTURE_SKYBOX,
+                           builtin=mj.mjtBuiltin.mjBUILTIN_GRADIENT, rgb1=[0.25, 0.45, 0.6],
+                           rgb2=[0.02, 0.05, 0.15], width=64, height=64)  # fmt: skip
+    del sky  # the skybox is the background: the sea, lit from above
+    return spec.compile()
+
+
+def _extent(*points: FloatArray) -> float:
+    """The size of the scene [m]: the largest side of the points' box (at least 0.1)."""
+    p = np.vstack([np.atleast_2d(x) for x in points if len(x)])
+    return float(max((p.max(axis=0) - p.min(axis=0)).max(), 0.1))
+
+
+def _size(size: Any, *, even: bool) -> tuple[int, int]:
+    """``size`` checked: two integers in [16, 4096], even for ffmpeg."""
+    ok = (
+        isinstance(size, tuple | list)
+        and len(size) == 2
+        and all(isinstance(v, int | np.integer) and not isinstance(v, bool) for v in size)
+        and all(16 <= v <= 4096 for v in size)
+    )
+    if not ok or (even and any(v % 2 for v in size)):
+        what = "even " if even else ""
+        raise InputError("size", f"expected ({what}width, height) in 16..4096 px, got {size!r}")
+    return int(size[0]), int(size[1])
+
+
+def _pillow() -> tuple[Any, Any]:
+    try:
+        from PIL import Image, ImageDraw
+    except ImportError as exc:
+        raise ExtraNotInstalled("rendering a video", "pillow", "video") from exc
+    return Image, ImageDraw
+
+
+def _ffmpeg() -> Any:
+    try:
+        import imageio_ffmpeg
+    except ImportError as exc:
+        raise ExtraNotInstalled("rendering a video", "imageio-ffmpeg", "video") from exc
+    return imageio_ffmpeg
+
+
+def _renderer(mj: Any, model: Any, w: int, h: int) -> Any:
+    """MuJoCo's offscreen renderer, or :class:`RenderingError` saying what to install."""
+    import os
+
+    try:
+        return mj.Renderer(model, height=h, width=w)
+    except Exception as exc:
+        gl = os.environ.get("MUJOCO_GL", "glfw (MuJoCo's default)")
+        raise RenderingError(
+            f"no OpenGL context to render offscreen with MUJOCO_GL={gl} ({exc}); install "
+            "OSMesa (apt-get install libosmesa6) or EGL, or set MUJOCO_GL=osmesa|egl "
+            "before mujoco is first imported"
+        ) from None
+
+
+def _rows(t: FloatArray, fps: float) -> FloatArray:
+    """The recorded row nearest each frame's time."""
+    times = np.arange(0.0, t[-1] - t[0] + 1e-9, 1.0 / fps) + t[0]
+    i = np.clip(np.searchsorted(t, times), 1, len(t) - 1)
+    nearer = np.where(times - t[i - 1] <= t[i] - times, i - 1, i)
+    return nearer if len(t) > 1 else np.zeros(len(times), dtype=int)
+
+
+def _bar(progress: bool | Callable[[int, int], None]) -> Callable[[int, int], None] | None:
+    if progress is True:
+        from ..cli.common import Progress
+
+        return Progress("video", "frames")
+    if progress is False or progress is None:
+        return None
+    if not callable(progress):
+        raise InputError("progress", f"expected a bool or a callable, got {progress!r}")
+    return progress
+
+
+def _forces(w: FloatArray) -> FloatArray:
+    """The forces of planar ``(N, 3)`` or spatial ``(N, 6)`` wrenches, as ``(N, 3)``."""
+    if w.shape[1] == 3:
+        return np.column_stack((w[:, :2], np.zeros(len(w))))
+    return w[:, :3]
+
+
+def _arrows(result: SimResult) -> Callable[[int], list[tuple[FloatArray, FloatArray, float, Any]]]:
+    """``arrows(row)``: each arrow's start, vector, width [m] and colour at a row."""
+    frames = result.frames()
+    scene = result.scene
+    assert scene is not None
+    points = [frames[k][:, :3] for k in ("vehicle", "E", "B")]
+    extent = _extent(*points)
+    f_e, w_e, w_d = _forces(result.f_e), _forces(result.w_e), _forces(result.w_d)
+    peak_e = max(np.linalg.norm(f_e, axis=1).max(), np.linalg.norm(w_e, axis=1).max(), 1e-9)
+    peak_d = max(np.linalg.norm(w_d, axis=1).max(), 1e-9)
+    k_e, k_d = 0.35 * extent / peak_e, 0.35 * extent / peak_d  # [m/N]
+    width = 0.02 * extent
+    p_e, p_b = frames["E"][:, :3], frames["B"][:, :3]
+
+    def at(r: int) -> list[tuple[FloatArray, FloatArray, float, Any]]:
+        return [
+            (p_e[r], k_e * f_e[r], width, ARROWS["f_e"]),
+            (p_e[r], k_e * w_e[r], 1.6 * width, ARROWS["w_e"]),
+            (p_b[r], k_d * w_d[r], width, ARROWS["w_d"]),
+        ]
+
+    return at
+
+
+def _arrow(mj: Any, scn: Any, start: FloatArray, vec: FloatArray, width: float, rgba: Any) -> None:
+    """An arrow from ``start`` along ``vec`` in MuJoCo's scene (none for a null vector)."""
+    if scn.ngeom >= scn.maxgeom or np.linalg.norm(vec) < 1e-9:
+        return
+    g = scn.geoms[scn.ngeom]
+    mj.mjv_initGeom(g, mj.mjtGeom.mjGEOM_ARROW, np.zeros(3), np.zeros(3), np.eye(3).ravel(),
+                    np.asarray(rgba, dtype=np.float32))  # fmt: skip
+    mj.mjv_connector(g, mj.mjtGeom.mjGEOM_ARROW, width, np.asarray(start, dtype=float),
+                     np.asarray(start + vec, dtype=float))  # fmt: skip
+    scn.ngeom += 1
+
+
+def _camera(mj: Any, result: SimResult, scene: Scene) -> Any:
+    """A fixed camera on the whole run: the planar robot from above, the UVMS from its side."""
+    frames = result.frames()
+    p = np.vstack([frames[k][:, :3] for k in ("vehicle", "E", "B", "O", "target")])
+    if scene.hull is not None:  # the hull's corners, at the first row
+        from scipy.spatial.transform import Rotation
+
+        half, centre, quat = scene.hull[:3], scene.hull[3:6], scene.hull[6:]
+        corners = centre + Rotation.from_quat(quat[[1, 2, 3, 0]]).apply(
+            half * np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)])
+        )
+        v = frames["vehicle"][0]
+        p = np.vstack((p, v[:3] + Rotation.from_quat(v[[4, 5, 6, 3]]).apply(corners)))
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    cam = mj.MjvCamera()
+    cam.type = mj.mjtCamera.mjCAMERA_FREE
+    cam.lookat[:] = (lo + hi) / 2
+    extent = _extent(p)
+    if scene.planar:
+        cam.azimuth, cam.elevation, cam.distance = 90.0, -70.0, 1.9 * extent
+    else:
+        cam.azimuth, cam.elevation, cam.distance = 205.0, -30.0, 2.0 * extent
+    return cam
+
+
+class _Overlay:
+    """What is drawn on each frame: the drift's inset with its cursor, the legend, the time."""
+
+    def __init__(self, result: SimResult, w: int, h: int, Image: Any, ImageDraw: Any) -> None:
+        self.Image, self.ImageDraw = Image, ImageDraw
+        self.t, self.method = result.t, result.method
+        iw, ih = int(0.34 * w), int(0.24 * h)
+        self.box = (w - iw - 8, 8, w - 8, 8 + ih)  # left, top, right, bottom
+        x0, y0, x1, y1 = self.box
+        self.plot = (x0 + 6, y0 + 16, x1 - 6, y1 - 6)
+        px0, py0, px1, py1 = self.plot
+        drift = 1e3 * result.drift  # [mm]
+        top = max(float(drift.max()), 1e-6)
+        span = max(float(self.t[-1] - self.t[0]), 1e-9)
+        self.xs = px0 + (self.t - self.t[0]) / span * (px1 - px0)
+        ys = py1 - drift / top * (py1 - py0)
+        base = Image.new("RGB", (w, h))
+        pen = ImageDraw.Draw(base)
+        pen.rectangle(self.box, fill=(255, 255, 255), outline=(90, 90, 90))
+        pen.line(list(zip(self.xs.tolist(), ys.tolist(), strict=True)), fill=(40, 40, 40), width=1)
+        pen.text((x0 + 4, y0 + 2), f"drift of B, max {top:.3g} mm", fill=(0, 0, 0))
+        y = 8
+        for key, rgba in ARROWS.items():
+            colour = tuple(int(255 * c) for c in rgba[:3])
+            pen.rectangle((8, y + 2, 22, y + 10), fill=colour)
+            pen.text((28, y), LABELS[key], fill=(255, 255, 255))
+            y += 14
+        self.inset = np.asarray(base)
+        self.mask = np.zeros((h, w), dtype=bool)
+        self.mask[y0 : y1 + 1, x0 : x1 + 1] = True
+        self.mask[8:y, 8:140] = np.asarray(base)[8:y, 8:140].any(axis=2)
+
+    def __call__(self, frame: FloatArray, r: int) -> FloatArray:
+        out = np.array(frame, copy=True)
+        out[self.mask] = self.inset[self.mask]
+        x = round(self.xs[r])
+        _, py0, _, py1 = self.plot
+        out[py0 : py1 + 1, max(x - 1, 0) : x + 1] = (220, 30, 30)
+        img = self.Image.fromarray(out)
+        self.ImageDraw.Draw(img).text(
+            (8, out.shape[0] - 18), f"{self.method}   t = {self.t[r]:6.2f} s", fill=(255, 255, 255)
+        )
+        return np.asarray(img)

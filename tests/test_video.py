@@ -1,0 +1,98 @@
+"""Videos of a simulation: MuJoCo's offscreen renderer, encoded by imageio-ffmpeg or Pillow."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from dualarm_alloc.exceptions import InputError
+from dualarm_alloc.sim import simulate
+
+imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
+PIL = pytest.importorskip("PIL.Image")
+
+
+@pytest.fixture(scope="module")
+def run():
+    return simulate(duration=0.4)
+
+
+def _green(frame: np.ndarray) -> int:
+    """Pixels of f_e's green arrow (nothing else in the scene is green)."""
+    r, g, b = (frame[..., i].astype(int) for i in range(3))
+    return int(((g > 90) & (g > 1.6 * r) & (g > 1.6 * b)).sum())
+
+
+def test_render_mp4(run, tmp_path) -> None:
+    path = run.render(tmp_path / "run.mp4", fps=25, size=(320, 240), progress=False)
+    reader = imageio_ffmpeg.read_frames(str(path))
+    meta = next(reader)
+    assert tuple(meta["size"]) == (320, 240)
+    frames = [np.frombuffer(f, dtype=np.uint8).reshape(240, 320, 3) for f in reader]
+    assert len(frames) == int(0.4 * 25) + 1  # a frame every 40 ms, the first at t = 0
+    assert all(_green(f) > 20 for f in frames)  # the task wrench's arrow is drawn
+
+    # The drift inset's cursor walks right with time: the red column moves.
+    def cursor(f: np.ndarray) -> int:  # the column of the inset (top right) reddest top to bottom
+        inset = f[24:60, 200:].astype(int)
+        return int(((inset[..., 0] > 150) & (inset[..., 1] < 100)).sum(axis=0).argmax())
+
+    assert np.all(np.diff([cursor(f) for f in frames]) > 0)
+
+
+def test_render_gif_and_progress(run, tmp_path) -> None:
+    seen: list[tuple[int, int]] = []
+    path = run.render(
+        tmp_path / "run.gif", fps=10, size=(160, 120), progress=lambda *a: seen.append(a)
+    )
+    with PIL.open(path) as im:
+        assert im.size == (160, 120) and im.n_frames == 5
+    assert seen[-1] == (5, 5) and len(seen) == 5
+
+
+def test_render_refuses(run, tmp_path) -> None:
+    with pytest.raises(InputError, match="path"):
+        run.render(tmp_path / "run.avi")
+    with pytest.raises(InputError, match="size"):
+        run.render(tmp_path / "run.mp4", size=(321, 240))
+    with pytest.raises(InputError, match="size"):
+        run.render(tmp_path / "run.mp4", size=(0, 240))
+    with pytest.raises(InputError, match="fps"):
+        run.render(tmp_path / "run.mp4", fps=0)
+    with pytest.raises(InputError, match="no recorded poses"):
+        dataclasses.replace(run, scene=None).render(tmp_path / "run.mp4")
+
+
+def test_no_opengl_is_one_clear_error(tmp_path) -> None:
+    """Without an offscreen OpenGL (GLFW and no display) the error names the apt package."""
+    env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
+    env["MUJOCO_GL"] = "glfw"
+    code = (
+        "from dualarm_alloc.sim import simulate\n"
+        "from dualarm_alloc.exceptions import RenderingError\n"
+        "r = simulate(duration=0.05)\n"
+        "try:\n"
+        f"    r.render({str(tmp_path / 'x.gif')!r}, progress=False)\n"
+        "except RenderingError as e:\n"
+        "    print('RenderingError:', e)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert "RenderingError:" in out.stdout, out.stderr
+    assert "apt-get install libosmesa6" in out.stdout
+
+
+def test_cli_video_and_bag(tmp_path) -> None:
+    pytest.importorskip("rosbags")
+    from dualarm_alloc.cli import main
+
+    video, bag = tmp_path / "v.gif", tmp_path / "bag"
+    argv = ["simulate", "--method", "exact", "--duration", "0.2", "--no-figures"]
+    code = main([*argv, "--video", str(video), "--bag", str(bag), "--out", str(tmp_path / "o")])
+    assert code == 0 and video.stat().st_size > 0
+    assert (bag / "metadata.yaml").exists() and list(bag.glob("*.mcap"))
+    assert "v.gif" in (tmp_path / "o" / "report.md").read_text()
