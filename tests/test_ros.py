@@ -175,3 +175,174 @@ def test_bag_out_uvms_frames(tmp_path) -> None:
         R = _rot(np.array([q.w, q.x, q.y, q.z]))
         world = np.concatenate((R @ w[:3], R @ w[3:]))
         np.testing.assert_allclose(world, result.f_e[r], atol=1e-8)
+
+
+# --- Bags in: recordings written by rosbags itself, replayed -----------------------------
+
+
+def _rosbags_bag(
+    path, storage, *, names, Q, stamps, wrenches=None, frame="world", wstamps=None, headers=None
+):
+    """A bag of JointState (and WrenchStamped) written with rosbags' own Writer and types.
+
+    ``stamps`` are the bag's receive times, ``headers`` the messages' stamps (the same
+    by default).
+    """
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    T = ts.types
+    JointState, Header, Time = (
+        T["sensor_msgs/msg/JointState"], T["std_msgs/msg/Header"], T["builtin_interfaces/msg/Time"]
+    )  # fmt: skip
+    WrenchStamped, Wrench, Vector3 = (
+        T["geometry_msgs/msg/WrenchStamped"], T["geometry_msgs/msg/Wrench"],
+        T["geometry_msgs/msg/Vector3"],
+    )  # fmt: skip
+    plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
+    with Writer(path, version=8, storage_plugin=plugin) as w:
+        c = w.add_connection("/arm/joint_states", JointState.__msgtype__, typestore=ts)
+        heads = stamps if headers is None else headers
+        for ns, hs, q in zip(stamps, heads, Q, strict=True):
+            hdr = Header(stamp=Time(sec=int(hs // 10**9), nanosec=int(hs % 10**9)), frame_id="")
+            msg = JointState(header=hdr, name=list(names), position=np.asarray(q, float),
+                             velocity=np.zeros(len(names)), effort=np.empty(0))  # fmt: skip
+            w.write(c, int(ns), ts.serialize_cdr(msg, JointState.__msgtype__))
+        if wrenches is not None:
+            c = w.add_connection("/task_wrench", WrenchStamped.__msgtype__, typestore=ts)
+            for ns, f in zip(wstamps if wstamps is not None else stamps, wrenches, strict=True):
+                hdr = Header(stamp=Time(sec=int(ns // 10**9), nanosec=int(ns % 10**9)),
+                             frame_id=frame)  # fmt: skip
+                wr = Wrench(force=Vector3(x=f[0], y=f[1], z=f[2]),
+                            torque=Vector3(x=f[3], y=f[4], z=f[5]))  # fmt: skip
+                msg = WrenchStamped(header=hdr, wrench=wr)
+                w.write(c, int(ns), ts.serialize_cdr(msg, WrenchStamped.__msgtype__))
+    return path
+
+
+@pytest.fixture(scope="module")
+def uvms_motion():
+    """The UVMS swaying about its home for 1 s at 100 Hz, a camera joint it does not know."""
+    pytest.importorskip("pinocchio")
+    from dualarm_alloc.spatial import SpatialDualArm, uvms
+
+    robot = SpatialDualArm.uvms()
+    t = np.arange(100) * 0.01
+    sway = 0.05 * np.sin(2 * np.pi * 0.5 * t)[:, None] * np.linspace(1, -1, robot.n_joints)
+    Q = np.asarray(uvms.HOME)[None, :] + sway
+    names = [*robot.joint_names[::-1], "camera/tilt"]  # another order, and one more joint
+    Qbag = np.column_stack((Q[:, ::-1], np.full(len(t), 0.3)))
+    F = np.column_stack((20 + 10 * t, -5 * t, 80 + 0 * t, 0 * t, 2 * t, 0 * t))
+    stamps = 1_700_000_000 * 10**9 + np.round(t * 1e9).astype(np.int64)
+    return robot, Q, names, Qbag, F, stamps
+
+
+@pytest.mark.parametrize("storage", ["sqlite3", "mcap"])
+def test_replay_reads_rosbags_own_bags(uvms_motion, tmp_path, storage) -> None:
+    from dualarm_alloc import Limits
+    from dualarm_alloc.batch import allocate_batch
+    from dualarm_alloc.ros.replay import read_recording, replay, write_replay_bag
+
+    robot, Q, names, Qbag, F, stamps = uvms_motion
+    bag = _rosbags_bag(tmp_path / "rec", storage, names=names, Q=Qbag, stamps=stamps, wrenches=F)
+    rec = read_recording(robot, bag, joint_topic="/arm/joint_states", wrench_topic="/task_wrench")
+    np.testing.assert_array_equal(rec.q, Q)  # matched by name, not by place
+    np.testing.assert_array_equal(rec.f_e, F)
+    np.testing.assert_array_equal(rec.stamps, stamps)
+    assert rec.ignored == ("camera/tilt",)
+    limits = Limits.from_urdf(robot)
+    res = replay(robot, rec, "qp", limits=limits)
+    direct = allocate_batch(robot, Q, F, np.zeros_like(F), "qp", limits=limits)
+    np.testing.assert_allclose(res.tau, direct.tau, atol=1e-9)
+    assert np.all(np.abs(res.tau) <= np.asarray(limits.tau_max) * (1 + 1e-9))
+    # The audit: at every sample the torques' wrench at E, by a link-by-link balance
+    # (the closed chain's statics through Pinocchio's Jacobians, one row at a time).
+    from dualarm_alloc import audit
+
+    for r in (0, 50, 99):
+        a = audit(robot, Q[r], res.tau[r], np.zeros(6))
+        np.testing.assert_allclose(res.w_e[r], a.w_e, atol=1e-8 * (1 + abs(a.w_e).max()))
+    out = write_replay_bag(res, robot, tmp_path / "out")
+    with AnyReader([out]) as reader:
+        conn = next(c for c in reader.connections if c.topic == "/dualarm/allocated_effort")
+        got = [
+            (ns, reader.deserialize(raw, conn.msgtype)) for _, ns, raw in reader.messages([conn])
+        ]
+    assert [ns for ns, _ in got] == stamps.tolist()
+    np.testing.assert_array_equal(np.array([m.effort for _, m in got]), res.tau)
+
+
+def test_replay_of_a_simulation_bag_recovers_its_wrenches(planar_run, tmp_path) -> None:
+    """The library's own bag: f_e and w_d in their frames, turned back to world axes."""
+    from dualarm_alloc import DualArm
+    from dualarm_alloc.ros.replay import read_recording
+
+    bag = planar_run.write_bag(tmp_path / "sim", storage="sqlite3")
+    rec = read_recording(DualArm.paper(), bag, wrench_topic="/dualarm/task_wrench",
+                         disturbance_topic="/dualarm/disturbance")  # fmt: skip
+    np.testing.assert_array_equal(rec.q, planar_run.q)
+    np.testing.assert_allclose(rec.t, planar_run.t - planar_run.t[0], atol=1e-9)
+    # The bag's frames are MuJoCo's poses, the replay's the kinematics at q: they differ by
+    # the clamp weld's give (5e-5 rad), which turns a wrench by as much.
+    for got, want in ((rec.f_e, planar_run.f_e), (rec.w_d, planar_run.w_d)):
+        np.testing.assert_allclose(got, want, atol=1e-4 * (1 + abs(want).max()))
+
+
+def _refused(robot, bag, match, **kw) -> None:
+    from dualarm_alloc.ros.replay import read_recording
+
+    with pytest.raises(InputError, match=match):
+        read_recording(robot, bag, joint_topic="/arm/joint_states", **kw)
+
+
+def test_replay_refuses_bad_recordings(uvms_motion, tmp_path) -> None:
+    robot, _, names, Qbag, F, stamps = uvms_motion
+    ok = {"names": names, "Q": Qbag, "stamps": stamps}
+    # A joint the robot needs is not in the messages.
+    bag = _rosbags_bag(tmp_path / "a", "mcap", names=names[1:], Q=Qbag[:, 1:], stamps=stamps)
+    _refused(robot, bag, "lacks the robot's joints " + names[0])
+    # A dropped message: 20 ms between two joint states of a 10 ms period.
+    keep = np.r_[0:40, 41:100]
+    bag = _rosbags_bag(tmp_path / "b", "sqlite3", names=names, Q=Qbag[keep], stamps=stamps[keep])
+    _refused(robot, bag, "dropped message")
+    _refused(robot, bag, "no topic /nope", wrench_topic="/nope", max_gap=0.05)  # gap accepted
+    # Time that goes back: stamped out of order, received in order.
+    back = stamps.copy()
+    back[[30, 31]] = back[[31, 30]]
+    bag = _rosbags_bag(tmp_path / "c", "mcap", names=names, Q=Qbag, stamps=stamps, headers=back)
+    _refused(robot, bag, "does not increase at message 31")
+    # A wrench message dropped: the joint state at 0.5 s has none within half a period.
+    wk = np.r_[0:50, 51:100]
+    bag = _rosbags_bag(tmp_path / "d", "mcap", **ok, wrenches=F[wk], wstamps=stamps[wk])
+    _refused(
+        robot,
+        bag,
+        "no message within 5 ms of the joint state at t = 0.5",
+        wrench_topic="/task_wrench",
+    )
+    # A frame the replay cannot place.
+    bag = _rosbags_bag(tmp_path / "e", "mcap", **ok, wrenches=F, frame="camera")
+    _refused(robot, bag, "frame 'camera'", wrench_topic="/task_wrench")
+    # Not a bag at all.
+    (tmp_path / "f").mkdir()
+    _refused(robot, tmp_path / "f", "not a rosbag2")
+
+
+def test_replay_cli(uvms_motion, tmp_path, capsys) -> None:
+    from dualarm_alloc.cli import main
+
+    _, _, names, Qbag, F, stamps = uvms_motion
+    bag = _rosbags_bag(tmp_path / "rec", "mcap", names=names, Q=Qbag, stamps=stamps, wrenches=F)
+    out = tmp_path / "out"
+    argv = ["replay", str(bag), "--joint-topic", "/arm/joint_states", "--out", str(out)]
+    assert main([*argv, "--wrench-topic", "/task_wrench", "--no-figures"]) == 0
+    assert (out / "replay.csv").read_text().count("\n") == 101
+    assert "camera/tilt" in (out / "report.md").read_text()
+    assert list((out / "replay_bag").glob("*.mcap"))
+    capsys.readouterr()
+    bad = _rosbags_bag(tmp_path / "bad", "mcap", names=names[1:], Q=Qbag[:, 1:], stamps=stamps)
+    assert main(["replay", str(bad), "--joint-topic", "/arm/joint_states",
+                 "--out", str(tmp_path / "o2")]) == 2  # fmt: skip
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "lacks the robot's joints" in err

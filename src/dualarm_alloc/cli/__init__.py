@@ -5,7 +5,12 @@
     (``--robot uvms``: the spatial scenario of the shipped UVMS).
 ``simulate`` (:mod:`.simulate`)
     The allocator in the loop: a MuJoCo simulation of the paper's scenario
-    for each method, with a CSV, figures and a report.
+    for each method, with a CSV, figures and a report; ``--video`` and
+    ``--bag`` render it and write it as a ROS 2 bag.
+``replay`` (:mod:`.replay`)
+    A recorded motion from a ROS 2 bag (joint states, wrenches) through an
+    allocator and the statics audit, with a CSV, figures, a report and a bag
+    of the torques.
 ``sweep`` (:mod:`.sweep`)
     A campaign: every point of a grid file (a grid or a Monte Carlo of the
     static scenario or the simulation) on Dask, one Parquet row per point,
@@ -37,13 +42,13 @@ from collections.abc import Sequence
 
 from .. import __version__
 from ..exceptions import AllocationError
-from . import allocate, reproduce, simulate, sweep, sweep_figures, warmup
+from . import allocate, replay, reproduce, simulate, sweep, sweep_figures, warmup
 from .common import Parser, UsageError
 
 __all__ = ["COMMANDS", "UsageError", "build_parser", "main"]
 
 #: The command modules, in the order ``--help`` lists them.
-COMMANDS = (reproduce, simulate, sweep, sweep_figures, allocate, warmup)
+COMMANDS = (reproduce, simulate, replay, sweep, sweep_figures, allocate, warmup)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -14,10 +14,12 @@ from .common import (
     Subparsers,
     UsageError,
     add_backend,
+    add_robot,
     backend_name,
     floats,
     number,
     result_table,
+    robot_arg,
 )
 
 if TYPE_CHECKING:
@@ -40,18 +42,7 @@ def add(sub: Subparsers, fmt: type[argparse.HelpFormatter]) -> None:
         "(with '=') or quoted with a leading space (--q ' -1.1 -1.3 ...').",
         formatter_class=fmt,
     )
-    a.add_argument(
-        "--robot",
-        default="paper",
-        help="paper, uvms, or the path of a URDF file (needs --vehicle, --clamp, --tool)",
-    )
-    a.add_argument("--vehicle", default=None, help="URDF link of the vehicle")
-    a.add_argument("--clamp", default=None, help="URDF link held at O by the structure")
-    a.add_argument("--tool", default=None, help="URDF link whose origin is the tool point E")
-    a.add_argument(
-        "--point-b", type=floats, default=None, metavar="X,Y,Z",
-        help="B in the vehicle frame [m] (default its origin)",
-    )  # fmt: skip
+    add_robot(a)
     for flag, metavar, what in (
         ("--q", "Q1,...", "joint values in the robot's order [rad, m]"),
         ("--f-e", "F...", "task wrench on the work piece at E [N, N·m]"),
@@ -85,35 +76,6 @@ def add(sub: Subparsers, fmt: type[argparse.HelpFormatter]) -> None:
     a.set_defaults(func=run)
 
 
-def _robot(args: argparse.Namespace) -> Robot:
-    """The robot ``allocate`` works on: the paper's, the shipped UVMS, or a URDF file."""
-    from ..model import DualArm
-
-    frames = (args.vehicle, args.clamp, args.tool)
-    if args.robot == "paper":
-        if any(f is not None for f in frames) or args.point_b is not None:
-            raise UsageError("--vehicle/--clamp/--tool/--point-b need --robot PATH.urdf")
-        return DualArm.paper().scaled(args.size)
-    if args.size != 1.0:
-        raise UsageError("--size scales the planar paper robot only")
-    from ..spatial import SpatialDualArm
-
-    if args.robot == "uvms":
-        if any(f is not None for f in frames):
-            raise UsageError("--robot uvms names its own frames; --vehicle etc. are for a URDF")
-        return SpatialDualArm.uvms()
-    if any(f is None for f in frames):
-        missing = [
-            n for n, f in zip(("--vehicle", "--clamp", "--tool"), frames, strict=True) if f is None
-        ]
-        raise UsageError(f"--robot {args.robot}: a URDF needs {', '.join(missing)}")
-    if args.point_b is not None and len(args.point_b) != 3:
-        raise UsageError(f"--point-b: expected 3 numbers, got {len(args.point_b)}")
-    return SpatialDualArm.from_urdf(
-        args.robot, vehicle=args.vehicle, clamp=args.clamp, tool=args.tool, point_b=args.point_b
-    )
-
-
 def _home(robot: Robot) -> list[float]:
     """A start configuration of a spatial robot: the UVMS's HOME, else all zeros."""
     from ..spatial import uvms
@@ -128,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
     from ..allocate import allocate
     from ..limits import Limits
 
-    robot = _robot(args)
+    robot = robot_arg(args)
     if args.backend is not None and args.tau_max is None and not args.urdf_limits:
         raise UsageError("--backend chooses the QP's solver: it needs --tau-max or --urdf-limits")
     if args.tau_max is not None and args.urdf_limits:

@@ -33,12 +33,14 @@ __all__ = [
     "add_backend",
     "add_no_figures",
     "add_out",
+    "add_robot",
     "add_seed",
     "backend_name",
     "floats",
     "number",
     "out_dir",
     "result_table",
+    "robot_arg",
 ]
 
 #: The worked example of docs/design.md: the paper robot's configuration [rad],
@@ -51,6 +53,8 @@ EXAMPLE_W_D = (150.0, -80.0, 12.0)
 #: What ``ArgumentParser.add_subparsers`` returns: each command adds its parser to it
 #: (argparse names no public type for it; it is generic only to the type checker).
 if TYPE_CHECKING:
+    from ..robot import Robot
+
     Subparsers = argparse._SubParsersAction[Any]
 else:
     Subparsers = argparse._SubParsersAction
@@ -121,6 +125,51 @@ def add_backend(
 ) -> None:
     """``--backend NAME``: a QP backend of the registry."""
     p.add_argument("--backend", default=None, help=what)
+
+
+def add_robot(p: argparse.ArgumentParser, default: str = "paper") -> None:
+    """``--robot paper|uvms|PATH.urdf``, with a URDF's ``--vehicle --clamp --tool --point-b``."""
+    p.add_argument(
+        "--robot",
+        default=default,
+        help="paper, uvms, or the path of a URDF file (needs --vehicle, --clamp, --tool)",
+    )
+    p.add_argument("--vehicle", default=None, help="URDF link of the vehicle")
+    p.add_argument("--clamp", default=None, help="URDF link held at O by the structure")
+    p.add_argument("--tool", default=None, help="URDF link whose origin is the tool point E")
+    p.add_argument(
+        "--point-b", type=floats, default=None, metavar="X,Y,Z",
+        help="B in the vehicle frame [m] (default its origin)",
+    )  # fmt: skip
+
+
+def robot_arg(args: argparse.Namespace) -> Robot:
+    """The robot of :func:`add_robot`'s options: the paper's, the shipped UVMS, or a URDF file."""
+    from ..model import DualArm
+
+    frames = (args.vehicle, args.clamp, args.tool)
+    if args.robot == "paper":
+        if any(f is not None for f in frames) or args.point_b is not None:
+            raise UsageError("--vehicle/--clamp/--tool/--point-b need --robot PATH.urdf")
+        return DualArm.paper().scaled(getattr(args, "size", 1.0))
+    if getattr(args, "size", 1.0) != 1.0:
+        raise UsageError("--size scales the planar paper robot only")
+    from ..spatial import SpatialDualArm
+
+    if args.robot == "uvms":
+        if any(f is not None for f in frames):
+            raise UsageError("--robot uvms names its own frames; --vehicle etc. are for a URDF")
+        return SpatialDualArm.uvms()
+    if any(f is None for f in frames):
+        missing = [
+            n for n, f in zip(("--vehicle", "--clamp", "--tool"), frames, strict=True) if f is None
+        ]
+        raise UsageError(f"--robot {args.robot}: a URDF needs {', '.join(missing)}")
+    if args.point_b is not None and len(args.point_b) != 3:
+        raise UsageError(f"--point-b: expected 3 numbers, got {len(args.point_b)}")
+    return SpatialDualArm.from_urdf(
+        args.robot, vehicle=args.vehicle, clamp=args.clamp, tool=args.tool, point_b=args.point_b
+    )
 
 
 def add_no_figures(p: argparse.ArgumentParser) -> None:

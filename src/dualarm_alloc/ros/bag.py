@@ -60,16 +60,14 @@ from __future__ import annotations
 import shutil
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from .._validate import FloatArray
 from ..exceptions import InputError
+from ..sim.scene import PosedRun
 from ._messages import Messages, rosbags_module, stamp, typestore
-
-if TYPE_CHECKING:
-    from ..sim.result import SimResult
 
 __all__ = ["FRAME_NAMES", "TOPICS", "spatial_wrench", "to_frame", "write_bag"]
 
@@ -122,7 +120,7 @@ def to_frame(w: FloatArray, poses: FloatArray) -> FloatArray:
 
 
 def write_bag(
-    result: SimResult,
+    result: PosedRun,
     path: str | Path,
     *,
     storage: str = "mcap",

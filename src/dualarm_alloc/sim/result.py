@@ -108,7 +108,8 @@ class SimResult:
     mocap: FloatArray | None = None
     scene: Scene | None = None
 
-    def _posed(self) -> tuple[Scene, FloatArray, FloatArray]:
+    def posed(self) -> tuple[Scene, FloatArray, FloatArray]:
+        """The scene, ``qpos`` and ``mocap``, or an InputError if this run has none."""
         if self.scene is None or self.qpos is None or self.mocap is None:
             raise InputError("result", "this SimResult has no recorded poses (qpos, scene)")
         return self.scene, self.qpos, self.mocap
@@ -119,7 +120,7 @@ class SimResult:
         ``{name: (N, 7)}``: position [m] and quaternion ``(w, x, y, z)`` in the
         world (:data:`~dualarm_alloc.sim.scene.FRAMES`).
         """
-        scene, qpos, mocap = self._posed()
+        scene, qpos, mocap = self.posed()
         return scene.frames(qpos, mocap)
 
     def render(

@@ -15,13 +15,13 @@ z up (REP 103); the planar robot lives in its x-y plane.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from .._validate import FloatArray
 
-__all__ = ["FRAMES", "Scene"]
+__all__ = ["FRAMES", "PosedRun", "Scene"]
 
 #: The frames :meth:`Scene.frames` gives, in this order: the vehicle's body, B on it,
 #: O (the clamp's frame, the world's origin), E (the tool's frame) and the tool's
@@ -140,3 +140,64 @@ def urdf_box(urdf: str, link: str) -> FloatArray | None:
 def yaw_quat(theta: float) -> FloatArray:
     """The quaternion ``(w, x, y, z)`` of a turn by ``theta`` about z [rad]."""
     return np.array([np.cos(theta / 2), 0.0, 0.0, np.sin(theta / 2)])
+
+
+class PosedRun(Protocol):
+    """What the video and the bag read of a run: :class:`~dualarm_alloc.sim.SimResult`'s series.
+
+    (A protocol, so that they need not import the result that calls them; its
+    series are documented there.)
+    """
+
+    @property
+    def t(self) -> FloatArray: ...  # noqa: D102
+
+    @property
+    def drift(self) -> FloatArray: ...  # noqa: D102
+
+    @property
+    def w_e(self) -> FloatArray: ...  # noqa: D102
+
+    @property
+    def f_e(self) -> FloatArray: ...  # noqa: D102
+
+    @property
+    def w_e_audit(self) -> FloatArray: ...  # noqa: D102
+
+    @property
+    def w_d(self) -> FloatArray: ...  # noqa: D102
+
+    @property
+    def w_d_estimate(self) -> FloatArray: ...  # noqa: D102
+
+    @property
+    def tau(self) -> FloatArray: ...  # noqa: D102
+
+    @property
+    def tau_pd(self) -> FloatArray: ...  # noqa: D102
+
+    @property
+    def q(self) -> FloatArray: ...  # noqa: D102
+
+    @property
+    def qd(self) -> FloatArray | None: ...  # noqa: D102
+
+    @property
+    def slip(self) -> FloatArray | None: ...  # noqa: D102
+
+    @property
+    def u(self) -> FloatArray | None: ...  # noqa: D102
+
+    @property
+    def method(self) -> str: ...  # noqa: D102
+
+    @property
+    def scene(self) -> Scene | None: ...  # noqa: D102
+
+    def frames(self) -> dict[str, FloatArray]:
+        """The poses of :data:`FRAMES` at every row."""
+        ...
+
+    def posed(self) -> tuple[Scene, FloatArray, FloatArray]:
+        """The scene, ``qpos`` and ``mocap``, or an InputError if the run has none."""
+        ...

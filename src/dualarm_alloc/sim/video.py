@@ -27,17 +27,14 @@ from __future__ import annotations
 import itertools
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from .._validate import FloatArray
 from ..exceptions import ExtraNotInstalled, InputError, RenderingError
 from .mujoco_tools import mujoco_module
-from .scene import Scene
-
-if TYPE_CHECKING:
-    from .result import SimResult
+from .scene import PosedRun, Scene
 
 __all__ = ["VIDEO_FORMATS", "render"]
 
@@ -60,7 +57,7 @@ LABELS = {"f_e": "f_e task", "w_e": "w_e measured", "w_d": "w_d current at B"}
 
 
 def render(
-    result: SimResult,
+    result: PosedRun,
     path: str | Path,
     *,
     fps: float = 25.0,
@@ -105,7 +102,7 @@ def render(
     if isinstance(fps, bool) or not isinstance(fps, int | float) or not 0 < fps <= 240:
         raise InputError("fps", f"expected frames per second in (0, 240], got {fps!r}")
     w, h = _size(size, even=suffix != ".gif")
-    scene, qpos, mocap = result._posed()
+    scene, qpos, mocap = result.posed()
     Image, ImageDraw = _pillow()
     encoder = None if VIDEO_FORMATS[suffix] is None else _ffmpeg()
     mj = mujoco_module()
@@ -290,7 +287,7 @@ def _forces(w: FloatArray) -> FloatArray:
     return w[:, :3]
 
 
-def _arrows(result: SimResult) -> Callable[[int], list[tuple[FloatArray, FloatArray, float, Any]]]:
+def _arrows(result: PosedRun) -> Callable[[int], list[tuple[FloatArray, FloatArray, float, Any]]]:
     """``arrows(row)``: each arrow's start, vector, width [m] and colour at a row."""
     frames = result.frames()
     scene = result.scene
@@ -326,7 +323,7 @@ def _arrow(mj: Any, scn: Any, start: FloatArray, vec: FloatArray, width: float, 
     scn.ngeom += 1
 
 
-def _camera(mj: Any, result: SimResult, scene: Scene) -> Any:
+def _camera(mj: Any, result: PosedRun, scene: Scene) -> Any:
     """A fixed camera on the whole run: the planar robot from above, the UVMS from its side."""
     frames = result.frames()
     p = np.vstack([frames[k][:, :3] for k in ("vehicle", "E", "B", "O", "target")])
@@ -354,7 +351,7 @@ def _camera(mj: Any, result: SimResult, scene: Scene) -> Any:
 class _Overlay:
     """What is drawn on each frame: the drift's inset with its cursor, the legend, the time."""
 
-    def __init__(self, result: SimResult, w: int, h: int, Image: Any, ImageDraw: Any) -> None:
+    def __init__(self, result: PosedRun, w: int, h: int, Image: Any, ImageDraw: Any) -> None:
         self.Image, self.ImageDraw = Image, ImageDraw
         self.t, self.method = result.t, result.method
         iw, ih = int(0.34 * w), int(0.24 * h)
