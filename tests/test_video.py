@@ -17,6 +17,22 @@ imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
 PIL = pytest.importorskip("PIL.Image")
 
 
+def _offscreen_gl() -> bool:
+    """An OpenGL MuJoCo can render offscreen with (OSMesa or EGL, or a display)."""
+    import ctypes.util
+
+    return bool(
+        os.environ.get("DISPLAY")
+        or ctypes.util.find_library("OSMesa")
+        or ctypes.util.find_library("EGL")
+    )
+
+
+needs_gl = pytest.mark.skipif(
+    not _offscreen_gl(), reason="no offscreen OpenGL (Debian: apt-get install libosmesa6)"
+)
+
+
 @pytest.fixture(scope="module")
 def run():
     return simulate(duration=0.4)
@@ -28,6 +44,7 @@ def _green(frame: np.ndarray) -> int:
     return int(((g > 90) & (g > 1.6 * r) & (g > 1.6 * b)).sum())
 
 
+@needs_gl
 def test_render_mp4(run, tmp_path) -> None:
     path = run.render(tmp_path / "run.mp4", fps=25, size=(320, 240), progress=False)
     reader = imageio_ffmpeg.read_frames(str(path))
@@ -45,6 +62,7 @@ def test_render_mp4(run, tmp_path) -> None:
     assert np.all(np.diff([cursor(f) for f in frames]) > 0)
 
 
+@needs_gl
 def test_render_gif_and_progress(run, tmp_path) -> None:
     seen: list[tuple[int, int]] = []
     path = run.render(
@@ -86,6 +104,7 @@ def test_no_opengl_is_one_clear_error(tmp_path) -> None:
     assert "apt-get install libosmesa6" in out.stdout
 
 
+@needs_gl
 def test_cli_video_and_bag(tmp_path) -> None:
     pytest.importorskip("rosbags")
     from dualarm_alloc.cli import main

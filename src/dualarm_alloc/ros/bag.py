@@ -21,33 +21,19 @@ names where it has one):
 
 Every one is a child of ``world`` on ``/tf``, sent at every row. Topics:
 
-================================  ============================  =========================
-``/clock``                        ``rosgraph_msgs/Clock``       the simulated time
-``/joint_states``                 ``sensor_msgs/JointState``    q [rad, m], qd [rad/s,
-                                                                m/s], the torque applied
-                                                                [N·m, N]
-``/dualarm/pd_effort``            ``sensor_msgs/JointState``    the PD's share of it
-``/dualarm/task_wrench``          ``geometry_msgs/              f_e, the task's wrench on
-                                  WrenchStamped``               the work piece, in
-                                                                ``tool``
-``/dualarm/contact_wrench``       ``WrenchStamped``             w_e as MuJoCo measures
-                                                                it, in ``tool``
-``/dualarm/audit_wrench``         ``WrenchStamped``             w_e as the statics audit
-                                                                finds it, in ``tool``
-``/dualarm/disturbance``          ``WrenchStamped``             w_d, the current's on the
-                                                                vehicle at B, in
-                                                                ``point_b``
-``/dualarm/disturbance_estimate`` ``WrenchStamped``             what the allocator was
-                                                                told of it
-``/dualarm/thrust``               ``std_msgs/                   thrust per thruster [N]
-                                  Float64MultiArray``           (a robot with thrusters)
-``/dualarm/drift``                ``std_msgs/Float64``          B's distance from its
-                                                                plan [m]
-``/dualarm/slip``                 ``std_msgs/Float64``          the tool's slide on the
-                                                                work piece [m] (a
-                                                                frictional contact)
-``/tf``                           ``tf2_msgs/TFMessage``        the frames above
-================================  ============================  =========================
+- ``/clock`` (``rosgraph_msgs/Clock``): the simulated time;
+- ``/joint_states`` (``sensor_msgs/JointState``): q [rad, m], qd [rad/s, m/s]
+  and the torque applied [N·m, N]; ``/dualarm/pd_effort``: the PD's share;
+- ``/dualarm/task_wrench``, ``/dualarm/contact_wrench``, ``/dualarm/audit_wrench``
+  (``geometry_msgs/WrenchStamped`` in ``tool``): f_e, w_e as MuJoCo measures
+  it, w_e as the statics audit finds it;
+- ``/dualarm/disturbance``, ``/dualarm/disturbance_estimate`` (``WrenchStamped``
+  in ``point_b``): the current's w_d at B, and what the allocator was told;
+- ``/dualarm/thrust`` (``std_msgs/Float64MultiArray``): thrust per thruster [N],
+  with thrusters;
+- ``/dualarm/drift``, ``/dualarm/slip`` (``std_msgs/Float64``): B's distance from
+  its plan, the tool's slide on the work piece (a frictional contact) [m];
+- ``/tf`` (``tf2_msgs/TFMessage``): the frames above.
 
 Wrenches are about their frame's origin and expressed in its axes, as ROS
 reads a ``WrenchStamped`` (the library's own are in world axes: the bag turns

@@ -106,7 +106,8 @@ def render(
     Image, ImageDraw = _pillow()
     encoder = None if VIDEO_FORMATS[suffix] is None else _ffmpeg()
     mj = mujoco_module()
-    model = visual_model(scene, w, h, mocap[:, :3])
+    model = visual_model(scene, w, h)
+    trail = _path(mocap[:, :3])
     data = mj.MjData(model)
     renderer = _renderer(mj, model, w, h)
     rows = _rows(result.t, fps)
@@ -121,6 +122,7 @@ def render(
         writer = encoder.write_frames(
             str(path), (w, h), fps=fps, codec=VIDEO_FORMATS[suffix], quality=7,
             pix_fmt_out="yuv420p", macro_block_size=2, ffmpeg_log_level="error",
+            output_params=["-preset", "ultrafast"] if VIDEO_FORMATS[suffix] == "libx264" else None,
         )  # fmt: skip
         writer.send(None)
     try:
@@ -129,6 +131,7 @@ def render(
             data.mocap_pos[0], data.mocap_quat[0] = mocap[r, :3], mocap[r, 3:]
             mj.mj_kinematics(model, data)
             renderer.update_scene(data, cam)
+            _lines(mj, renderer.scene, trail, PATH_RGBA)
             for start, vec, width, rgba in arrows(r):
                 _arrow(mj, renderer.scene, start, vec, width, rgba)
             frame = draw(renderer.render(), r)
@@ -149,13 +152,8 @@ def render(
     return path
 
 
-def visual_model(
-    scene: Scene, width: int = 640, height: int = 480, path: FloatArray | None = None
-) -> Any:
-    """The plant's model with what the video draws: link capsules, hull, structure, path.
-
-    ``path`` is the tool target's positions over the run ``(N, 3)`` [m], drawn
-    as a thin line in the world: the work piece's surface the tool follows.
+def visual_model(scene: Scene, width: int = 640, height: int = 480) -> Any:
+    """The plant's model with what the video draws: link capsules, the hull, the structure.
 
     The geoms added are visual only (no contact, no mass: every body has its
     inertia given), so the model poses exactly as the simulated one.
@@ -164,6 +162,7 @@ def visual_model(
     spec = mj.MjSpec.from_string(scene.xml)
     spec.visual.quality.shadowsize = 0  # no shadow map, no multisampling: 3 ms a frame
     spec.visual.quality.offsamples = 0
+    spec.visual.quality.numslices, spec.visual.quality.numstacks = 16, 8  # coarser capsules
     spec.visual.global_.offwidth, spec.visual.global_.offheight = width, height
     base = mj.MjModel.from_xml_string(scene.xml)
     d = mj.MjData(base)
@@ -195,13 +194,6 @@ def visual_model(
                                      group=1)  # fmt: skip
     spec.worldbody.add_geom(type=mj.mjtGeom.mjGEOM_BOX, size=[0.04 * extent] * 3,
                             rgba=STRUCTURE_RGBA, contype=0, conaffinity=0, group=1)  # fmt: skip
-    if path is not None and len(path) > 1:
-        pts = path[np.unique(np.linspace(0, len(path) - 1, 80).round().astype(int))]
-        for a, b in itertools.pairwise(pts):
-            if np.linalg.norm(b - a) > 1e-6:
-                spec.worldbody.add_geom(type=mj.mjtGeom.mjGEOM_CAPSULE, fromto=[*a, *b],
-                                        size=[0.3 * radius, 0, 0], rgba=PATH_RGBA, contype=0,
-                                        conaffinity=0, group=1)  # fmt: skip
     sky = spec.add_texture(name="__sea__", type=mj.mjtTexture.mjTEXTURE_SKYBOX,
                            builtin=mj.mjtBuiltin.mjBUILTIN_GRADIENT, rgb1=[0.25, 0.45, 0.6],
                            rgb2=[0.02, 0.05, 0.15], width=64, height=64)  # fmt: skip
@@ -295,8 +287,9 @@ def _arrows(result: PosedRun) -> Callable[[int], list[tuple[FloatArray, FloatArr
     points = [frames[k][:, :3] for k in ("vehicle", "E", "B")]
     extent = _extent(*points)
     f_e, w_e, w_d = _forces(result.f_e), _forces(result.w_e), _forces(result.w_d)
-    peak_e = max(np.linalg.norm(f_e, axis=1).max(), np.linalg.norm(w_e, axis=1).max(), 1e-9)
-    peak_d = max(np.linalg.norm(w_d, axis=1).max(), 1e-9)
+    # Scaled to the run's 95th percentile, so that a contact's spike does not shrink the rest.
+    peak_e = max(np.percentile(np.linalg.norm(np.vstack((f_e, w_e)), axis=1), 95), 1e-9)
+    peak_d = max(np.percentile(np.linalg.norm(w_d, axis=1), 95), 1e-9)
     k_e, k_d = 0.35 * extent / peak_e, 0.35 * extent / peak_d  # [m/N]
     width = 0.02 * extent
     p_e, p_b = frames["E"][:, :3], frames["B"][:, :3]
@@ -309,6 +302,28 @@ def _arrows(result: PosedRun) -> Callable[[int], list[tuple[FloatArray, FloatArr
         ]
 
     return at
+
+
+def _path(points: FloatArray, segments: int = 60) -> FloatArray:
+    """The tool target's path thinned to at most ``segments`` (the work piece's surface)."""
+    keep = np.unique(np.linspace(0, len(points) - 1, segments + 1).round().astype(int))
+    pts = points[keep]
+    moved = np.r_[True, np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-6]
+    out: FloatArray = pts[moved]
+    return out
+
+
+def _lines(mj: Any, scn: Any, pts: FloatArray, rgba: Any) -> None:
+    """A polyline of 2-pixel lines in MuJoCo's scene (lines cost little to draw)."""
+    colour = np.asarray(rgba, dtype=np.float32)
+    for a, b in itertools.pairwise(pts):
+        if scn.ngeom >= scn.maxgeom:
+            return
+        g = scn.geoms[scn.ngeom]
+        mj.mjv_initGeom(g, mj.mjtGeom.mjGEOM_LINE, np.zeros(3), np.zeros(3), np.eye(3).ravel(),
+                        colour)  # fmt: skip
+        mj.mjv_connector(g, mj.mjtGeom.mjGEOM_LINE, 2.0, a, b)
+        scn.ngeom += 1
 
 
 def _arrow(mj: Any, scn: Any, start: FloatArray, vec: FloatArray, width: float, rgba: Any) -> None:
@@ -375,19 +390,27 @@ class _Overlay:
             pen.rectangle((8, y + 2, 22, y + 10), fill=colour)
             pen.text((28, y), LABELS[key], fill=(255, 255, 255))
             y += 14
-        self.inset = np.asarray(base)
-        self.mask = np.zeros((h, w), dtype=bool)
-        self.mask[y0 : y1 + 1, x0 : x1 + 1] = True
-        self.mask[8:y, 8:140] = np.asarray(base)[8:y, 8:140].any(axis=2)
+        drawn = np.asarray(base)
+        self.inset = drawn[y0 : y1 + 1, x0 : x1 + 1].copy()  # the inset's box, opaque
+        self.legend = drawn[8:y, 8:140].copy()  # the legend's glyphs, over the scene
+        self.legend_mask = self.legend.any(axis=2, keepdims=True)
 
     def __call__(self, frame: FloatArray, r: int) -> FloatArray:
-        out = np.array(frame, copy=True)
-        out[self.mask] = self.inset[self.mask]
+        """``frame`` (the renderer's own copy) with the inset, its cursor and the time."""
+        x0, y0, x1, y1 = self.box
+        frame[y0 : y1 + 1, x0 : x1 + 1] = self.inset
+        lh, lw = self.legend.shape[:2]
+        np.copyto(frame[8 : 8 + lh, 8 : 8 + lw], self.legend, where=self.legend_mask)
         x = round(self.xs[r])
         _, py0, _, py1 = self.plot
-        out[py0 : py1 + 1, max(x - 1, 0) : x + 1] = (220, 30, 30)
-        img = self.Image.fromarray(out)
-        self.ImageDraw.Draw(img).text(
-            (8, out.shape[0] - 18), f"{self.method}   t = {self.t[r]:6.2f} s", fill=(255, 255, 255)
+        frame[py0 : py1 + 1, max(x - 1, 0) : x + 1] = (220, 30, 30)
+        label = self.Image.new("RGB", (200, 14))
+        self.ImageDraw.Draw(label).text(
+            (0, 0), f"{self.method}   t = {self.t[r]:6.2f} s", fill=(255, 255, 255)
         )
-        return np.asarray(img)
+        text = np.asarray(label)
+        h = frame.shape[0]
+        box = frame[h - 18 : h - 4, 8 : 8 + min(200, frame.shape[1] - 8)]
+        glyphs = text[:, : box.shape[1]]
+        np.copyto(box, glyphs, where=glyphs.any(axis=2, keepdims=True))
+        return frame
