@@ -131,3 +131,17 @@ def test_the_page_updates_when_a_slider_moves(tmp_path, record_property) -> None
             browser.close()
     finally:
         server.stop()
+
+
+def test_uvms_explorer_holds_both_hands() -> None:
+    pytest.importorskip("pinocchio")
+    from dualarm_alloc.spatial import uvms
+
+    ex = Explorer("uvms")
+    q = ex.configuration(0.1)
+    kin, kin0 = ex.robot.kinematics(q), ex.robot.kinematics(np.asarray(uvms.HOME))
+    np.testing.assert_allclose(kin.x_e, kin0.x_e, atol=1e-9)
+    np.testing.assert_allclose(kin.p_b - kin0.p_b, [0.1, 0.0, 0.0], atol=1e-9)
+    st = ex.evaluate(Settings(method="exact", offset=0.1, speed=1.0))
+    np.testing.assert_allclose(st.w_e, st.f_e, atol=1e-6)  # exact delivers f_e (the audit)
+    np.testing.assert_allclose(st.s, 0.0, atol=1e-6)  # and balances the vehicle

@@ -346,3 +346,34 @@ def test_replay_cli(uvms_motion, tmp_path, capsys) -> None:
                  "--out", str(tmp_path / "o2")]) == 2  # fmt: skip
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "lacks the robot's joints" in err
+
+
+def test_replay_dynamic_feedforward_carries_the_motions_load(uvms_motion, tmp_path) -> None:
+    """With the recorded rates, each sample's torques carry the inertial load of the motion."""
+    from dualarm_alloc import Limits
+    from dualarm_alloc.batch import allocate_batch
+    from dualarm_alloc.ros.replay import Recording, replay
+
+    robot, Q, *_ = uvms_motion
+    t = np.arange(len(Q)) * 0.01
+    qd = np.gradient(Q, t, axis=0)
+    rec = Recording(t, np.round(t * 1e9).astype(np.int64), Q, qd, np.zeros((len(t), 6)),
+                    np.zeros((len(t), 6)))  # fmt: skip
+    limits = Limits.from_urdf(robot)
+    dyn = replay(robot, rec, "qp", feedforward="dynamic", limits=limits)
+    still = replay(robot, rec, "qp", limits=limits)
+    want = allocate_batch(robot, Q, rec.f_e, rec.w_d, "qp", limits=limits, qd=qd,
+                          qdd=np.gradient(qd, t, axis=0))  # fmt: skip
+    np.testing.assert_allclose(dyn.tau, want.tau, atol=1e-9)
+    assert np.abs(dyn.tau - still.tau).max() > 1e-3  # the motion's load is not nothing
+    with pytest.raises(InputError, match="velocities"):
+        replay(robot, Recording(t, rec.stamps, Q, None, rec.f_e, rec.w_d), "qp",
+               feedforward="dynamic", limits=limits)  # fmt: skip
+
+
+def test_bag_start_stamp(planar_run, tmp_path) -> None:
+    start = 1_700_000_000 * 10**9
+    messages = _read_rosbags(planar_run.write_bag(tmp_path / "run", start=start))
+    stamps = [ns for ns, _ in messages["/joint_states"]]
+    assert stamps[0] == start + round(planar_run.t[0] * 1e9)
+    assert stamps[-1] == start + round(planar_run.t[-1] * 1e9)
