@@ -1,0 +1,18 @@
+"""Plan the self-motion: the closed chain's free motion spent on the least torque.
+
+With the clamp held at O and the tool on its path, the closed chain keeps
+``n - 3`` degrees of freedom at every instant (the planar paper robot: 3,
+where the vehicle sits). :func:`plan_motion` chooses them along the whole task
+so as to minimise an objective of the allocation, under the same current, with
+the loop closed at every knot and the vehicle's speed and acceleration bounded.
+
+This first version plans the planar paper robot (a
+:class:`~dualarm_alloc.scenario.ScenarioConfig`) with the objectives
+``"peak_torque"`` and ``"effort"``; see :mod:`dualarm_alloc.plan.planar`.
+"""
+
+from __future__ import annotations
+
+from .planar import OBJECTIVES, PlannedMotion, plan_motion
+
+__all__ = ["OBJECTIVES", "PlannedMotion", "plan_motion"]

@@ -1,0 +1,119 @@
+"""The self-motion planner: its derivatives, constraints and gains, checked independently."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dualarm_alloc import DualArm, allocate
+from dualarm_alloc.exceptions import InputError
+from dualarm_alloc.plan import plan_motion
+from dualarm_alloc.plan.planar import REACH_MARGIN, _Problem
+from dualarm_alloc.scenario import ScenarioConfig
+from dualarm_alloc.scenario.run import disturbance_along, motion
+
+CONFIG = ScenarioConfig(steps=21, seed=3)
+
+
+def _problem(config: ScenarioConfig = CONFIG) -> _Problem:
+    path = motion(config)
+    current, _, _ = disturbance_along(config, path, config.seed, config.current_scale)
+    return _Problem(path.robot, path.t, path.poses, path.f_e, current, config.drag, path.q,
+                    start="free", vehicle_speed=0.1, vehicle_accel=0.05, yaw_rate=0.1,
+                    yaw_accel=0.05, max_joint_change=1.0)  # fmt: skip
+
+
+def test_jacobians_against_finite_differences_of_the_closed_loop() -> None:
+    """d tau/du, B's pose along u and the reach: against central differences, re-closing."""
+    P = _problem()
+    rng = np.random.default_rng(0)
+    u = P.u0() + rng.uniform(-0.05, 0.05, P.u0().size)
+    e = P.evaluate(u)
+    assert not e["bad"]
+    h = 1e-5
+    for knot, joint in ((0, 0), (7, 1), (20, 2)):
+        i = knot * P.m + joint
+        up, um = u.copy(), u.copy()
+        up[i] += h
+        um[i] -= h
+        fresh = _problem()  # a second problem: its closures start from scratch
+        ep, em = fresh.evaluate(up), fresh.evaluate(um)
+        dtau = (ep["tau"][knot] - em["tau"][knot]) / (2 * h)
+        np.testing.assert_allclose(e["dtau"][knot][:, joint], dtau, rtol=1e-5, atol=1e-5)
+        dxb = (ep["x_b"][knot] - em["x_b"][knot]) / (2 * h)
+        np.testing.assert_allclose(e["JB"][knot][:, joint], dxb, rtol=1e-6, atol=1e-8)
+        J = P.reach(u)[1]
+        gp, gm = fresh.reach(up)[0], fresh.reach(um)[0]
+        np.testing.assert_allclose(J[:, i], (gp - gm) / (2 * h), rtol=1e-5, atol=1e-7)
+    # The vehicle's rows: against differences of the rows themselves.
+    J = P.vehicle(e)[1]
+    i = 5 * P.m + 1
+    up, um = u.copy(), u.copy()
+    up[i] += h
+    um[i] -= h
+    fresh = _problem()
+    gp, gm = fresh.vehicle(fresh.evaluate(up))[0], fresh.vehicle(fresh.evaluate(um))[0]
+    np.testing.assert_allclose(J[:, i], (gp - gm) / (2 * h), rtol=1e-4, atol=1e-6)
+
+
+def _check_plan(p, config: ScenarioConfig, bounds: tuple[float, float, float, float]) -> None:
+    """The plan's claims recomputed from the robot, the drag model and allocate()."""
+    robot = DualArm.paper()
+    dt = p.t[1] - p.t[0]
+    path = motion(config)
+    current, _, _ = disturbance_along(config, path, config.seed, config.current_scale)
+    x_b = np.empty((len(p.t), 3))
+    for k, q in enumerate(p.q):
+        kin = robot.kinematics(q)
+        turn = kin.x_e - p.poses[k]
+        turn[2] = np.angle(np.exp(1j * turn[2]))
+        assert np.abs(turn).max() <= 1e-9  # the loop is closed at every knot
+        x_b[k] = kin.x_b
+        w_d = config.drag.wrench_at_b(robot.vehicle, kin.x_b, current.speed[k], current.angle[k])
+        np.testing.assert_allclose(p.w_d[k], w_d, atol=1e-9)
+        tau = allocate(robot, q, p.f_e[k], w_d, "exact").tau
+        np.testing.assert_allclose(p.tau[k], tau, atol=1e-8)
+        d, lo, hi = robot.reach(q, p.poses[k])
+        assert min(d - lo, hi - d) / (hi - lo) >= REACH_MARGIN - 1e-6
+    v, a, w, wa = bounds
+    slack = 1 + 1e-5
+    assert np.linalg.norm(np.diff(x_b[:, :2], axis=0), axis=1).max() <= v * dt * slack
+    assert np.linalg.norm(np.diff(x_b[:, :2], 2, axis=0), axis=1).max() <= a * dt**2 * slack
+    assert np.abs(np.diff(x_b[:, 2])).max() <= w * dt * slack
+    assert np.abs(np.diff(x_b[:, 2], 2)).max() <= wa * dt**2 * slack
+    assert p.value == pytest.approx(np.abs(p.tau).max() if p.objective == "peak_torque"
+                                    else (p.tau**2).sum() * dt)  # fmt: skip
+    assert p.baseline_value == pytest.approx(
+        np.abs(p.baseline_tau).max() if p.objective == "peak_torque"
+        else (p.baseline_tau**2).sum() * dt
+    )  # fmt: skip
+
+
+def test_peak_torque_plan_free_start() -> None:
+    p = plan_motion(CONFIG, start="free")
+    _check_plan(p, CONFIG, (0.1, 0.05, 0.1, 0.05))
+    assert p.status in ("optimal", "improved")
+    assert p.value <= p.baseline_value
+    assert p.improvement >= 0.2  # the self-motion is worth a fifth of the peak at least
+    assert p.iterations - 1 <= len(p.history) <= p.iterations
+    assert p.history[-1] == pytest.approx(p.value, rel=1e-6)
+
+
+def test_effort_plan_fixed_start() -> None:
+    p = plan_motion(CONFIG, objective="effort", vehicle_speed=0.05, vehicle_accel=0.02)
+    _check_plan(p, CONFIG, (0.05, 0.02, 0.1, 0.05))
+    np.testing.assert_array_equal(p.q[0], p.baseline_q[0])  # the start is kept
+    assert p.value < p.baseline_value
+
+
+def test_plan_refuses() -> None:
+    with pytest.raises(InputError, match="objective"):
+        plan_motion(CONFIG, objective="cheapest")
+    with pytest.raises(InputError, match="start"):
+        plan_motion(CONFIG, start="anywhere")
+    with pytest.raises(InputError, match="vehicle_speed"):
+        plan_motion(CONFIG, vehicle_speed=0.0)
+    with pytest.raises(InputError, match="controls"):
+        plan_motion(CONFIG, controls=2)
+    with pytest.raises(InputError, match="config"):
+        plan_motion("paper")
