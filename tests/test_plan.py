@@ -106,7 +106,29 @@ def test_effort_plan_fixed_start() -> None:
     assert p.value < p.baseline_value
 
 
+def test_capability_plan_is_judged_by_the_qp() -> None:
+    from dualarm_alloc import Limits
+    from dualarm_alloc.batch import allocate_batch
+
+    p = plan_motion(CONFIG, objective="capability", limits=40.0, start="free")
+    robot = DualArm.paper()
+    for q, pose in zip(p.q, p.poses, strict=True):
+        assert np.abs(robot.kinematics(q).x_e[:2] - pose[:2]).max() <= 1e-9
+    left = allocate_batch(DualArm.paper(), p.q, p.f_e, p.w_d, "qp", limits=Limits(40.0)).s
+    base = allocate_batch(DualArm.paper(), p.baseline_q, p.f_e, p.baseline_w_d, "qp",
+                          limits=Limits(40.0)).s  # fmt: skip
+    assert p.value == pytest.approx(np.linalg.norm(left, axis=1).max(), abs=1e-9)
+    assert p.baseline_value == pytest.approx(np.linalg.norm(base, axis=1).max(), abs=1e-9)
+    assert p.baseline_value > 1.0 and p.value <= 1e-6  # the plan compensates at every knot
+    # The 3 + 3 robot: the QP leaves nothing where the exact torque is within the limit.
+    assert np.abs(p.tau).max() <= 40.0 + 1e-6
+
+
 def test_plan_refuses() -> None:
+    with pytest.raises(InputError, match="limits"):
+        plan_motion(CONFIG, objective="capability")
+    with pytest.raises(InputError, match="limits"):
+        plan_motion(CONFIG, limits=40.0)
     with pytest.raises(InputError, match="objective"):
         plan_motion(CONFIG, objective="cheapest")
     with pytest.raises(InputError, match="start"):
@@ -117,3 +139,18 @@ def test_plan_refuses() -> None:
         plan_motion(CONFIG, controls=2)
     with pytest.raises(InputError, match="config"):
         plan_motion("paper")
+
+
+def test_plan_cli(tmp_path, capsys) -> None:
+    from dualarm_alloc.cli import main
+
+    out = tmp_path / "plan"
+    assert main(["plan", "--steps", "21", "--seed", "3", "--out", str(out)]) == 0
+    text = (out / "plan.csv").read_text().splitlines()
+    assert len(text) == 1 + 2 * 21 and text[1].split(",")[1] == "planned"
+    assert {p.name for p in out.glob("*.png")} == {"plan_path.png", "plan_torque.png",
+                                                    "plan_convergence.png"}  # fmt: skip
+    assert "lower" in (out / "report.md").read_text()
+    capsys.readouterr()
+    assert main(["plan", "--objective", "capability", "--out", str(tmp_path / "x")]) == 2
+    assert "--tau-max" in capsys.readouterr().err

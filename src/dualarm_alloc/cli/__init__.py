@@ -15,6 +15,9 @@
     A local page in the browser (viser): the robot in 3-D, the wrench
     arrows, the torques against their limits; sliders for the current, the
     limit, the method and the vehicle's offset.
+``plan`` (:mod:`.plan`)
+    The closed chain's self-motion along the paper's task planned for the
+    least torque, with a CSV of both motions, figures and a report.
 ``sweep`` (:mod:`.sweep`)
     A campaign: every point of a grid file (a grid or a Monte Carlo of the
     static scenario or the simulation) on Dask, one Parquet row per point,
@@ -46,13 +49,23 @@ from collections.abc import Sequence
 
 from .. import __version__
 from ..exceptions import AllocationError
-from . import allocate, explore, replay, reproduce, simulate, sweep, sweep_figures, warmup
+from . import (
+    allocate,
+    explore,
+    plan,
+    replay,
+    reproduce,
+    simulate,
+    sweep,
+    sweep_figures,
+    warmup,
+)
 from .common import Parser, UsageError
 
 __all__ = ["COMMANDS", "UsageError", "build_parser", "main"]
 
 #: The command modules, in the order ``--help`` lists them.
-COMMANDS = (reproduce, simulate, replay, explore, sweep, sweep_figures, allocate, warmup)
+COMMANDS = (reproduce, simulate, replay, explore, plan, sweep, sweep_figures, allocate, warmup)
 
 
 def build_parser() -> argparse.ArgumentParser:

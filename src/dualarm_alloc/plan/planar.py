@@ -14,6 +14,12 @@ planned pose of the hull):
 
 - ``"peak_torque"``: :math:`\max_{k,i} |\tau^*_{k,i}|`, as ``min z`` subject to
   :math:`-z \le \tau^*_{k,i} \le z` (an epigraph, not a non-smooth max);
+- ``"capability"``: the largest platform wrench :math:`|s_r|` the QP within
+  ``limits`` leaves to the vehicle along the motion (0: compensated at every
+  knot). For the 3 + 3 robot the exact torque is the only one that delivers
+  ``f_e`` and balances the vehicle (six joints, six equations), so the QP
+  leaves nothing exactly where :math:`|\tau^*|_\infty` is within the limit: the
+  plan minimises the peak and is judged by the QP itself;
 - ``"effort"``: :math:`\sum_k |\tau^*_k|^2 \Delta t` [N²·m²·s].
 
 **Constraints.** B's speed :math:`|p_{k+1} - p_k| \le v \Delta t`, its
@@ -49,7 +55,7 @@ from ..exceptions import InputError, LoopClosureError, SingularConfigurationErro
 
 __all__ = ["OBJECTIVES", "PlannedMotion", "plan_motion"]
 
-OBJECTIVES = ("peak_torque", "effort")
+OBJECTIVES = ("peak_torque", "capability", "effort")
 #: The step of the torques' central differences along Γ [rad].
 FD_STEP = 1e-6
 #: How far inside its reach each knot's dependent sub-chain is kept, as a fraction of
@@ -266,6 +272,7 @@ def plan_motion(
     yaw_accel: float = 0.05,
     start: str = "fixed",
     max_joint_change: float = 1.0,
+    limits: Any = None,
     controls: int = 12,
     max_iter: int = 200,
     tol: float = 1e-6,
@@ -278,8 +285,11 @@ def plan_motion(
     config : ScenarioConfig, optional
         The scenario (its robot, arc, current and seed); the default's
         1001 steps are many knots: ``ScenarioConfig(steps=101)`` plans in seconds.
-    objective : {"peak_torque", "effort"}
-        What to minimise, for the exact allocation.
+    objective : {"peak_torque", "capability", "effort"}
+        What to minimise (see the module).
+    limits : Limits or float, optional
+        The QP's torque limits of ``"capability"`` (a float: the same on every
+        joint) [N·m]; required there, refused elsewhere.
     vehicle_speed, vehicle_accel : float
         Bounds on B's speed [m/s] and acceleration [m/s²], positive.
     yaw_rate, yaw_accel : float
@@ -313,6 +323,14 @@ def plan_motion(
         raise InputError("config", f"expected a ScenarioConfig, got {type(config).__name__}")
     if objective not in OBJECTIVES:
         raise InputError("objective", f"expected one of {OBJECTIVES}, got {objective!r}")
+    if objective == "capability":
+        from ..limits import Limits
+
+        if limits is None:
+            raise InputError("limits", "objective 'capability' needs the QP's limits")
+        limits = limits if isinstance(limits, Limits) else Limits(limits)
+    elif limits is not None:
+        raise InputError("limits", f"are the QP's of 'capability', not of {objective!r}")
     if start not in ("fixed", "free"):
         raise InputError("start", f"expected 'fixed' or 'free', got {start!r}")
     for name, v in (("vehicle_speed", vehicle_speed), ("vehicle_accel", vehicle_accel),
@@ -337,7 +355,7 @@ def plan_motion(
     base = P.evaluate(U0.ravel())
     if base["bad"]:  # pragma: no cover - the scenario's own motion closes
         raise InputError("config", "the minimum-change motion does not close")
-    peak = objective == "peak_torque"
+    peak = objective in ("peak_torque", "capability")
     dt = P.dt
 
     def value(e: dict[str, Any]) -> float:
@@ -428,6 +446,9 @@ def plan_motion(
     e = P.evaluate(u_of(res.x))
     feasible = not e["bad"] and bool(P.vehicle(e)[0].min() >= -1e-6)
     planned = value(e) if not e["bad"] else math.inf
+    if objective == "capability":  # judged by the QP itself, on both motions
+        base_value = _left(P, base, limits)
+        planned = _left(P, e, limits) if feasible else math.inf
     if not feasible or planned > base_value:
         e, planned, status = base, base_value, "baseline"
     else:
@@ -439,6 +460,14 @@ def plan_motion(
         iterations=int(res.nit), history=history, elapsed=perf_counter() - t0,
         message=str(res.message),
     )  # fmt: skip
+
+
+def _left(P: _Problem, e: dict[str, Any], limits: Any) -> float:
+    """The largest platform wrench the QP within ``limits`` leaves along a motion [N, N·m]."""
+    from ..batch import allocate_batch
+
+    s = allocate_batch(P.robot, e["Q"], P.f_e, e["w_d"], "qp", limits=limits).s
+    return float(np.linalg.norm(s, axis=1).max())
 
 
 def basis(t: FloatArray, controls: int, *, fixed_start: bool) -> FloatArray:

@@ -1,0 +1,108 @@
+"""The planner's goals of one run: the self-motion against the minimum-change motion.
+
+``python -m benchmarks.plan [--out DIR] [--seeds 10]`` plans the paper's
+scenario (101 knots, B within 0.1 m/s and 0.05 m/s², a free start) for each
+current seed, twice: for the peak torque of the exact allocation, and for the
+QP's capability within 40 N·m. It writes ``plan.md`` and ``plan.json``:
+
+- the peak torque's reduction against the minimum-change motion, its median
+  over the seeds (goal >= 40 %) and whether it is ever higher (goal: never);
+- the seeds whose QP within 40 N·m compensates at every knot (goal >= 8 of
+  10; the minimum-change motion's, beside it);
+- the planning's wall time against the task's own 10 s (goal < 10 s).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["main", "plan_goals"]
+
+
+def plan_goals(seeds: int = 10) -> dict[str, Any]:
+    """Both objectives on ``seeds`` current seeds (see the module)."""
+    from dualarm_alloc.plan import plan_motion
+    from dualarm_alloc.scenario import ScenarioConfig
+
+    rows = []
+    for seed in range(seeds):
+        cfg = ScenarioConfig(steps=101, seed=seed)
+        p = plan_motion(cfg, start="free")
+        c = plan_motion(cfg, objective="capability", limits=40.0, start="free")
+        rows.append({
+            "seed": seed, "peak_base": p.baseline_value, "peak_plan": p.value,
+            "reduction": p.improvement, "peak_s": p.elapsed, "peak_status": p.status,
+            "left_base": c.baseline_value, "left_plan": c.value, "cap_s": c.elapsed,
+            "cap_status": c.status,
+        })  # fmt: skip
+        print(f"seed {seed}: peak {p.baseline_value:.1f} -> {p.value:.1f} N·m "
+              f"({p.elapsed:.1f} s); left {c.baseline_value:.1f} -> {c.value:.2g} N "
+              f"({c.elapsed:.1f} s)", file=sys.stderr)  # fmt: skip
+    return {"rows": rows}
+
+
+def report(r: dict[str, Any]) -> str:
+    """The Goals table (Markdown)."""
+    rows = r["rows"]
+    red = np.array([x["reduction"] for x in rows])
+    higher = sum(x["peak_plan"] > x["peak_base"] + 1e-9 for x in rows)
+    comp = sum(x["left_plan"] <= 1e-6 for x in rows)
+    comp0 = sum(x["left_base"] <= 1e-6 for x in rows)
+    times = np.array([x["peak_s"] for x in rows] + [x["cap_s"] for x in rows])
+    n = len(rows)
+    lines = [
+        "# Planner benchmark: the self-motion against the minimum-change motion",
+        "",
+        f"Generated {time.strftime('%Y-%m-%d %H:%M')} by `python -m benchmarks.plan`: the "
+        f"paper's scenario, 101 knots, B within 0.1 m/s and 0.05 m/s², free start, seeds "
+        f"0-{n - 1}.",
+        "",
+        "| goal | target | measured | verdict |",
+        "|---|---|---|---|",
+        f"| peak torque, median reduction | >= 40 % | {100 * np.median(red):.1f} % (range "
+        f"{100 * red.min():.1f}-{100 * red.max():.1f} %) | "
+        f"{'met' if np.median(red) >= 0.4 else 'missed'} |",
+        f"| peak torque never higher | 0 seeds | {higher} | "
+        f"{'met' if higher == 0 else 'missed'} |",
+        f"| QP within 40 N·m compensates at every knot | >= 8 of 10 | {comp} of {n} "
+        f"(minimum-change: {comp0} of {n}) | {'met' if comp >= 0.8 * n else 'missed'} |",
+        f"| planning time for the 10 s task | < 10 s | median {np.median(times):.1f} s, max "
+        f"{times.max():.1f} s | {'met' if times.max() < 10 else 'missed'} |",
+        "",
+        "| seed | peak min-change [N·m] | peak planned [N·m] | reduction | time [s] | "
+        "left by the QP min-change [N] | planned [N] | time [s] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for x in rows:
+        lines.append(
+            f"| {x['seed']} | {x['peak_base']:.1f} | {x['peak_plan']:.1f} | "
+            f"{100 * x['reduction']:.1f} % | {x['peak_s']:.1f} | {x['left_base']:.1f} | "
+            f"{x['left_plan']:.2g} | {x['cap_s']:.1f} |"
+        )
+    return "\n".join([*lines, ""])
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the planner's goals; write plan.md and plan.json into --out."""
+    p = argparse.ArgumentParser(prog="python -m benchmarks.plan", description=__doc__)
+    p.add_argument("--out", default="benchmarks/results", help="output folder")
+    p.add_argument("--seeds", type=int, default=10, help="current seeds 0..N-1")
+    args = p.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    r = plan_goals(args.seeds)
+    (out / "plan.json").write_text(json.dumps(r, indent=1))
+    (out / "plan.md").write_text(report(r))
+    print(report(r))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

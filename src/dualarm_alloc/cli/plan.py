@@ -1,0 +1,79 @@
+"""``dualarm-alloc plan``: the self-motion of the paper's scenario planned for the least torque."""
+
+from __future__ import annotations
+
+import argparse
+
+from .common import Progress, Subparsers, UsageError, add_no_figures, add_out, add_seed, number
+
+__all__ = ["add", "run"]
+
+
+def add(sub: Subparsers, fmt: type[argparse.HelpFormatter]) -> None:
+    """The ``plan`` subcommand."""
+    p = sub.add_parser(
+        "plan",
+        help="plan the closed chain's self-motion for the least torque",
+        description="Plan where the vehicle goes along the paper's task (the closed chain's "
+        "free motion) so that the exact allocation needs the least: the peak torque, the "
+        "QP's capability within --tau-max, or the effort; the loop closed at every knot, "
+        "B's speed and acceleration bounded. Writes plan.csv (both motions), figures and "
+        "report.md into --out.",
+        formatter_class=fmt,
+    )
+    p.add_argument("--robot", choices=("paper",), default="paper",
+                   help="the planar paper robot (the UVMS is not planned yet)")  # fmt: skip
+    p.add_argument("--objective", choices=("peak_torque", "capability", "effort"),
+                   default="peak_torque", help="what to minimise")  # fmt: skip
+    add_seed(p)
+    p.add_argument("--steps", type=number(int, positive=True, least=5), default=101,
+                   help="knots over the task's 10 s")  # fmt: skip
+    p.add_argument("--tau-max", type=number(float, positive=True), default=None,
+                   help="the QP's torque limit of --objective capability [N·m]")  # fmt: skip
+    p.add_argument("--start", choices=("fixed", "free"), default="free",
+                   help="keep the scenario's start configuration, or choose it too")  # fmt: skip
+    p.add_argument("--vehicle-speed", type=number(float, positive=True), default=0.1,
+                   help="bound on B's speed [m/s]")  # fmt: skip
+    p.add_argument("--vehicle-accel", type=number(float, positive=True), default=0.05,
+                   help="bound on B's acceleration [m/s²]")  # fmt: skip
+    p.add_argument("--max-iter", type=number(int, positive=True), default=200,
+                   help="SLSQP's iteration limit")  # fmt: skip
+    add_out(p, "out_plan")
+    add_no_figures(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Plan, then write the CSV, the figures and the report."""
+    if args.objective == "capability" and args.tau_max is None:
+        raise UsageError("--objective capability needs --tau-max (the QP's limit)")
+    if args.objective != "capability" and args.tau_max is not None:
+        raise UsageError("--tau-max is the QP's limit of --objective capability")
+    from .common import out_dir
+
+    out = out_dir(args.out)
+    from ..plan import plan_motion
+    from ..plan.output import write_plan_csv, write_plan_figures, write_plan_report
+    from ..scenario import ScenarioConfig
+
+    bar = Progress("plan", "iterations")
+    total = int(args.max_iter)
+    p = plan_motion(
+        ScenarioConfig(steps=int(args.steps), seed=int(args.seed)), objective=args.objective,
+        limits=args.tau_max, start=args.start, vehicle_speed=args.vehicle_speed,
+        vehicle_accel=args.vehicle_accel, max_iter=total,
+        progress=lambda i, _v: bar(min(i, total - 1), total),
+    )  # fmt: skip
+    bar(total, total)
+    write_plan_csv(p, out / "plan.csv")
+    figures = [] if args.no_figures else write_plan_figures(p, out, args.tau_max)
+    settings = (
+        f"The paper's scenario (seed {args.seed}, {args.steps} knots), objective "
+        f"{args.objective}, start {args.start}, B within {args.vehicle_speed:g} m/s and "
+        f"{args.vehicle_accel:g} m/s². Command: `dualarm-alloc " + " ".join(args.argv) + "`."
+    )
+    write_plan_report(p, out / "report.md", figures, settings)
+    print(f"{p.status}: {p.objective} {p.baseline_value:.4g} -> {p.value:.4g} "
+          f"({100 * p.improvement:.1f} % lower) in {p.elapsed:.1f} s; wrote "
+          f"{out / 'plan.csv'}, {len(figures)} figures and {out / 'report.md'}")  # fmt: skip
+    return 0
