@@ -166,6 +166,14 @@ class _Problem:
         return Q
 
     def reach(self, u: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """:meth:`reach_rows` of ``u``, kept with its evaluation (the solver asks twice)."""
+        e = self.evaluate(u)
+        if "reach" not in e:
+            e["reach"] = self.reach_rows(u)
+        out: tuple[FloatArray, FloatArray] = e["reach"]
+        return out
+
+    def reach_rows(self, u: FloatArray) -> tuple[FloatArray, FloatArray]:
         """The dependent sub-chain's reach at every knot as ``g >= 0`` (two rows), and dg/du.
 
         ``g = (d - lo) / span - margin`` and ``(hi - d) / span - margin`` with
@@ -237,6 +245,13 @@ class _Problem:
     # --- the vehicle's constraints ------------------------------------------------
     def vehicle(self, e: dict[str, Any]) -> tuple[FloatArray, FloatArray]:
         """B's speed, acceleration, yaw rate and yaw acceleration as ``g >= 0``, and dg/du."""
+        if "vehicle" not in e:
+            e["vehicle"] = self.vehicle_rows(e)
+        out: tuple[FloatArray, FloatArray] = e["vehicle"]
+        return out
+
+    def vehicle_rows(self, e: dict[str, Any]) -> tuple[FloatArray, FloatArray]:
+        """:meth:`vehicle`, computed."""
         x_b, JB = e["x_b"], e["JB"]
         N, m = self.N, self.m
         rows: list[FloatArray] = []
