@@ -12,15 +12,12 @@ run on the warm cache shows what loading the cache costs.
 
 from __future__ import annotations
 
-import argparse
-import json
 import os
 import re
 import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 from typing import Any
 
 __all__ = ["cold_start", "main"]
@@ -80,16 +77,11 @@ def report(r: dict[str, Any]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Measure and write coldstart.md and coldstart.json into --out."""
-    p = argparse.ArgumentParser(prog="python -m benchmarks.coldstart", description=__doc__)
-    p.add_argument("--out", default="benchmarks/results", help="output folder")
+    from benchmarks.goals import parser, write_goals
+
+    p = parser("coldstart", __doc__)
     args = p.parse_args(argv)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    r = cold_start()
-    (out / "coldstart.json").write_text(json.dumps(r, indent=1))
-    (out / "coldstart.md").write_text(report(r))
-    print(report(r))
-    return 0
+    return write_goals(args.out, "coldstart", cold_start(), report)
 
 
 if __name__ == "__main__":

@@ -18,8 +18,6 @@ in the same run.
 
 from __future__ import annotations
 
-import argparse
-import json
 import platform
 import sys
 import tempfile
@@ -201,17 +199,12 @@ def report(m: dict[str, Any]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the media goals; write media.md and media.json into --out."""
-    p = argparse.ArgumentParser(prog="python -m benchmarks.media", description=__doc__)
-    p.add_argument("--out", default="benchmarks/results", help="output folder")
+    from benchmarks.goals import parser, write_goals
+
+    p = parser("media", __doc__)
     p.add_argument("--quick", action="store_true", help="a 2 s render and a 6 s replay")
     args = p.parse_args(argv)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    m = media_goals(args.quick)
-    (out / "media.json").write_text(json.dumps(m, indent=1, default=float))
-    (out / "media.md").write_text(report(m))
-    print(report(m))
-    return 0
+    return write_goals(args.out, "media", media_goals(args.quick), report)
 
 
 if __name__ == "__main__":

@@ -14,11 +14,8 @@ QP's capability within 40 N·m. It writes ``plan.md`` and ``plan.json``:
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -91,17 +88,12 @@ def report(r: dict[str, Any]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the planner's goals; write plan.md and plan.json into --out."""
-    p = argparse.ArgumentParser(prog="python -m benchmarks.plan", description=__doc__)
-    p.add_argument("--out", default="benchmarks/results", help="output folder")
+    from benchmarks.goals import parser, write_goals
+
+    p = parser("plan", __doc__)
     p.add_argument("--seeds", type=int, default=10, help="current seeds 0..N-1")
     args = p.parse_args(argv)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    r = plan_goals(args.seeds)
-    (out / "plan.json").write_text(json.dumps(r, indent=1))
-    (out / "plan.md").write_text(report(r))
-    print(report(r))
-    return 0
+    return write_goals(args.out, "plan", plan_goals(args.seeds), report)
 
 
 if __name__ == "__main__":
