@@ -251,7 +251,7 @@ def test_a_killed_worker_costs_a_retry_not_the_campaign(tmp_path, cluster) -> No
 def test_interrupted_campaign_resumes_without_recomputing(tmp_path, engine, how) -> None:
     grid = tmp_path / "g.toml"
     grid.write_text('kind = "scenario"\nsteps = 201\nchunk = 1\n[grid]\nseed = '
-                    f"{list(range(40))}\n")  # fmt: skip
+                    f"{list(range(80))}\n")  # fmt: skip
     out = tmp_path / "out"
     cmd = [
         sys.executable,
@@ -272,25 +272,33 @@ def test_interrupted_campaign_resumes_without_recomputing(tmp_path, engine, how)
     deadline = time.monotonic() + 60
     while len(parts(out) if out.exists() else []) < 3 and time.monotonic() < deadline:
         time.sleep(0.05)
-    if how == "SIGTERM":
-        proc.send_signal(signal.SIGTERM)
-    else:
-        os.killpg(proc.pid, signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
+    # Once, and again if the run has not stopped 3 s later (as a user presses Ctrl-C again):
+    # a signal that lands while Dask swaps its own handlers in or out can be lost.
+    err = ""
+    for _ in range(10):
+        if how == "SIGTERM":
+            proc.send_signal(signal.SIGTERM)
+        else:
+            os.killpg(proc.pid, signal.SIGINT)
+        try:
+            _, err = proc.communicate(timeout=3)
+            break
+        except subprocess.TimeoutExpired:
+            continue
     assert proc.returncode == 130, err
     assert "interrupted:" in err and "Traceback" not in err
     assert not list(out.glob(".*.tmp"))  # only complete files
     first = {p.name: (p.stat().st_mtime_ns, p.read_bytes()) for p in parts(out)}
     n_first = len(read_results(out))
-    assert 3 <= n_first < 40
+    assert 3 <= n_first < 80
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
-    assert f"done: 40 points ({n_first} reused)" in done.stdout
+    assert f"done: 80 points ({n_first} reused)" in done.stdout
     for p in parts(out):  # the reused points were not written again
         if p.name in first:
             assert (p.stat().st_mtime_ns, p.read_bytes()) == first[p.name]
     df = read_results(out)
-    assert len(df) == 40 and df["point_id"].is_unique and sorted(df["seed"]) == list(range(40))
+    assert len(df) == 80 and df["point_id"].is_unique and sorted(df["seed"]) == list(range(80))
 
 
 def test_keyboard_interrupt_raises_with_what_was_written(tmp_path, monkeypatch) -> None:
