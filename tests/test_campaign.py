@@ -265,10 +265,14 @@ def test_interrupted_campaign_resumes_without_recomputing(tmp_path, engine, how)
         "--engine",
         engine,
     ] + (["--workers", "1"] if engine == "local" else [])
-    # Its own process group, as a terminal's job: Ctrl-C reaches the workers too.
+    # Its own process group, as a terminal's job: Ctrl-C reaches the workers too. SIGINT
+    # restored to its default, as a terminal has it: a test run in the background (a CI job
+    # started with `&`) ignores it, and a child inherits that, so Python would not raise
+    # KeyboardInterrupt.
     proc = subprocess.Popen(
-        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
-    )
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )  # fmt: skip
     deadline = time.monotonic() + 60
     while len(parts(out) if out.exists() else []) < 3 and time.monotonic() < deadline:
         time.sleep(0.05)
