@@ -215,43 +215,61 @@ def pinocchio_daqp(case: Case) -> Callable[[], Outcome]:
     eliminated through the held clamp, turned into the clamp's axes; then the
     DAQP cascade of :func:`daqp_raw_cascade`, its matrices built at this q.
     """
-    import pinocchio as pin
-
-    robot: Any = case.robot  # a SpatialDualArm
-    full = pin.buildModelFromXML(robot.urdf, pin.JointModelFreeFlyer())
-    names = robot.joint_names
-    lock = [j for j in range(2, full.njoints) if full.names[j] not in names]
-    model = pin.buildReducedModel(full, lock, pin.neutral(full))
-    vf = model.frames[model.getFrameId(robot.vehicle)]
-    place = vf.placement * pin.SE3(np.eye(3), np.asarray(robot.point_b))
-    fb = model.addFrame(pin.Frame("B", vf.parentJoint, model.getFrameId(robot.vehicle), place,
-                                  pin.FrameType.OP_FRAME))  # fmt: skip
-    fc, fe = model.getFrameId(robot.clamp), model.getFrameId(robot.tool)
-    data = model.createData()
-    joints = [model.joints[model.getJointId(nm)] for nm in names]
-    q_pin = pin.neutral(model)
-    for jm, v in zip(joints, case.kin.q, strict=True):
-        if jm.nq == 2:
-            q_pin[jm.idx_q : jm.idx_q + 2] = np.cos(v), np.sin(v)
-        else:
-            q_pin[jm.idx_q] = v
-    iv = [jm.idx_v for jm in joints]
-    LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    m = _PinModel(case)
 
     def run() -> Outcome:
-        pin.computeJointJacobians(model, data, q_pin)
-        pin.updateFramePlacements(model, data)
-        Jc = pin.getFrameJacobian(model, data, fc, LWA)
-        X = np.linalg.solve(Jc[:, :6], Jc[:, iv])
-        R = data.oMf[fc].rotation
-        Rot = np.kron(np.eye(2), R.T)
-        held = []
-        for f in (fe, fb):
-            J = pin.getFrameJacobian(model, data, f, LWA)
-            held.append(Rot @ (J[:, iv] - J[:, :6] @ X))
+        _, _, _, held = m.held()
         return _daqp_cascade(_blocks(case, held[0], held[1]))
 
     return run
+
+
+class _PinModel:
+    """What both Pinocchio peers build once: the free-flyer model, B's frame, q in its layout."""
+
+    def __init__(self, case: Case) -> None:
+        import pinocchio as pin
+
+        robot: Any = case.robot  # a SpatialDualArm
+        full = pin.buildModelFromXML(robot.urdf, pin.JointModelFreeFlyer())
+        names = robot.joint_names
+        lock = [j for j in range(2, full.njoints) if full.names[j] not in names]
+        model = pin.buildReducedModel(full, lock, pin.neutral(full))
+        vf = model.frames[model.getFrameId(robot.vehicle)]
+        place = vf.placement * pin.SE3(np.eye(3), np.asarray(robot.point_b))
+        self.fb = model.addFrame(pin.Frame("B", vf.parentJoint, model.getFrameId(robot.vehicle),
+                                           place, pin.FrameType.OP_FRAME))  # fmt: skip
+        self.fc, self.fe = model.getFrameId(robot.clamp), model.getFrameId(robot.tool)
+        self.model, self.data = model, model.createData()
+        joints = [model.joints[model.getJointId(nm)] for nm in names]
+        self.q = pin.neutral(model)
+        for jm, v in zip(joints, case.kin.q, strict=True):
+            if jm.nq == 2:
+                self.q[jm.idx_q : jm.idx_q + 2] = np.cos(v), np.sin(v)
+            else:
+                self.q[jm.idx_q] = v
+        self.iv = [jm.idx_v for jm in joints]
+        self.pin = pin
+
+    def held(self) -> tuple[Any, Any, Any, list[Any]]:
+        """The clamp's Jacobian, X, the clamp's rotation and the held Jacobians at q.
+
+        X carries the vehicle's columns through the held clamp; the tool's and B's
+        held Jacobians are in the clamp's axes.
+        """
+        pin, model, data, iv = self.pin, self.model, self.data, self.iv
+        LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        pin.computeJointJacobians(model, data, self.q)
+        pin.updateFramePlacements(model, data)
+        Jc = pin.getFrameJacobian(model, data, self.fc, LWA)
+        X = np.linalg.solve(Jc[:, :6], Jc[:, iv])
+        R = data.oMf[self.fc].rotation
+        Rot = np.kron(np.eye(2), R.T)
+        held = []
+        for f in (self.fe, self.fb):
+            J = pin.getFrameJacobian(model, data, f, LWA)
+            held.append(Rot @ (J[:, iv] - J[:, :6] @ X))
+        return Jc, X, R, held
 
 
 def daqp_raw_cascade(case: Case) -> Callable[[], Outcome]:
@@ -300,40 +318,15 @@ def pinocchio_rnea_daqp(case: Case) -> Callable[[], Outcome]:
     robot: Any = case.robot
     assert case.motion is not None
     qd, qdd, water = case.motion
-    full = pin.buildModelFromXML(robot.urdf, pin.JointModelFreeFlyer())
-    names = robot.joint_names
-    lock = [j for j in range(2, full.njoints) if full.names[j] not in names]
-    model = pin.buildReducedModel(full, lock, pin.neutral(full))
+    m = _PinModel(case)
+    model, data, q_pin, iv, fc = m.model, m.data, m.q, m.iv, m.fc
     model.gravity = pin.Motion.Zero()
-    vf = model.frames[model.getFrameId(robot.vehicle)]
-    place = vf.placement * pin.SE3(np.eye(3), np.asarray(robot.point_b))
-    fb = model.addFrame(pin.Frame("B", vf.parentJoint, model.getFrameId(robot.vehicle), place,
-                                  pin.FrameType.OP_FRAME))  # fmt: skip
-    fc, fe = model.getFrameId(robot.clamp), model.getFrameId(robot.tool)
-    data = model.createData()
-    joints = [model.joints[model.getJointId(nm)] for nm in names]
-    q_pin = pin.neutral(model)
-    for jm, v in zip(joints, case.kin.q, strict=True):
-        if jm.nq == 2:
-            q_pin[jm.idx_q : jm.idx_q + 2] = np.cos(v), np.sin(v)
-        else:
-            q_pin[jm.idx_q] = v
-    iv = [jm.idx_v for jm in joints]
     LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
     M_A = robot.hydrodynamics.added_mass
     nv = model.nv
 
     def run() -> Outcome:
-        pin.computeJointJacobians(model, data, q_pin)
-        pin.updateFramePlacements(model, data)
-        Jc = pin.getFrameJacobian(model, data, fc, LWA)
-        X = np.linalg.solve(Jc[:, :6], Jc[:, iv])
-        R = data.oMf[fc].rotation
-        Rot = np.kron(np.eye(2), R.T)
-        held = []
-        for f in (fe, fb):
-            J = pin.getFrameJacobian(model, data, f, LWA)
-            held.append(Rot @ (J[:, iv] - J[:, :6] @ X))
+        Jc, X, R, held = m.held()
         # The motion: the vehicle's twist and acceleration through the held clamp.
         v = np.zeros(nv)
         v[iv] = qd
