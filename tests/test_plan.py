@@ -19,8 +19,8 @@ def _problem(config: ScenarioConfig = CONFIG) -> _Problem:
     path = motion(config)
     current, _, _ = disturbance_along(config, path, config.seed, config.current_scale)
     return _Problem(path.robot, path.t, path.poses, path.f_e, current, config.drag, path.q,
-                    start="free", vehicle_speed=0.1, vehicle_accel=0.05, yaw_rate=0.1,
-                    yaw_accel=0.05, max_joint_change=1.0)  # fmt: skip
+                    vehicle_speed=0.1, vehicle_accel=0.05, yaw_rate=0.1,
+                    yaw_accel=0.05)  # fmt: skip
 
 
 def test_jacobians_against_finite_differences_of_the_closed_loop() -> None:

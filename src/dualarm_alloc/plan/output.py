@@ -14,11 +14,10 @@ from .planar import PlannedMotion
 __all__ = ["write_plan_csv", "write_plan_figures", "write_plan_report"]
 
 
-def _x_b(q: FloatArray) -> FloatArray:
+def _x_b(p: PlannedMotion, q: FloatArray) -> FloatArray:
     from ..batch import batch_kinematics
-    from ..model import DualArm
 
-    out: FloatArray = batch_kinematics(DualArm.paper(), q, nullspace=False)["x_b"]
+    out: FloatArray = batch_kinematics(p.robot, q, nullspace=False)["x_b"]
     return out
 
 
@@ -35,7 +34,7 @@ def write_plan_csv(p: PlannedMotion, path: Path) -> None:
             ("min-change", p.baseline_q, p.baseline_tau, p.baseline_w_d),
         )
         for name, q, tau, wd in motions:
-            xb = _x_b(q)
+            xb = _x_b(p, q)
             for k in range(len(p.t)):
                 w.writerow([f"{p.t[k]:.6g}", name, *(f"{v:.12g}" for v in q[k]),
                             *(f"{v:.9g}" for v in xb[k]), *(f"{v:.9g}" for v in tau[k]),
@@ -44,11 +43,11 @@ def write_plan_csv(p: PlannedMotion, path: Path) -> None:
 
 def write_plan_figures(p: PlannedMotion, out: Path, limit: float | None = None) -> list[Path]:
     """``plan_path.png``, ``plan_torque.png`` and ``plan_convergence.png``."""
-    from ..scenario.figures import _plt
+    from ..scenario.figures import _plt, _save
 
     plt = _plt()
     paths = []
-    xb, xb0 = _x_b(p.q), _x_b(p.baseline_q)
+    xb, xb0 = _x_b(p, p.q), _x_b(p, p.baseline_q)
     fig, ax = plt.subplots(figsize=(5.5, 4.5), constrained_layout=True)
     ax.plot(xb0[:, 0], xb0[:, 1], "k--", label="B, minimum-change")
     ax.plot(xb[:, 0], xb[:, 1], "C0-", label="B, planned")
@@ -60,8 +59,7 @@ def write_plan_figures(p: PlannedMotion, out: Path, limit: float | None = None) 
     ax.set_title("Where the vehicle goes")
     ax.legend(fontsize=8)
     paths.append(out / "plan_path.png")
-    fig.savefig(paths[-1], dpi=120)
-    plt.close(fig)
+    _save(fig, paths[-1], dpi=120, layout=False)  # constrained layout
     fig, ax = plt.subplots(figsize=(7, 3.8), constrained_layout=True)
     ax.plot(p.t, np.abs(p.baseline_tau).max(axis=1), "k--", label="minimum-change")
     ax.plot(p.t, np.abs(p.tau).max(axis=1), "C0-", label="planned")
@@ -72,8 +70,7 @@ def write_plan_figures(p: PlannedMotion, out: Path, limit: float | None = None) 
     ax.set_title("The exact allocation's peak torque along the task")
     ax.legend()
     paths.append(out / "plan_torque.png")
-    fig.savefig(paths[-1], dpi=120)
-    plt.close(fig)
+    _save(fig, paths[-1], dpi=120, layout=False)  # constrained layout
     fig, ax = plt.subplots(figsize=(5.5, 3.5), constrained_layout=True)
     ax.plot(np.arange(1, len(p.history) + 1), p.history, "C0.-")
     ax.axhline(p.baseline_value if p.objective != "capability" else np.nan, color="k", ls="--")
@@ -81,8 +78,7 @@ def write_plan_figures(p: PlannedMotion, out: Path, limit: float | None = None) 
     ax.set_ylabel("peak |tau*| [N·m]" if p.objective != "effort" else "effort [N²·m²·s]")
     ax.set_title("Convergence")
     paths.append(out / "plan_convergence.png")
-    fig.savefig(paths[-1], dpi=120)
-    plt.close(fig)
+    _save(fig, paths[-1], dpi=120, layout=False)  # constrained layout
     return paths
 
 

@@ -91,6 +91,8 @@ class PlannedMotion:
         baseline is returned).
     iterations : int
         Solver iterations.
+    robot : DualArm
+        The (scaled) robot planned for.
     history : list of float
         The objective of the allocation at each iterate (the iterates need not be
         feasible: the vehicle's bounds hold at the end).
@@ -114,6 +116,7 @@ class PlannedMotion:
     baseline_value: float
     status: str
     iterations: int
+    robot: Any
     history: list[float] = field(default_factory=list)
     elapsed: float = 0.0
     message: str = ""
@@ -128,9 +131,8 @@ class _Problem:
     """The NLP of one scenario: closure, allocation, constraints and their Jacobians."""
 
     def __init__(self, robot: Any, t: FloatArray, poses: FloatArray, f_e: FloatArray,
-                 current: Any, drag: Any, q_base: FloatArray, *, start: str, vehicle_speed: float,
-                 vehicle_accel: float, yaw_rate: float, yaw_accel: float,
-                 max_joint_change: float) -> None:  # fmt: skip
+                 current: Any, drag: Any, q_base: FloatArray, *, vehicle_speed: float,
+                 vehicle_accel: float, yaw_rate: float, yaw_accel: float) -> None:  # fmt: skip
         self.robot, self.t, self.poses, self.f_e = robot, t, poses, f_e
         self.current, self.drag = current, drag
         self.q_base = q_base
@@ -139,7 +141,6 @@ class _Problem:
         self.dt = float(t[1] - t[0])
         self.bounds_v = (vehicle_speed * self.dt, vehicle_accel * self.dt**2)
         self.bounds_w = (yaw_rate * self.dt, yaw_accel * self.dt**2)
-        self.max_change = max_joint_change
         self.m = len(self.ind)
         self._Q = q_base.copy()  # the last closed configurations: each closure's start
         self._cache: dict[bytes, dict[str, Any]] = {}
@@ -185,33 +186,37 @@ class _Problem:
         nk = self.N
         g = np.empty((nk, 2))
         J = np.zeros((nk, 2, nk * self.m))
-        for j, k in enumerate(range(self.N)):
+        for k in range(nk):
             q = self._Q[k].copy()
-            q[self.ind] = U[j]
+            q[self.ind] = U[k]
             d, lo, hi = self.robot.reach(q, self.poses[k])
             span = hi - lo
-            g[j] = ((d - lo) / span - REACH_MARGIN, (hi - d) / span - REACH_MARGIN)
+            g[k] = ((d - lo) / span - REACH_MARGIN, (hi - d) / span - REACH_MARGIN)
             for i, joint in enumerate(self.ind):
                 qp, qm = q.copy(), q.copy()
                 qp[joint] += FD_STEP
                 qm[joint] -= FD_STEP
                 dd = (self.robot.reach(qp, self.poses[k])[0]
                       - self.robot.reach(qm, self.poses[k])[0]) / (2 * FD_STEP)  # fmt: skip
-                J[j, :, j * self.m + i] = (dd / span, -dd / span)
+                J[k, :, k * self.m + i] = (dd / span, -dd / span)
         return g.ravel(), J.reshape(2 * nk, nk * self.m)
 
     # --- what the constraints and objectives read --------------------------------
-    def disturbance(self, Q: FloatArray, x_b: FloatArray) -> FloatArray:
+    def disturbance(self, x_b: FloatArray) -> FloatArray:
+        """The current's drag at B of every knot, B at ``x_b`` (the scenario's drag model)."""
         box, c = self.robot.vehicle, self.current
         return np.array([self.drag.wrench_at_b(box, x_b[k], c.speed[k], c.angle[k])
-                         for k in range(len(Q))])  # fmt: skip
+                         for k in range(len(x_b))])  # fmt: skip
 
-    def torques(self, Q: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """The exact allocation at every knot, and the drag it answers."""
+    def torques(
+        self, Q: FloatArray, x_b: FloatArray | None = None
+    ) -> tuple[FloatArray, FloatArray]:
+        """The exact allocation at every knot, and the drag it answers (B at ``x_b`` if known)."""
         from ..batch import allocate_batch, batch_kinematics
 
-        x_b = batch_kinematics(self.robot, Q, nullspace=False)["x_b"]
-        w_d = self.disturbance(Q, x_b)
+        if x_b is None:
+            x_b = batch_kinematics(self.robot, Q, nullspace=False)["x_b"]
+        w_d = self.disturbance(x_b)
         return allocate_batch(self.robot, Q, self.f_e, w_d, "exact").tau, w_d
 
     def evaluate(self, u: FloatArray) -> dict[str, Any]:
@@ -224,7 +229,7 @@ class _Problem:
         try:
             Q = self.closed(u)
             kin = batch_kinematics(self.robot, Q)
-            tau, w_d = self.torques(Q)
+            tau, w_d = self.torques(Q, kin["x_b"])
             G = kin["Gamma"]  # (N, n, m): dq/du
             dtau = np.empty((self.N, self.n, self.m))
             for j in range(self.m):
@@ -361,12 +366,11 @@ def plan_motion(
     path = motion(config)
     current, _, _ = disturbance_along(config, path, config.seed, config.current_scale)
     P = _Problem(path.robot, path.t, path.poses, path.f_e, current, config.drag, path.q,
-                 start=start, vehicle_speed=vehicle_speed, vehicle_accel=vehicle_accel,
-                 yaw_rate=yaw_rate, yaw_accel=yaw_accel,
-                 max_joint_change=max_joint_change)  # fmt: skip
+                 vehicle_speed=vehicle_speed, vehicle_accel=vehicle_accel, yaw_rate=yaw_rate,
+                 yaw_accel=yaw_accel)  # fmt: skip
     B = basis(path.t, controls, fixed_start=start == "fixed")  # (N, K)
     K, m, N = B.shape[1], P.m, P.N
-    U0 = path.q[:, P.ind].copy()
+    U0 = P.u0().reshape(N, m)
     base = P.evaluate(U0.ravel())
     if base["bad"]:  # pragma: no cover - the scenario's own motion closes
         raise InputError("config", "the minimum-change motion does not close")
@@ -472,7 +476,7 @@ def plan_motion(
         t=path.t, q=e["Q"], poses=path.poses, f_e=path.f_e, w_d=e["w_d"], tau=e["tau"],
         baseline_q=base["Q"], baseline_w_d=base["w_d"], baseline_tau=base["tau"],
         objective=objective, value=planned, baseline_value=base_value, status=status,
-        iterations=int(res.nit), history=history, elapsed=perf_counter() - t0,
+        iterations=int(res.nit), robot=path.robot, history=history, elapsed=perf_counter() - t0,
         message=str(res.message),
     )  # fmt: skip
 

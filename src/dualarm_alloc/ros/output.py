@@ -43,7 +43,7 @@ def write_replay_csv(result: ReplayResult, names: Sequence[str], path: Path) -> 
 
 def write_replay_figures(result: ReplayResult, names: Sequence[str], out: Path) -> list[Path]:
     """``replay_torques.png`` (each joint's torque over its limit) and ``replay_wrench.png``."""
-    from ..scenario.figures import _plt
+    from ..scenario.figures import _plt, _save
 
     plt = _plt()
     rec = result.recording
@@ -62,8 +62,7 @@ def write_replay_figures(result: ReplayResult, names: Sequence[str], out: Path) 
     ax.set_title(f"Allocated torques ({result.method}) along the recording")
     ax.legend(fontsize=6, ncol=2, loc="upper right")
     paths.append(out / "replay_torques.png")
-    fig.savefig(paths[-1], dpi=120)
-    plt.close(fig)
+    _save(fig, paths[-1], dpi=120, layout=False)  # constrained layout
     fig, ax = plt.subplots(figsize=(8, 4), constrained_layout=True)
     ax.plot(rec.t, np.linalg.norm(result.w_e - rec.f_e, axis=1), label="|w_e (audit) - f_e|")
     ax.plot(rec.t, np.linalg.norm(result.s, axis=1), label="|s| left to the vehicle")
@@ -73,8 +72,7 @@ def write_replay_figures(result: ReplayResult, names: Sequence[str], out: Path) 
     ax.set_title("The statics audit along the recording")
     ax.legend()
     paths.append(out / "replay_wrench.png")
-    fig.savefig(paths[-1], dpi=120)
-    plt.close(fig)
+    _save(fig, paths[-1], dpi=120, layout=False)  # constrained layout
     return paths
 
 
