@@ -238,7 +238,11 @@ def _xyz(p: Any) -> FloatArray:
 
 
 def _forces(w: FloatArray) -> FloatArray:
-    return np.array([w[0], w[1], 0.0]) if len(w) == 3 else np.asarray(w[:3])
+    """The force of a planar or spatial wrench, in 3-D."""
+    from .sim.scene import spatial_wrench
+
+    out: FloatArray = spatial_wrench(w)[0, :3]
+    return out
 
 
 def serve(robot: str = "paper", host: str = "127.0.0.1", port: int = 8080,

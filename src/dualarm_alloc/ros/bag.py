@@ -52,10 +52,10 @@ import numpy as np
 
 from .._validate import FloatArray
 from ..exceptions import InputError
-from ..sim.scene import PosedRun
+from ..sim.scene import PosedRun, rotations, spatial_wrench
 from ._messages import Messages, rosbags_module, stamp, typestore
 
-__all__ = ["FRAME_NAMES", "TOPICS", "spatial_wrench", "to_frame", "write_bag"]
+__all__ = ["FRAME_NAMES", "TOPICS", "to_frame", "write_bag"]
 
 #: The tf frame of each :data:`~dualarm_alloc.sim.scene.FRAMES`.
 FRAME_NAMES = {
@@ -87,22 +87,9 @@ TOPICS = {
 STORAGES = ("mcap", "sqlite3")
 
 
-def spatial_wrench(w: FloatArray) -> FloatArray:
-    """``(N, 6)`` spatial wrenches ``(f, m)`` of planar ``(N, 3)`` or spatial ``(N, 6)`` ones."""
-    w = np.atleast_2d(w)
-    if w.shape[1] == 6:
-        return w
-    out = np.zeros((w.shape[0], 6))
-    out[:, :2], out[:, 5] = w[:, :2], w[:, 2]
-    return out
-
-
-def to_frame(w: FloatArray, poses: FloatArray) -> FloatArray:
-    """Wrenches in world axes ``(N, 6)`` expressed in the axes of ``poses`` (``(N, 7)``)."""
-    from scipy.spatial.transform import Rotation
-
-    R = Rotation.from_quat(poses[:, [4, 5, 6, 3]])  # scipy's (x, y, z, w)
-    return np.hstack((R.inv().apply(w[:, :3]), R.inv().apply(w[:, 3:])))
+def to_frame(w: FloatArray, R: FloatArray) -> FloatArray:
+    """Wrenches in world axes ``(N, 6)`` expressed in the axes ``R`` (``(N, 3, 3)``)."""
+    return np.hstack((np.einsum("nji,nj->ni", R, w[:, :3]), np.einsum("nji,nj->ni", R, w[:, 3:])))
 
 
 def write_bag(
@@ -161,16 +148,15 @@ def write_bag(
     scene = result.scene
     assert scene is not None  # frames() checked
     ns = stamp(result.t, int(start))
+    R_e, R_b = rotations(frames["E"]), rotations(frames["B"])
     in_tool = {
-        "/dualarm/task_wrench": to_frame(spatial_wrench(result.f_e), frames["E"]),
-        "/dualarm/contact_wrench": to_frame(spatial_wrench(result.w_e), frames["E"]),
-        "/dualarm/audit_wrench": to_frame(spatial_wrench(result.w_e_audit), frames["E"]),
+        "/dualarm/task_wrench": to_frame(spatial_wrench(result.f_e), R_e),
+        "/dualarm/contact_wrench": to_frame(spatial_wrench(result.w_e), R_e),
+        "/dualarm/audit_wrench": to_frame(spatial_wrench(result.w_e_audit), R_e),
     }
     at_b = {
-        "/dualarm/disturbance": to_frame(spatial_wrench(result.w_d), frames["B"]),
-        "/dualarm/disturbance_estimate": to_frame(
-            spatial_wrench(result.w_d_estimate), frames["B"]
-        ),
+        "/dualarm/disturbance": to_frame(spatial_wrench(result.w_d), R_b),
+        "/dualarm/disturbance_estimate": to_frame(spatial_wrench(result.w_d_estimate), R_b),
     }
     names = list(scene.joint_names)
     qd = result.qd if result.qd is not None else np.full_like(result.q, np.nan)

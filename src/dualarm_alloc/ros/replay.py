@@ -242,7 +242,8 @@ def write_replay_bag(result: ReplayResult, robot: Robot, path: str | Path,
     (in ``tool``: f_e and the audit's w_e), ``/dualarm/platform_wrench`` (the
     vehicle's share s, in ``point_b``). ``path`` must not exist.
     """
-    from .bag import STORAGES, spatial_wrench
+    from ..sim.scene import spatial_wrench
+    from .bag import STORAGES, to_frame
 
     rb = rosbags_module()
     if storage not in STORAGES:
@@ -253,9 +254,9 @@ def write_replay_bag(result: ReplayResult, robot: Robot, path: str | Path,
     rec = result.recording
     R_e, R_b = orientations(robot, rec.q)
     local = {
-        "/dualarm/task_wrench": ("tool", _from_world(spatial_wrench(rec.f_e), R_e)),
-        "/dualarm/audit_wrench": ("tool", _from_world(spatial_wrench(result.w_e), R_e)),
-        "/dualarm/platform_wrench": ("point_b", _from_world(spatial_wrench(result.s), R_b)),
+        "/dualarm/task_wrench": ("tool", to_frame(spatial_wrench(rec.f_e), R_e)),
+        "/dualarm/audit_wrench": ("tool", to_frame(spatial_wrench(result.w_e), R_e)),
+        "/dualarm/platform_wrench": ("point_b", to_frame(spatial_wrench(result.s), R_b)),
     }
     store = typestore()
     M = Messages(store)
@@ -423,11 +424,6 @@ def _to_world(W: FloatArray, local: Any, R: FloatArray, d: int) -> FloatArray:
         out[local, 3:] = np.einsum("nij,nj->ni", R[local], W[local, 3:])
     planar: FloatArray = out[:, [0, 1, 5]]
     return out if d == 6 else planar
-
-
-def _from_world(W: FloatArray, R: FloatArray) -> FloatArray:
-    """Wrenches (N, 6) in world axes expressed in the axes ``R`` (N, 3, 3)."""
-    return np.hstack((np.einsum("nji,nj->ni", R, W[:, :3]), np.einsum("nji,nj->ni", R, W[:, 3:])))
 
 
 def _constant(name: str, value: Any, d: int, N: int) -> FloatArray:

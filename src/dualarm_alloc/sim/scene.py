@@ -21,7 +21,7 @@ import numpy as np
 
 from .._validate import FloatArray
 
-__all__ = ["FRAMES", "PosedRun", "Scene"]
+__all__ = ["FRAMES", "PosedRun", "Scene", "rotations", "spatial_wrench"]
 
 #: The frames :meth:`Scene.frames` gives, in this order: the vehicle's body, B on it,
 #: O (the clamp's frame, the world's origin), E (the tool's frame) and the tool's
@@ -135,6 +135,28 @@ def urdf_box(urdf: str, link: str) -> FloatArray | None:
                 x, y, z, w = Rotation.from_euler("xyz", [float(v) for v in rpy]).as_quat()
                 return np.concatenate((size, [float(v) for v in xyz], [w, x, y, z]))
     return None
+
+
+def spatial_wrench(w: FloatArray) -> FloatArray:
+    """``(N, 6)`` spatial wrenches ``(f, m)`` of planar ``(N, 3)`` or spatial ``(N, 6)`` ones.
+
+    The planar robot's ``(fx, fy, mz)`` is the force ``(fx, fy, 0)`` and the torque
+    ``(0, 0, mz)`` in its x-y plane; a single wrench gives one row.
+    """
+    w = np.atleast_2d(w)
+    if w.shape[1] == 6:
+        return w
+    out = np.zeros((w.shape[0], 6))
+    out[:, :2], out[:, 5] = w[:, :2], w[:, 2]
+    return out
+
+
+def rotations(poses: FloatArray) -> FloatArray:
+    """The rotation matrices ``(N, 3, 3)`` of poses ``(N, 7)`` (position, ``(w, x, y, z)``)."""
+    from scipy.spatial.transform import Rotation
+
+    out: FloatArray = Rotation.from_quat(poses[:, [4, 5, 6, 3]]).as_matrix()  # scipy: x, y, z, w
+    return out
 
 
 def yaw_quat(theta: float) -> FloatArray:

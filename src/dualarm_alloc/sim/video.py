@@ -34,7 +34,7 @@ import numpy as np
 from .._validate import FloatArray
 from ..exceptions import ExtraNotInstalled, InputError, RenderingError
 from .mujoco_tools import mujoco_module
-from .scene import PosedRun, Scene
+from .scene import PosedRun, Scene, spatial_wrench
 
 __all__ = ["VIDEO_FORMATS", "render"]
 
@@ -113,8 +113,9 @@ def render(
     rows = _rows(result.t, fps)
     bar = _bar(progress)
     draw = _Overlay(result, w, h, Image, ImageDraw)
-    arrows = _arrows(result)
-    cam = _camera(mj, result, scene)
+    poses = result.frames()  # the poses of every row, once for the arrows and the camera
+    arrows = _arrows(result, poses)
+    cam = _camera(mj, poses, scene)
     path.parent.mkdir(parents=True, exist_ok=True)
     frames: list[Any] = []
     writer = None
@@ -272,21 +273,13 @@ def _bar(progress: bool | Callable[[int, int], None]) -> Callable[[int, int], No
     return progress
 
 
-def _forces(w: FloatArray) -> FloatArray:
-    """The forces of planar ``(N, 3)`` or spatial ``(N, 6)`` wrenches, as ``(N, 3)``."""
-    if w.shape[1] == 3:
-        return np.column_stack((w[:, :2], np.zeros(len(w))))
-    return w[:, :3]
-
-
-def _arrows(result: PosedRun) -> Callable[[int], list[tuple[FloatArray, FloatArray, float, Any]]]:
+def _arrows(
+    result: PosedRun, frames: dict[str, FloatArray]
+) -> Callable[[int], list[tuple[FloatArray, FloatArray, float, Any]]]:
     """``arrows(row)``: each arrow's start, vector, width [m] and colour at a row."""
-    frames = result.frames()
-    scene = result.scene
-    assert scene is not None
     points = [frames[k][:, :3] for k in ("vehicle", "E", "B")]
     extent = _extent(*points)
-    f_e, w_e, w_d = _forces(result.f_e), _forces(result.w_e), _forces(result.w_d)
+    f_e, w_e, w_d = (spatial_wrench(w)[:, :3] for w in (result.f_e, result.w_e, result.w_d))
     # Scaled to the run's 95th percentile, so that a contact's spike does not shrink the rest.
     peak_e = max(np.percentile(np.linalg.norm(np.vstack((f_e, w_e)), axis=1), 95), 1e-9)
     peak_d = max(np.percentile(np.linalg.norm(w_d, axis=1), 95), 1e-9)
@@ -338,9 +331,8 @@ def _arrow(mj: Any, scn: Any, start: FloatArray, vec: FloatArray, width: float, 
     scn.ngeom += 1
 
 
-def _camera(mj: Any, result: PosedRun, scene: Scene) -> Any:
+def _camera(mj: Any, frames: dict[str, FloatArray], scene: Scene) -> Any:
     """A fixed camera on the whole run: the planar robot from above, the UVMS from its side."""
-    frames = result.frames()
     p = np.vstack([frames[k][:, :3] for k in ("vehicle", "E", "B", "O", "target")])
     if scene.hull is not None:  # the hull's corners, at the first row
         from scipy.spatial.transform import Rotation
