@@ -126,7 +126,7 @@ def read_recording(
         A bag that cannot be read, a missing topic or joint, time that does
         not increase, a gap, an unmatched wrench, an unknown frame.
     """
-    rb = rosbags_module()
+    rosbags_module()  # the pip hint, if it is missing
     from rosbags.highlevel import AnyReader
 
     path = Path(bag)
@@ -158,7 +158,7 @@ def read_recording(
         q, qd, ignored = _joints(states, names, joint_topic, stamps)
         tol = 0.5 * period * 1e-9 if tolerance is None else float(tolerance)
         d = robot.dim
-        wrenches: dict[str, tuple[FloatArray, FloatArray | None]] = {}
+        wrenches: dict[str, tuple[FloatArray, npt.NDArray[np.bool_]]] = {}
         for label, topic, frames in (
             ("f_e", wrench_topic, ("tool", *WORLD_FRAMES)),
             ("w_d", disturbance_topic, ("point_b", *WORLD_FRAMES)),
@@ -166,10 +166,9 @@ def read_recording(
             if topic is None:
                 continue
             msgs = _messages(reader, topics, topic, "geometry_msgs/msg/WrenchStamped", path)
-            wrenches[label] = _matched(msgs, stamps, tol, topic, frames, d)
+            wrenches[label] = _matched(msgs, stamps, tol, topic, frames)
     finally:
         reader.close()
-    del rb
     f, w = (_constant(name, v, d, len(stamps)) for name, v in (("f_e", f_e), ("w_d", w_d)))
     if wrenches:
         R_e, R_b = orientations(robot, q)
@@ -384,8 +383,11 @@ def _joints(
 
 
 def _matched(msgs: list[tuple[int, Any]], stamps: npt.NDArray[np.int64], tol: float, topic: str,
-             frames: tuple[str, ...], d: int) -> tuple[FloatArray, FloatArray | None]:  # fmt: skip
-    """Each sample's nearest wrench message (within ``tol`` [s]) and whether it is local."""
+             frames: tuple[str, ...]) -> tuple[FloatArray, npt.NDArray[np.bool_]]:  # fmt: skip
+    """Each sample's nearest wrench message (within ``tol`` [s]) and whether it is local.
+
+    Local: in ``frames[0]``'s axes (the others are world axes).
+    """
     ws = np.array([_stamp(ns, m) for ns, m in msgs], dtype=np.int64)
     order = np.argsort(ws, kind="stable")
     ws = ws[order]
@@ -413,15 +415,14 @@ def _matched(msgs: list[tuple[int, Any]], stamps: npt.NDArray[np.int64], tol: fl
         local[r] = frame == frames[0]
         f, tq = m.wrench.force, m.wrench.torque
         W[r] = (f.x, f.y, f.z, tq.x, tq.y, tq.z)
-    return W, (local if local.any() else None)
+    return W, local
 
 
-def _to_world(W: FloatArray, local: Any, R: FloatArray, d: int) -> FloatArray:
+def _to_world(W: FloatArray, local: npt.NDArray[np.bool_], R: FloatArray, d: int) -> FloatArray:
     """Wrenches (N, 6), those flagged ``local`` in the axes ``R`` (N, 3, 3), in world axes."""
     out = W.copy()
-    if local is not None:
-        out[local, :3] = np.einsum("nij,nj->ni", R[local], W[local, :3])
-        out[local, 3:] = np.einsum("nij,nj->ni", R[local], W[local, 3:])
+    out[local, :3] = np.einsum("nij,nj->ni", R[local], W[local, :3])
+    out[local, 3:] = np.einsum("nij,nj->ni", R[local], W[local, 3:])
     planar: FloatArray = out[:, [0, 1, 5]]
     return out if d == 6 else planar
 
