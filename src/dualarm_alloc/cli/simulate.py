@@ -193,20 +193,17 @@ def _check_outputs(video: str | None, bag: str | None) -> None:
     """``--video`` and ``--bag`` checked before a run: the format, the extras, a free path."""
     from pathlib import Path
 
-    from ..exceptions import ExtraNotInstalled
+    from ..exceptions import ExtraNotInstalled, InputError
 
     if video is not None:
-        from ..sim.video import VIDEO_FORMATS
+        from ..sim.video import VIDEO_FORMATS, encoders
 
-        suffix = Path(video).suffix.lower()
-        if suffix not in VIDEO_FORMATS:
-            raise UsageError(f"--video {video}: expected a file ending {', '.join(VIDEO_FORMATS)}")
         try:
-            from ..sim.video import _ffmpeg, _pillow
-
-            _pillow()
-            if VIDEO_FORMATS[suffix] is not None:
-                _ffmpeg()
+            encoders(video)
+        except InputError:
+            raise UsageError(
+                f"--video {video}: expected a file ending {', '.join(VIDEO_FORMATS)}"
+            ) from None
         except ExtraNotInstalled as exc:
             raise UsageError(f"--video: {exc}") from None
     if bag is not None:

@@ -36,7 +36,7 @@ from ..exceptions import ExtraNotInstalled, InputError, RenderingError
 from .mujoco_tools import mujoco_module
 from .scene import PosedRun, Scene, spatial_wrench
 
-__all__ = ["VIDEO_FORMATS", "render"]
+__all__ = ["VIDEO_FORMATS", "encoders", "render"]
 
 #: The containers :func:`render` writes, with the codec ffmpeg is given (``None``: Pillow).
 VIDEO_FORMATS = {".mp4": "libx264", ".mkv": "libx264", ".webm": "libvpx-vp9", ".gif": None}
@@ -96,15 +96,11 @@ def render(
         to install: Debian's ``libosmesa6``).
     """
     path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix not in VIDEO_FORMATS:
-        raise InputError("path", f"expected one of {', '.join(VIDEO_FORMATS)}, got {path.name!r}")
+    suffix, (Image, ImageDraw), encoder = encoders(path)
     if isinstance(fps, bool) or not isinstance(fps, int | float) or not 0 < fps <= 240:
         raise InputError("fps", f"expected frames per second in (0, 240], got {fps!r}")
     w, h = _size(size, even=suffix != ".gif")
     scene, qpos, mocap = result.posed()
-    Image, ImageDraw = _pillow()
-    encoder = None if VIDEO_FORMATS[suffix] is None else _ffmpeg()
     mj = mujoco_module()
     model = visual_model(scene, w, h)
     trail = _path(mocap[:, :3])
@@ -220,6 +216,26 @@ def _size(size: Any, *, even: bool) -> tuple[int, int]:
         what = "even " if even else ""
         raise InputError("size", f"expected ({what}width, height) in 16..4096 px, got {size!r}")
     return int(size[0]), int(size[1])
+
+
+def encoders(path: str | Path) -> tuple[str, tuple[Any, Any], Any]:
+    """What writes ``path``: its suffix, Pillow's Image and ImageDraw, and imageio-ffmpeg.
+
+    ``None`` for imageio-ffmpeg with a ``.gif`` (Pillow writes it).
+
+    Raises
+    ------
+    InputError
+        A suffix not in :data:`VIDEO_FORMATS`.
+    ExtraNotInstalled
+        Without the encoder the format needs.
+    """
+    suffix = Path(path).suffix.lower()
+    if suffix not in VIDEO_FORMATS:
+        raise InputError(
+            "path", f"expected one of {', '.join(VIDEO_FORMATS)}, got {Path(path).name!r}"
+        )
+    return suffix, _pillow(), None if VIDEO_FORMATS[suffix] is None else _ffmpeg()
 
 
 def _pillow() -> tuple[Any, Any]:
