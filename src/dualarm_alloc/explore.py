@@ -136,9 +136,10 @@ class Explorer:
     def configuration(self, offset: float) -> FloatArray:
         """The joints with the vehicle ``offset`` [m] along x and both hands held.
 
-        Newton on the closed chain: the pose errors of E and of B stacked, the
-        library's Jacobians ``J_e`` and ``J_B`` (both held at O) stacked, the
-        least-squares step, from the nearest configuration solved before.
+        From the nearest configuration solved before: the planar robot by the
+        scenario's :func:`~dualarm_alloc.scenario.task.vehicle_step`, the UVMS by
+        the library's Newton on the stacked pose errors of E and B with the
+        stacked held Jacobians ``[J_e; J_B]``.
 
         Raises
         ------
@@ -149,37 +150,45 @@ class Explorer:
         if key in self._q_cache:
             cached: FloatArray = self._q_cache[key]
             return cached
-        near = min(self._q_cache, key=lambda k: abs(k - key))
-        q: FloatArray = self._q_cache[near].copy()
+        near = self._q_cache[min(self._q_cache, key=lambda k: abs(k - key))]
         x_b = self.x_b0.copy()
         x_b[0] += key
-        worst = math.inf
-        for _ in range(50):
+        if self.robot.dim == 3:
+            from .scenario.task import vehicle_step
+
+            q = vehicle_step(self.robot, near, self.x_e0, x_b)
+        else:
+            q = self._spatial_step(near, x_b, key)
+        self._q_cache[key] = q
+        return q
+
+    def _spatial_step(self, q0: FloatArray, x_b: FloatArray, key: float) -> FloatArray:
+        """The UVMS's configuration with E held and B at ``x_b`` (see :meth:`configuration`)."""
+        from scipy.spatial.transform import Rotation
+
+        from ._newton import newton
+
+        def error(want: FloatArray, have: FloatArray) -> FloatArray:
+            turn = Rotation.from_rotvec(want[3:]) * Rotation.from_rotvec(have[3:]).inv()
+            return np.concatenate((have[:3] - want[:3], -turn.as_rotvec()))
+
+        def g(q: FloatArray) -> FloatArray:
             kin = self.robot.kinematics(q)
-            err = np.concatenate((self._error(self.x_e0, kin.x_e), self._error(x_b, kin.x_b)))
-            worst = float(np.abs(err).max())
-            if worst < 1e-10:
-                self._q_cache[key] = q
-                return q
-            J = np.vstack((kin.J_e, kin.J_B))
-            q = q + np.asarray(np.linalg.lstsq(J, err, rcond=None)[0], dtype=float)
+            return np.concatenate((error(self.x_e0, kin.x_e), error(x_b, kin.x_b)))
+
+        def jacobian(q: FloatArray) -> FloatArray:
+            kin = self.robot.kinematics(q)
+            return np.vstack((kin.J_e, kin.J_B))
+
+        q, r, iterations = newton(g, jacobian, q0, tol=1e-10, max_iter=50)
+        if float(np.abs(r).max()) <= 1e-10:
+            return q
         raise ConvergenceError(
             f"the vehicle cannot be offset {key:g} m with both hands held (no closed "
             "configuration found)",
-            worst,
-            50,
+            float(np.linalg.norm(r)),
+            iterations,
         )
-
-    def _error(self, want: FloatArray, have: FloatArray) -> FloatArray:
-        """A pose error ``want - have``: planar ``(x, y, angle)``, spatial (p, rotation)."""
-        if self.robot.dim == 3:
-            e = want - have
-            e[2] = math.remainder(e[2], 2 * math.pi)
-            return e
-        from scipy.spatial.transform import Rotation
-
-        R = Rotation.from_rotvec(want[3:]) * Rotation.from_rotvec(have[3:]).inv()
-        return np.concatenate((want[:3] - have[:3], R.as_rotvec()))
 
     def disturbance(self, settings: Settings, q: FloatArray) -> FloatArray:
         """The current's drag on the hull at B: the library's drag model of each robot."""
