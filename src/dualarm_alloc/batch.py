@@ -27,7 +27,7 @@ from .allocators import routes
 from .allocators.closed_form import exact_torque, paper_torque, task_torque
 from .allocators.options import Request, request
 from .exceptions import InputError, SingularConfigurationError
-from .kinematics import walk
+from .kinematics import reach_rows, walk, wrap_angle
 from .limits import Limits
 from .result import STATUSES, Status
 from .robot import AUDIT_CONDITION_LIMIT, G_V_CONDITION_LIMIT, as_robot
@@ -37,7 +37,7 @@ if TYPE_CHECKING:
     from .model import DualArm
     from .robot import Robot
 
-__all__ = ["BatchResult", "allocate_batch", "audit_batch", "batch_kinematics"]
+__all__ = ["BatchResult", "allocate_batch", "audit_batch", "batch_kinematics", "close_loop_batch"]
 
 #: Rows a vectorised batch computes at a time. Each numpy step then works on
 #: arrays of 64 kB that stay in the cache, where the whole batch's would
@@ -154,6 +154,67 @@ def batch_kinematics(
         out["Gamma"] = Gamma
         out["J_b"] = J_B @ Gamma
     return out
+
+
+def close_loop_batch(
+    robot: DualArm, Q0: FloatArray, poses: FloatArray, *, tol: float = 1e-12, max_iter: int = 30
+) -> FloatArray:
+    """:meth:`DualArm.close_loop` of every row: the dependent joints that put E at ``poses``.
+
+    Newton's method on all rows at once (the independent joints of ``Q0``
+    held, its dependent entries the guess that selects each row's branch),
+    each iteration one batched walk and one stacked 3 x 3 solve. A row that
+    does not converge in ``max_iter`` full steps (a guess across a
+    singularity) is closed by :meth:`DualArm.close_loop` itself, whose line
+    search and errors then hold; a pose out of reach raises its
+    :class:`~dualarm_alloc.exceptions.UnreachablePoseError` before any step.
+
+    Parameters
+    ----------
+    robot : DualArm
+        A planar robot.
+    Q0 : (N, n) ndarray
+        Independent joints and the dependent ones' guess [rad].
+    poses : (N, 3) ndarray
+        Task-hand poses ``(x_E, y_E, theta_e)`` [m, m, rad].
+
+    Returns
+    -------
+    (N, n) ndarray
+        The closed configurations, ``|fk_E(q) - pose|_inf <= tol`` in every row.
+    """
+    c = robot.chain
+    Q = np.array(Q0, dtype=float)
+    X = np.asarray(poses, dtype=float)
+    if Q.ndim != 2 or Q.shape[1] != robot.n_joints or X.shape != (Q.shape[0], 3):
+        raise InputError("Q0", f"expected (N, {robot.n_joints}) and poses (N, 3), got "
+                         f"{Q.shape} and {X.shape}")  # fmt: skip
+    d, lo, hi = reach_rows(c, Q, X)
+    slack = 1e-12 * np.maximum(1.0, hi)
+    out_of_reach = np.flatnonzero((d > hi + slack) | (d < lo - slack))
+    if out_of_reach.size:  # its own error, with the distance and the interval
+        robot.close_loop(Q[out_of_reach[0]], X[out_of_reach[0]])
+    dep = list(c.dependent)
+    todo = np.arange(Q.shape[0])
+    for _ in range(max_iter):
+        _, _, x_e, _, JeT, _ = walk(c, list(Q[todo].T), np.cos, np.sin)
+        r = np.column_stack(np.broadcast_arrays(*x_e)) - X[todo]
+        r[:, 2] = wrap_angle(r[:, 2])
+        done = np.abs(r).max(axis=1) <= tol
+        todo, r = todo[~done], r[~done]
+        if not todo.size:
+            return Q
+        J = np.empty((todo.size, 3, 3))
+        for i, j in enumerate(dep):
+            for row in range(3):
+                J[:, row, i] = np.broadcast_to(JeT[j][row], done.shape)[~done]
+        try:
+            Q[np.ix_(todo, dep)] -= np.linalg.solve(J, r[:, :, None])[:, :, 0]
+        except np.linalg.LinAlgError:  # a singular row: each closed by the scalar Newton
+            break
+    for k in todo:
+        Q[k] = robot.close_loop(Q0[k], X[k], tol=tol)
+    return Q
 
 
 def allocate_batch(

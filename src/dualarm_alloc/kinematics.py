@@ -42,6 +42,7 @@ __all__ = [
     "chain_points",
     "make_chain",
     "planar_kinematics",
+    "reach_rows",
     "walk",
     "walk_steps",
     "wrap_angle",
@@ -193,6 +194,43 @@ def chain_points(c: Chain, q: FloatArray) -> tuple[FloatArray, FloatArray, Float
     xs, ys, x_e, x_b, _, _ = walk(c, q.tolist(), math.cos, math.sin)
     points = np.column_stack(([*xs, x_e[0]], [*ys, x_e[1]]))
     return points, np.array(x_e), np.array(x_b)
+
+
+def reach_rows(
+    c: Chain, Q: FloatArray, X_e: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The dependent sub-chain's reach of every row: distance to span and its interval [m].
+
+    ``Q`` (N, n) configurations, ``X_e`` (N, 3) hand poses; returns ``d``,
+    ``lo``, ``hi`` (N,) each. With the independent joints held and the hand at
+    ``X_e``, the chain up to the first dependent joint and the chain from the
+    last one to E are rigid, and so are the two bodies between the dependent
+    joints: the loop closes iff ``lo <= d <= hi`` (:meth:`DualArm.reach` is
+    its one row).
+    """
+    order, sign, lengths = c.order, c.sign, np.asarray(c.lengths)
+    N, n = Q.shape
+    pos = {int(j): k for k, j in enumerate(order)}
+    k1, k2, k3 = sorted(pos[d] for d in c.dependent)
+    xs, ys = walk(c, list(Q.T), np.cos, np.sin)[:2]
+    p1 = np.column_stack(np.broadcast_arrays(xs[k1], ys[k1], np.zeros(N))[:2])
+    # Walk inward from E to the last dependent joint.
+    ang = X_e[:, 2] - np.pi
+    p3 = X_e[:, :2].copy()
+    for k in range(n - 1, k3 - 1, -1):
+        p3 = p3 - lengths[k] * np.column_stack((np.cos(ang), np.sin(ang)))
+        if k > k3:
+            ang = ang - sign[k] * Q[:, order[k]]
+
+    def span(a: int, b: int) -> FloatArray:
+        turns = np.array(sign[a + 1 : b]) * Q[:, list(order[a + 1 : b])]
+        rel = np.cumsum(np.column_stack((np.zeros(N), turns)), axis=1)
+        out: FloatArray = np.hypot(np.cos(rel) @ lengths[a:b], np.sin(rel) @ lengths[a:b])
+        return out
+
+    a, b = span(k1, k2), span(k2, k3)
+    d: FloatArray = np.linalg.norm(p3 - p1, axis=1)
+    return d, np.abs(a - b), a + b
 
 
 def pack_walk(w: Walk) -> FloatArray:

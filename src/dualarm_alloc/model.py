@@ -29,6 +29,7 @@ from .kinematics import (
     chain_points,
     make_chain,
     planar_kinematics,
+    reach_rows,
     walk,
     wrap_angle,
 )
@@ -374,28 +375,8 @@ class DualArm(Robot):
         """
         qv = check.vector("q", q, self.n_joints)
         xe = check.vector("x_e", x_e, 3)
-        order, sign, lengths = self.chain.order, self.chain.sign, self.chain.lengths
-        pos = {int(j): k for k, j in enumerate(order)}
-        k1, k2, k3 = sorted(pos[d] for d in self.chain.dependent)
-        points = chain_points(self.chain, qv)[0]
-        p1 = points[k1]
-        # Walk inward from E to the last dependent joint.
-        ang = xe[2] - np.pi
-        p3 = xe[:2].copy()
-        for k in range(self.n_joints - 1, k3 - 1, -1):
-            p3 = p3 - lengths[k] * np.array([np.cos(ang), np.sin(ang)])
-            if k > k3:
-                ang = ang - sign[k] * qv[order[k]]
-
-        sign_a, order_a, lengths_a = np.array(sign), np.array(order), np.array(lengths)
-
-        def span(a: int, b: int) -> float:
-            rel = np.cumsum(np.concatenate(([0.0], sign_a[a + 1 : b] * qv[order_a[a + 1 : b]])))
-            v = lengths_a[a:b, None] * np.column_stack((np.cos(rel), np.sin(rel)))
-            return float(np.linalg.norm(v.sum(axis=0)))
-
-        a, b = span(k1, k2), span(k2, k3)
-        return float(np.linalg.norm(p3 - p1)), abs(a - b), a + b
+        d, lo, hi = reach_rows(self.chain, qv[None], xe[None])
+        return float(d[0]), float(lo[0]), float(hi[0])
 
     def close_loop(
         self,

@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -77,18 +78,29 @@ class Drag:
         vx, vy = speed * math.cos(angle), speed * math.sin(angle)
         return np.array(box_drag(k1, k2, box.offset, float(x_b[2]), vx, vy))
 
+    def wrenches_at_b(
+        self, box: VehicleBox, x_b: FloatArray, speed: FloatArray, angle: FloatArray
+    ) -> FloatArray:
+        """:meth:`wrench_at_b` of every row: B's poses (N, 3), speeds and angles (N,) [N, N·m]."""
+        k1, k2 = self.coefficients(box)
+        xb = np.asarray(x_b, dtype=float)
+        sp, an = np.asarray(speed, dtype=float), np.asarray(angle, dtype=float)
+        fx, fy, m = box_drag(k1, k2, box.offset, xb[:, 2], sp * np.cos(an), sp * np.sin(an))
+        return np.column_stack((fx, fy, m))
+
 
 def box_drag(
-    k1: float, k2: float, offset: float, theta: float, vx: float, vy: float
-) -> tuple[float, float, float]:
+    k1: float, k2: float, offset: float, theta: Any, vx: Any, vy: Any
+) -> tuple[Any, Any, Any]:
     """The drag at B of water flowing at ``(vx, vy)`` past the box at angle ``theta``.
 
     ``k1``, ``k2`` are :meth:`Drag.coefficients`; ``offset`` the box centre's
     distance from B along the platform's left normal [m]. The formula of the
     module docstring, on plain floats (the simulation's compiled plant runs it
-    too). Returns ``(f_x, f_y, m)`` [N, N, N·m].
+    too), or on arrays of them (numpy's ``cos``, ``sin`` and ``abs`` take both).
+    Returns ``(f_x, f_y, m)`` [N, N, N·m].
     """
-    ex0, ex1 = math.cos(theta), math.sin(theta)  # along the link
+    ex0, ex1 = np.cos(theta), np.sin(theta)  # along the link
     ey0, ey1 = -ex1, ex0  # left normal
     v1 = vx * ex0 + vy * ex1
     v2 = vx * ey0 + vy * ey1
