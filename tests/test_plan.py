@@ -8,7 +8,7 @@ import pytest
 from dualarm_alloc import DualArm, allocate
 from dualarm_alloc.exceptions import InputError
 from dualarm_alloc.plan import plan_motion
-from dualarm_alloc.plan.planar import REACH_MARGIN, _Problem
+from dualarm_alloc.plan.planar import REACH_MARGIN, Bounds, _Problem
 from dualarm_alloc.scenario import ScenarioConfig
 from dualarm_alloc.scenario.run import disturbance_along, motion
 
@@ -19,8 +19,7 @@ def _problem(config: ScenarioConfig = CONFIG) -> _Problem:
     path = motion(config)
     current, _, _ = disturbance_along(config, path, config.seed, config.current_scale)
     return _Problem(path.robot, path.t, path.poses, path.f_e, current, config.drag, path.q,
-                    vehicle_speed=0.1, vehicle_accel=0.05, yaw_rate=0.1,
-                    yaw_accel=0.05)  # fmt: skip
+                    Bounds(0.1, 0.05, 0.1, 0.05))  # fmt: skip
 
 
 def test_jacobians_against_finite_differences_of_the_closed_loop() -> None:
@@ -154,3 +153,137 @@ def test_plan_cli(tmp_path, capsys) -> None:
     capsys.readouterr()
     assert main(["plan", "--objective", "capability", "--out", str(tmp_path / "x")]) == 2
     assert "--tau-max" in capsys.readouterr().err
+
+
+def test_the_batched_closure_and_reach_match_the_scalar_ones() -> None:
+    """close_loop_batch against close_loop row by row; reach_rows against DualArm.reach."""
+    from dualarm_alloc.batch import close_loop_batch
+    from dualarm_alloc.exceptions import UnreachablePoseError
+    from dualarm_alloc.kinematics import reach_rows
+
+    path = motion(CONFIG)
+    robot = path.robot
+    rng = np.random.default_rng(4)
+    Q0 = path.q + rng.uniform(-0.05, 0.05, path.q.shape)
+    Q = close_loop_batch(robot, Q0, path.poses)
+    for k in range(len(Q)):
+        np.testing.assert_allclose(Q[k], robot.close_loop(Q0[k], path.poses[k]), atol=1e-12)
+        assert np.abs(robot.loop_residual(Q[k], path.poses[k])).max() <= 1e-12
+    d, lo, hi = reach_rows(robot.chain, Q0, path.poses)
+    for k in range(len(Q)):
+        np.testing.assert_allclose((d[k], lo[k], hi[k]), robot.reach(Q0[k], path.poses[k]))
+    far = path.poses.copy()
+    far[7, :2] += 5.0  # one pose out of reach: its own error, not a wrong row
+    with pytest.raises(UnreachablePoseError):
+        close_loop_batch(robot, Q0, far)
+
+
+def test_the_forecast_is_the_gauss_markov_conditional_mean() -> None:
+    """GaussMarkov.forecast against the mean of many sampled paths from the same state."""
+    from dualarm_alloc.scenario.current import GaussMarkov
+
+    g = GaussMarkov(1.0, 0.3, 0.5, -1e3, 1e3)  # no saturation: the forecast is exact
+    rng = np.random.default_rng(0)
+    paths = np.array([g.sample(31, 0.1, rng, start=2.0) for _ in range(4000)])
+    lag = np.arange(31) * 0.1
+    np.testing.assert_allclose(paths.mean(axis=0), g.forecast(2.0, lag), atol=0.02)
+    assert g.forecast(2.0, [0.0])[0] == 2.0
+    with pytest.raises(InputError, match="lag"):
+        g.forecast(2.0, [-1.0])
+
+
+def test_a_plan_on_fewer_knots_is_closed_at_every_step() -> None:
+    config = ScenarioConfig(steps=41, seed=3)
+    p = plan_motion(config, knots=21)
+    robot = DualArm.paper()
+    assert p.q.shape == (41, 6) and p.knot_q is not None and p.knot_q.shape == (21, 6)
+    np.testing.assert_allclose(p.q[::2], p.knot_q, atol=1e-9)  # the knots come back
+    for q, pose in zip(p.q, p.poses, strict=True):
+        assert np.abs(robot.loop_residual(q, pose)).max() <= 1e-9
+    # The value is the steps', recomputed by allocate() under the same current.
+    path = motion(config)
+    current, _, scale = disturbance_along(config, path, config.seed, None)
+    assert p.current_scale == pytest.approx(scale)
+    peak = max(np.abs(allocate(robot, q, p.f_e[k], config.drag.wrench_at_b(
+        robot.vehicle, robot.kinematics(q).x_b, current.speed[k], current.angle[k]),
+        "exact").tau).max() for k, q in enumerate(p.q))  # fmt: skip
+    assert p.value == pytest.approx(peak, rel=1e-9)
+    assert p.value < p.baseline_value
+
+
+def test_the_receding_horizon_keeps_every_bound_across_its_seams() -> None:
+    """Replanned every 1 s on a 4 s forecast: closed, bounded (seams too), never worse."""
+    config = ScenarioConfig(steps=21, seed=2)
+    p = plan_motion(config, horizon=4.0, replan_every=1.0)
+    _check_plan(p, config, (0.1, 0.05, 0.1, 0.05))  # realised under the real current
+    assert p.windows >= 8 and p.horizon == 4.0
+    assert p.status in ("optimal", "improved") and p.value < p.baseline_value
+    np.testing.assert_array_equal(p.q[0], p.baseline_q[0])  # the start is kept
+
+
+def test_bad_plans_are_refused_and_an_impossible_one_says_so() -> None:
+    for kw, field in (({"horizon": 0.0}, "horizon"), ({"horizon": 2.0, "replan_every": 3.0},
+                      "replan_every"), ({"replan_every": 1.0}, "replan_every"),
+                      ({"knots": 22}, "knots"), ({"knots": 3}, "knots")):  # fmt: skip
+        with pytest.raises(InputError, match=field):
+            plan_motion(CONFIG, **kw)
+    with pytest.raises(InputError, match="park_vehicle"):
+        plan_motion(ScenarioConfig(steps=21, park_vehicle=True))
+    p = plan_motion(CONFIG, vehicle_speed=1e-4)  # the arc drags B faster than that
+    assert p.status == "infeasible" and "cannot be followed" in p.message
+    np.testing.assert_array_equal(p.q, p.baseline_q)
+
+
+def test_the_scenario_runs_the_planned_motion() -> None:
+    from dualarm_alloc.scenario.run import run_scenario
+
+    p = plan_motion(CONFIG)
+    res = run_scenario(CONFIG, path=p.as_motion())
+    base = run_scenario(CONFIG)
+    assert res.motion == "planned" and base.motion == "min_change"
+    assert res.current_scale == pytest.approx(base.current_scale)  # the same current
+    np.testing.assert_allclose(res.q, p.q, atol=1e-12)
+    assert res.column("exact", "tau_max_abs").max() == pytest.approx(p.value, rel=1e-9)
+    assert res.column("exact", "tau_max_abs").max() < base.column("exact", "tau_max_abs").max()
+    with pytest.raises(InputError, match="path"):
+        run_scenario(ScenarioConfig(steps=11), path=p.as_motion())  # another step count
+
+
+def test_reproduce_motion_planned(tmp_path, capsys) -> None:
+    from dualarm_alloc.cli import main
+
+    out = tmp_path / "r"
+    args = ["reproduce", "--steps", "21", "--seeds", "0", "--no-sweep", "--no-figures",
+            "--motion", "planned", "--out", str(out)]  # fmt: skip
+    assert main(args) == 0
+    assert "planned the motion" in capsys.readouterr().out
+    assert "planned for the least peak torque" in (out / "report.md").read_text()
+    assert main(["reproduce", "--robot", "uvms", "--motion", "planned", "--out", str(out)]) == 2
+    assert "--motion" in capsys.readouterr().err
+
+
+def test_a_campaign_compares_the_two_motions() -> None:
+    from dualarm_alloc.campaign.evaluate import evaluate_point
+    from dualarm_alloc.campaign.grid import Grid
+
+    g = Grid.product("scenario", method=["exact"], steps=[21], seed=[3],
+                     motion=["min_change", "planned"])  # fmt: skip
+    rows = {r["motion"]: r for r in (evaluate_point("scenario", p) for p in g.points)}
+    assert rows["planned"]["status"] == "ok"
+    p = plan_motion(CONFIG)
+    assert rows["planned"]["tau_peak"] == pytest.approx(p.value, rel=1e-6)
+    assert rows["min_change"]["tau_peak"] == pytest.approx(p.baseline_value, rel=1e-6)
+
+
+def test_plan_cli_receding_horizon_beside_hindsight(tmp_path, capsys) -> None:
+    from dualarm_alloc.cli import main
+
+    out = tmp_path / "rh"
+    args = ["plan", "--steps", "21", "--seed", "3", "--start", "fixed", "--horizon", "4",
+            "--replan-every", "2", "--out", str(out)]  # fmt: skip
+    assert main(args) == 0
+    report = (out / "report.md").read_text()
+    assert "planned with hindsight" in report and "receding horizon (realised)" in report
+    capsys.readouterr()
+    assert main(["plan", "--replan-every", "1", "--out", str(tmp_path / "x")]) == 2
+    assert "--horizon" in capsys.readouterr().err

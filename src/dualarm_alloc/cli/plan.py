@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 from .common import Progress, Subparsers, UsageError, add_no_figures, add_out, add_seed, number
 
@@ -38,6 +39,11 @@ def add(sub: Subparsers, fmt: type[argparse.HelpFormatter]) -> None:
                    help="bound on B's acceleration [m/s²]")  # fmt: skip
     p.add_argument("--max-iter", type=number(int, positive=True), default=200,
                    help="SLSQP's iteration limit")  # fmt: skip
+    p.add_argument("--horizon", type=number(float, positive=True), default=None,
+                   help="plan on a receding horizon of this long [s] under the current's "
+                   "forecast (and compare with the plan made with hindsight)")  # fmt: skip
+    p.add_argument("--replan-every", type=number(float, positive=True), default=None,
+                   help="replan this often [s] (default a quarter of --horizon)")  # fmt: skip
     add_out(p, "out_plan")
     add_no_figures(p)
     p.set_defaults(func=run)
@@ -49,6 +55,11 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("--objective capability needs --tau-max (the QP's limit)")
     if args.objective != "capability" and args.tau_max is not None:
         raise UsageError("--tau-max is the QP's limit of --objective capability")
+    if args.replan_every is not None and args.horizon is None:
+        raise UsageError("--replan-every is the receding horizon's: give --horizon too")
+    if args.horizon is not None and args.replan_every is not None:
+        if args.replan_every > args.horizon:
+            raise UsageError("--replan-every must be at most --horizon")
     from .common import out_dir
 
     out = out_dir(args.out)
@@ -56,23 +67,35 @@ def run(args: argparse.Namespace) -> int:
     from ..plan.output import write_plan_csv, write_plan_figures, write_plan_report
     from ..scenario import ScenarioConfig
 
-    bar = Progress("plan", "iterations")
     total = int(args.max_iter)
-    p = plan_motion(
-        ScenarioConfig(steps=int(args.steps), seed=int(args.seed)), objective=args.objective,
-        limits=args.tau_max, start=args.start, vehicle_speed=args.vehicle_speed,
-        vehicle_accel=args.vehicle_accel, max_iter=total,
-        progress=lambda i, _v: bar(min(i, total - 1), total),
-    )  # fmt: skip
-    bar(total, total)
+    config = ScenarioConfig(steps=int(args.steps), seed=int(args.seed))
+    opts = {"objective": args.objective, "limits": args.tau_max, "start": args.start,
+            "vehicle_speed": args.vehicle_speed, "vehicle_accel": args.vehicle_accel,
+            "max_iter": total}  # fmt: skip
+    runs: list[tuple[str, dict[str, Any]]] = [("plan", {})]
+    if args.horizon is not None:  # hindsight first, then the receding horizon beside it
+        runs.append(("receding", {"horizon": args.horizon, "replan_every": args.replan_every}))
+    plans = []
+    for label, extra in runs:
+        bar = Progress(label, "iterations")
+
+        def show(i: int, _v: float, b: Progress = bar) -> None:
+            b(min(i, total - 1), total)
+
+        plans.append(plan_motion(config, **opts, **extra, progress=show))
+        bar(total, total)
+    p, hindsight = plans[-1], (plans[0] if len(plans) > 1 else None)
     write_plan_csv(p, out / "plan.csv")
-    figures = [] if args.no_figures else write_plan_figures(p, out, args.tau_max)
+    figures = [] if args.no_figures else write_plan_figures(p, out, args.tau_max, hindsight)
     settings = (
         f"The paper's scenario (seed {args.seed}, {args.steps} knots), objective "
         f"{args.objective}, start {args.start}, B within {args.vehicle_speed:g} m/s and "
         f"{args.vehicle_accel:g} m/s². Command: `dualarm-alloc " + " ".join(args.argv) + "`."
     )
-    write_plan_report(p, out / "report.md", figures, settings)
+    if args.horizon is not None:
+        settings += (f" Receding horizon {args.horizon:g} s, replanned every "
+                     f"{p.replan_every:g} s.")  # fmt: skip
+    write_plan_report(p, out / "report.md", figures, settings, hindsight)
     print(f"{p.status}: {p.objective} {p.baseline_value:.4g} -> {p.value:.4g} "
           f"({100 * p.improvement:.1f} % lower) in {p.elapsed:.1f} s; wrote "
           f"{out / 'plan.csv'}, {len(figures)} figures and {out / 'report.md'}")  # fmt: skip

@@ -6,13 +6,17 @@ where the vehicle sits). :func:`plan_motion` chooses them along the whole task
 so as to minimise an objective of the allocation, under the same current, with
 the loop closed at every knot and the vehicle's speed and acceleration bounded.
 
-This first version plans the planar paper robot (a
+It plans the planar paper robot (a
 :class:`~dualarm_alloc.scenario.ScenarioConfig`) with the objectives
-``"peak_torque"`` and ``"effort"``; see :mod:`dualarm_alloc.plan.planar`.
+``"peak_torque"``, ``"capability"`` and ``"effort"``, with the whole current
+known or on a receding horizon under its forecast; see
+:mod:`dualarm_alloc.plan.planar`. A plan runs in the scenario
+(``run_scenario(config, path=plan.as_motion())``, ``reproduce --motion planned``), in
+MuJoCo (``simulate(motion=plan)``) and in campaigns (the ``motion`` parameter).
 """
 
 from __future__ import annotations
 
-from .planar import OBJECTIVES, PlannedMotion, plan_motion
+from .planar import KNOTS, MOTIONS, OBJECTIVES, PlannedMotion, plan_motion, resample
 
-__all__ = ["OBJECTIVES", "PlannedMotion", "plan_motion"]
+__all__ = ["KNOTS", "MOTIONS", "OBJECTIVES", "PlannedMotion", "plan_motion", "resample"]

@@ -41,8 +41,14 @@ def write_plan_csv(p: PlannedMotion, path: Path) -> None:
                             *(f"{v:.9g}" for v in wd[k])])  # fmt: skip
 
 
-def write_plan_figures(p: PlannedMotion, out: Path, limit: float | None = None) -> list[Path]:
-    """``plan_path.png``, ``plan_torque.png`` and ``plan_convergence.png``."""
+def write_plan_figures(p: PlannedMotion, out: Path, limit: float | None = None,
+                       hindsight: PlannedMotion | None = None) -> list[Path]:  # fmt: skip
+    """``plan_path.png``, ``plan_torque.png`` and ``plan_convergence.png``.
+
+    With ``hindsight`` (the plan made knowing the whole current, beside a receding
+    horizon's), its path and torque are drawn too.
+    """
+    name = "planned" if p.horizon is None else f"receding {p.horizon:g} s"
     from ..scenario.figures import _plt, _save
 
     plt = _plt()
@@ -50,7 +56,10 @@ def write_plan_figures(p: PlannedMotion, out: Path, limit: float | None = None) 
     xb, xb0 = _x_b(p, p.q), _x_b(p, p.baseline_q)
     fig, ax = plt.subplots(figsize=(5.5, 4.5), constrained_layout=True)
     ax.plot(xb0[:, 0], xb0[:, 1], "k--", label="B, minimum-change")
-    ax.plot(xb[:, 0], xb[:, 1], "C0-", label="B, planned")
+    ax.plot(xb[:, 0], xb[:, 1], "C0-", label=f"B, {name}")
+    if hindsight is not None:
+        xh = _x_b(p, hindsight.q)
+        ax.plot(xh[:, 0], xh[:, 1], "C2-", lw=0.9, label="B, hindsight")
     ax.plot(p.poses[:, 0], p.poses[:, 1], "C3:", label="E, the task's path")
     ax.plot([0], [0], "ks", label="O, the clamp")
     ax.set_aspect("equal")
@@ -62,7 +71,10 @@ def write_plan_figures(p: PlannedMotion, out: Path, limit: float | None = None) 
     _save(fig, paths[-1], dpi=120, layout=False)  # constrained layout
     fig, ax = plt.subplots(figsize=(7, 3.8), constrained_layout=True)
     ax.plot(p.t, np.abs(p.baseline_tau).max(axis=1), "k--", label="minimum-change")
-    ax.plot(p.t, np.abs(p.tau).max(axis=1), "C0-", label="planned")
+    ax.plot(p.t, np.abs(p.tau).max(axis=1), "C0-", label=name)
+    if hindsight is not None:
+        ax.plot(hindsight.t, np.abs(hindsight.tau).max(axis=1), "C2-", lw=0.9,
+                label="hindsight")  # fmt: skip
     if limit is not None:
         ax.axhline(limit, color="C3", lw=0.8, label="QP limit")
     ax.set_xlabel("t [s]")
@@ -82,9 +94,12 @@ def write_plan_figures(p: PlannedMotion, out: Path, limit: float | None = None) 
     return paths
 
 
-def write_plan_report(p: PlannedMotion, path: Path, figures: Sequence[Path],
-                      settings: str) -> None:  # fmt: skip
-    """A Markdown report: the objective of both motions, the plan's status, the figures."""
+def write_plan_report(p: PlannedMotion, path: Path, figures: Sequence[Path], settings: str,
+                      hindsight: PlannedMotion | None = None) -> None:  # fmt: skip
+    """A Markdown report: the objective of both motions, the plan's status, the figures.
+
+    With ``hindsight``, a receding horizon's realised objective beside it.
+    """
     peak, peak0 = np.abs(p.tau).max(), np.abs(p.baseline_tau).max()
     unit = {"peak_torque": "N·m", "capability": "N", "effort": "N²·m²·s"}[p.objective]
     lines = [
@@ -95,8 +110,20 @@ def write_plan_report(p: PlannedMotion, path: Path, figures: Sequence[Path],
         "| motion | objective | value | peak abs(tau*) [N·m] |",
         "|---|---|---|---|",
         f"| minimum-change | {p.objective} | {p.baseline_value:.4g} {unit} | {peak0:.2f} |",
-        f"| planned | {p.objective} | {p.value:.4g} {unit} | {peak:.2f} |",
+        f"| {'planned' if p.horizon is None else 'receding horizon (realised)'} | "
+        f"{p.objective} | {p.value:.4g} {unit} | {peak:.2f} |",
+        *([] if hindsight is None else [
+            f"| planned with hindsight | {p.objective} | {hindsight.value:.4g} {unit} | "
+            f"{np.abs(hindsight.tau).max():.2f} |"]),
         "",
+        *([] if p.horizon is None else [
+            f"The receding horizon planned {p.horizon:g} s ahead every {p.replan_every:g} s "
+            f"({p.windows} plans) under the current's forecast from the present (the "
+            "Gauss–Markov conditional mean and the currents one conditional standard deviation "
+            "from it); its value is the one realised under the real current"
+            + ("" if hindsight is None else
+               f", {100 * (p.value / hindsight.value - 1):+.1f} % from the plan made knowing "
+               "the whole current") + ".", ""]),
         f"Status **{p.status}** after {p.iterations} SLSQP iterations in {p.elapsed:.1f} s "
         f"({p.message}); the plan is {100 * p.improvement:.1f} % lower"
         + ("" if p.baseline_value else " (the baseline is already 0)") + ".",

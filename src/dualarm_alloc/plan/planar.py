@@ -38,29 +38,50 @@ tests check every Jacobian against finite differences of the closed loop.
 **Solver.** scipy's SLSQP from the minimum-change motion; the plan is never
 worse than it (if the solver ends worse, the baseline is returned with the
 status saying so).
+
+**Knots and steps.** The plan is made on ``knots`` knots over the task (101 by
+default) and put on the scenario's own steps by a cubic spline of the
+independent joints through the knots, the loop closed at every step
+(:func:`resample`); its value and the baseline's are those of the steps.
+
+**Receding horizon.** With ``horizon`` [s] the planner knows only a forecast of
+the current: every ``replan_every`` seconds it plans the next ``horizon`` from
+the configuration it has reached, under the Gauss–Markov model's conditional
+mean from the current measured then (:meth:`CurrentModel.forecast`), and moves
+along that plan until the next replanning; the vehicle's acceleration bound
+holds across each seam (the knot before it is a fixed history). The value
+reported is the one realised under the real current.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from time import perf_counter
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from .._validate import FloatArray
 from ..exceptions import InputError, LoopClosureError, SingularConfigurationError
 
-__all__ = ["OBJECTIVES", "PlannedMotion", "plan_motion"]
+__all__ = ["KNOTS", "MOTIONS", "OBJECTIVES", "PlannedMotion", "plan_motion", "resample"]
 
 OBJECTIVES = ("peak_torque", "capability", "effort")
+#: A scenario's motion: the minimum change of the joints, or planned by :func:`plan_motion`.
+MOTIONS = ("min_change", "planned")
+#: Knots a plan is made on by default (the scenario's steps, if fewer).
+KNOTS = 101
 #: The step of the torques' central differences along Γ [rad].
 FD_STEP = 1e-6
 #: How far inside its reach each knot's dependent sub-chain is kept, as a fraction of
 #: the reachable interval (0.02 of the paper robot's 0.4 m: 8 mm).
 REACH_MARGIN = 0.02
+#: SLSQP is given the epigraph's rows ``(z -+ tau) / peak >= 0`` where they are within
+#: ``WORKING`` of binding (the torques of at least a quarter of the peak); the rest are
+#: checked at its solution, and added where they bind.
+WORKING = 0.75
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,19 +108,33 @@ class PlannedMotion:
         The objective of the plan and of the baseline.
     status : str
         ``"optimal"`` (the solver converged), ``"improved"`` (it stopped early
-        with a better motion), or ``"baseline"`` (nothing better was found: the
-        baseline is returned).
+        with a better motion), ``"baseline"`` (nothing better was found: the
+        baseline is returned), or ``"infeasible"`` (not even the baseline keeps
+        the vehicle's bounds: the task cannot be followed within them, and the
+        baseline is returned only to be looked at).
     iterations : int
-        Solver iterations.
+        Solver iterations (summed over the windows of a receding horizon).
     robot : DualArm
         The (scaled) robot planned for.
     history : list of float
         The objective of the allocation at each iterate (the iterates need not be
-        feasible: the vehicle's bounds hold at the end).
+        feasible: the vehicle's bounds hold at the end; the first window's, for a
+        receding horizon).
     elapsed : float
         Wall time of the planning [s].
     message : str
         The solver's message.
+    config : ScenarioConfig
+        The scenario planned (its minimum-change motion is the baseline).
+    current_scale : float
+        The speed factor of the current planned against (the baseline's
+        calibration): a run of the plan meets the same current.
+    knot_t, knot_q : ndarray
+        The knots' times [s] and configurations [rad] the plan was made on.
+    horizon, replan_every : float or None
+        The receding horizon's [s] (None: planned with the whole current known).
+    windows : int
+        Plans made (1 with hindsight, one per replanning with a horizon).
     """
 
     t: FloatArray
@@ -120,27 +155,64 @@ class PlannedMotion:
     history: list[float] = field(default_factory=list)
     elapsed: float = 0.0
     message: str = ""
+    config: Any = None
+    current_scale: float = 1.0
+    knot_t: FloatArray | None = None
+    knot_q: FloatArray | None = None
+    horizon: float | None = None
+    replan_every: float | None = None
+    windows: int = 1
 
     @property
     def improvement(self) -> float:
         """How much lower the plan's objective is than the baseline's, as a fraction."""
         return 1.0 - self.value / self.baseline_value if self.baseline_value else 0.0
 
+    def as_motion(self) -> Any:
+        """The planned motion as the scenario's :class:`~dualarm_alloc.scenario.run.Motion`.
+
+        It carries the current's speed factor it was planned against, so that a
+        run along it (:func:`~dualarm_alloc.scenario.run.run_scenario`, a
+        campaign, :func:`~dualarm_alloc.sim.simulate`) meets the same current.
+        """
+        from ..scenario.run import Motion
+
+        return Motion(self.robot, self.t, self.q, self.poses, self.f_e,
+                      current_scale=self.current_scale, kind="planned")  # fmt: skip
+
+
+class Bounds(NamedTuple):
+    """The vehicle's bounds: B's speed [m/s] and acceleration [m/s²], yaw rate and accel."""
+
+    speed: float
+    accel: float
+    yaw_rate: float
+    yaw_accel: float
+
 
 class _Problem:
     """The NLP of one scenario: closure, allocation, constraints and their Jacobians."""
 
     def __init__(self, robot: Any, t: FloatArray, poses: FloatArray, f_e: FloatArray,
-                 current: Any, drag: Any, q_base: FloatArray, *, vehicle_speed: float,
-                 vehicle_accel: float, yaw_rate: float, yaw_accel: float) -> None:  # fmt: skip
+                 current: Any, drag: Any, q_base: FloatArray, bounds: Bounds,
+                 history: FloatArray | None = None) -> None:  # fmt: skip
+        """One scenario's problem on the knots ``t``.
+
+        ``current``: a CurrentSeries at ``t``, or a list of them (scenarios: the
+        torques are those of each, stacked); ``history``: B's poses (h, 3) at the
+        knots before ``t[0]``, fixed (a seam).
+        """
         self.robot, self.t, self.poses, self.f_e = robot, t, poses, f_e
-        self.current, self.drag = current, drag
+        self.currents = list(current) if isinstance(current, list | tuple) else [current]
+        self.S = len(self.currents)
+        self.drag = drag
         self.q_base = q_base
         self.N, self.n = q_base.shape
         self.ind = list(robot.independent)
         self.dt = float(t[1] - t[0])
-        self.bounds_v = (vehicle_speed * self.dt, vehicle_accel * self.dt**2)
-        self.bounds_w = (yaw_rate * self.dt, yaw_accel * self.dt**2)
+        self.bounds_v = (bounds.speed * self.dt, bounds.accel * self.dt**2)
+        self.bounds_w = (bounds.yaw_rate * self.dt, bounds.yaw_accel * self.dt**2)
+        self.history = np.zeros((0, 3)) if history is None else np.atleast_2d(history)
         self.m = len(self.ind)
         self._Q = q_base.copy()  # the last closed configurations: each closure's start
         self._cache: dict[bytes, dict[str, Any]] = {}
@@ -157,12 +229,11 @@ class _Problem:
         Raises a LoopClosureError where a knot cannot close (a trial step of the
         solver past the arms' reach: :meth:`evaluate` reports it as such).
         """
+        from ..batch import close_loop_batch
+
         Q: FloatArray = self._Q.copy()
-        U = u.reshape(self.N, self.m)
-        for k in range(self.N):
-            q = Q[k].copy()
-            q[self.ind] = U[k]
-            Q[k] = self.robot.close_loop(q, self.poses[k])
+        Q[:, self.ind] = u.reshape(self.N, self.m)
+        Q = close_loop_batch(self.robot, Q, self.poses)
         self._Q = Q
         return Q
 
@@ -182,42 +253,51 @@ class _Problem:
         loop closes with a margin (:data:`REACH_MARGIN`), so that the closure's
         Newton is never asked for a pose out of reach at an accepted step.
         """
-        U = u.reshape(self.N, self.m)
-        nk = self.N
-        g = np.empty((nk, 2))
-        J = np.zeros((nk, 2, nk * self.m))
-        for k in range(nk):
-            q = self._Q[k].copy()
-            q[self.ind] = U[k]
-            d, lo, hi = self.robot.reach(q, self.poses[k])
+        from ..kinematics import reach_rows
+
+        N, m = self.N, self.m
+        Q = self._Q.copy()
+        Q[:, self.ind] = u.reshape(N, m)
+
+        def rows(Qx: FloatArray) -> FloatArray:
+            d, lo, hi = reach_rows(self.robot.chain, Qx, self.poses)
             span = hi - lo
-            g[k] = ((d - lo) / span - REACH_MARGIN, (hi - d) / span - REACH_MARGIN)
-            for i, joint in enumerate(self.ind):
-                qp, qm = q.copy(), q.copy()
-                qp[joint] += FD_STEP
-                qm[joint] -= FD_STEP
-                dd = (self.robot.reach(qp, self.poses[k])[0]
-                      - self.robot.reach(qm, self.poses[k])[0]) / (2 * FD_STEP)  # fmt: skip
-                J[k, :, k * self.m + i] = (dd / span, -dd / span)
-        return g.ravel(), J.reshape(2 * nk, nk * self.m)
+            return np.column_stack(((d - lo) / span, (hi - d) / span)) - REACH_MARGIN
+
+        g = rows(Q)
+        J = np.zeros((N, 2, N, m))
+        knots = np.arange(N)
+        for i, joint in enumerate(self.ind):  # each knot's rows move with its own joints
+            Qp, Qm = Q.copy(), Q.copy()
+            Qp[:, joint] += FD_STEP
+            Qm[:, joint] -= FD_STEP
+            J[knots, :, knots, i] = (rows(Qp) - rows(Qm)) / (2 * FD_STEP)
+        return g.ravel(), J.reshape(2 * N, N * m)
 
     # --- what the constraints and objectives read --------------------------------
     def disturbance(self, x_b: FloatArray) -> FloatArray:
         """The current's drag at B of every knot, B at ``x_b`` (the scenario's drag model)."""
-        box, c = self.robot.vehicle, self.current
-        return np.array([self.drag.wrench_at_b(box, x_b[k], c.speed[k], c.angle[k])
-                         for k in range(len(x_b))])  # fmt: skip
+        box = self.robot.vehicle
+        out: FloatArray = np.vstack(
+            [self.drag.wrenches_at_b(box, x_b, c.speed, c.angle) for c in self.currents]
+        )
+        return out
 
     def torques(
         self, Q: FloatArray, x_b: FloatArray | None = None
     ) -> tuple[FloatArray, FloatArray]:
-        """The exact allocation at every knot, and the drag it answers (B at ``x_b`` if known)."""
+        """The exact allocation at every knot, and the drag it answers (B at ``x_b`` if known).
+
+        Each (S N, ...): the knots under each current in turn.
+        """
         from ..batch import allocate_batch, batch_kinematics
 
         if x_b is None:
             x_b = batch_kinematics(self.robot, Q, nullspace=False)["x_b"]
         w_d = self.disturbance(x_b)
-        return allocate_batch(self.robot, Q, self.f_e, w_d, "exact").tau, w_d
+        S = (self.S, 1)
+        tau = allocate_batch(self.robot, np.tile(Q, S), np.tile(self.f_e, S), w_d, "exact").tau
+        return tau, w_d
 
     def evaluate(self, u: FloatArray) -> dict[str, Any]:
         key = u.tobytes()
@@ -230,8 +310,8 @@ class _Problem:
             Q = self.closed(u)
             kin = batch_kinematics(self.robot, Q)
             tau, w_d = self.torques(Q, kin["x_b"])
-            G = kin["Gamma"]  # (N, n, m): dq/du
-            dtau = np.empty((self.N, self.n, self.m))
+            G = kin["Gamma"]  # (N, n, m): dq/du (dtau: S N, n, m)
+            dtau = np.empty((self.S * self.N, self.n, self.m))
             for j in range(self.m):
                 step = FD_STEP * G[:, :, j]
                 dtau[:, :, j] = (self.torques(Q + step)[0] - self.torques(Q - step)[0]) / (
@@ -256,30 +336,39 @@ class _Problem:
         return out
 
     def vehicle_rows(self, e: dict[str, Any]) -> tuple[FloatArray, FloatArray]:
-        """:meth:`vehicle`, computed."""
-        x_b, JB = e["x_b"], e["JB"]
+        """:meth:`vehicle`, computed: the differences of B's path, the history's first.
+
+        A row ``1 - |d|² / b²`` per difference ``d`` of order 1 (speed) and 2
+        (acceleration) of B's position and yaw (wrapped), whose knots are not
+        all history; its gradient ``-2 w (d · dp/du) / b²`` on each knot's
+        joints with the difference's weight ``w``.
+        """
+        h = len(self.history)
+        x_b = np.vstack((self.history, e["x_b"]))
+        JB = np.concatenate((np.zeros((h, 3, self.m)), e["JB"]))
         N, m = self.N, self.m
         rows: list[FloatArray] = []
         jac: list[FloatArray] = []
-
         for axes, (b1, b2) in (((0, 1), self.bounds_v), ((2,), self.bounds_w)):
-            ax = list(axes)
-            P = x_b[:, ax]
-            D = JB[:, ax, :]
-            for order, bound, weights in ((1, b1, (-1.0, 1.0)), (2, b2, (1.0, -2.0, 1.0))):
-                for k in range(N - order):
-                    idx = range(k, k + order + 1)
-                    d: FloatArray = np.zeros(len(ax))
-                    for w, i in zip(weights, idx, strict=True):
-                        d = d + w * P[i]
-                    if len(ax) == 1:
-                        d = np.array([math.remainder(float(d[0]), 2 * math.pi)])
-                    rows.append(np.array([1.0 - float(d @ d) / bound**2]))
-                    g = np.zeros(N * m)
-                    for w, i in zip(weights, idx, strict=True):
-                        g[i * m : (i + 1) * m] += -2.0 * w * (d @ D[i]) / bound**2
-                    jac.append(g)
-        return np.concatenate(rows), np.array(jac)
+            P, D = x_b[:, axes], JB[:, axes, :]
+            for bound, weights in ((b1, (-1.0, 1.0)), (b2, (1.0, -2.0, 1.0))):
+                order = len(weights) - 1
+                first = np.arange(max(0, h - order), h + N - order)  # each row's first knot
+                d: FloatArray = np.zeros((len(first), len(axes)))
+                for o, w in enumerate(weights):
+                    d = d + w * P[first + o]
+                if len(axes) == 1:
+                    d = np.remainder(d + math.pi, 2 * math.pi) - math.pi
+                rows.append(1.0 - (d**2).sum(axis=1) / bound**2)
+                G = np.zeros((len(first), N, m))
+                for o, w in enumerate(weights):
+                    knot = first + o - h
+                    mine = knot >= 0
+                    G[np.flatnonzero(mine), knot[mine]] += (
+                        -2.0 * w * np.einsum("ra,ram->rm", d[mine], D[first[mine] + o]) / bound**2
+                    )
+                jac.append(G.reshape(len(first), N * m))
+        return np.concatenate(rows), np.vstack(jac)
 
 
 def plan_motion(
@@ -293,7 +382,11 @@ def plan_motion(
     start: str = "fixed",
     max_joint_change: float = 1.0,
     limits: Any = None,
+    knots: int | None = None,
     controls: int = 12,
+    horizon: float | None = None,
+    replan_every: float | None = None,
+    robust: float = 1.0,
     max_iter: int = 200,
     tol: float = 1e-6,
     progress: Callable[[int, float], None] | None = None,
@@ -303,8 +396,9 @@ def plan_motion(
     Parameters
     ----------
     config : ScenarioConfig, optional
-        The scenario (its robot, arc, current and seed); the default's
-        1001 steps are many knots: ``ScenarioConfig(steps=101)`` plans in seconds.
+        The scenario (its robot, arc, current and seed); by default
+        ``ScenarioConfig(steps=101)``. The plan's baseline is its
+        minimum-change motion.
     objective : {"peak_torque", "capability", "effort"}
         What to minimise (see the module).
     limits : Limits or float, optional
@@ -319,28 +413,44 @@ def plan_motion(
     max_joint_change : float
         How far each joint may move from the minimum-change motion [rad]
         (keeps the arms on their branch).
+    knots : int, optional
+        Knots the plan is made on (at least 5, at most the scenario's steps;
+        default :data:`KNOTS` or the steps if fewer); the plan is then put on
+        the scenario's steps (:func:`resample`).
     controls : int
         Cubic B-spline coefficients per independent joint over the task: the
         plan is the minimum-change motion plus their offset (at least 4).
+    horizon, replan_every : float, optional
+        A receding horizon [s]: plan ``horizon`` ahead under the current's
+        forecast, every ``replan_every`` (default a quarter of the horizon);
+        both at least one knot's step, ``replan_every <= horizon``. None
+        (the default): one plan with the whole current known (hindsight).
+    robust : float
+        A receding window plans the peak over the forecast and the four
+        currents ``robust`` conditional standard deviations from it in speed
+        and in angle (:meth:`GaussMarkov.spread`); 0: the forecast alone.
     max_iter, tol : int, float
-        SLSQP's iteration limit and tolerance.
+        SLSQP's iteration limit and tolerance (per window).
     progress : callable, optional
-        ``progress(iteration, objective)`` after each iteration.
+        ``progress(iteration, objective)`` after each iteration (of the first
+        window, for a receding horizon).
 
     Raises
     ------
     InputError
         An unknown objective or start, a non-positive bound, a config that is
-        not the planar scenario's.
+        not the planar scenario's, ``limits`` missing for ``"capability"`` (or
+        given elsewhere), knots or a horizon out of range.
     """
-    from scipy.optimize import minimize
-
     from ..scenario import ScenarioConfig
     from ..scenario.run import disturbance_along, motion
 
     config = ScenarioConfig(steps=101) if config is None else config
     if not isinstance(config, ScenarioConfig):
         raise InputError("config", f"expected a ScenarioConfig, got {type(config).__name__}")
+    if config.park_vehicle:
+        raise InputError("config", "park_vehicle holds the vehicle still: the chain has no "
+                         "free motion left to plan")  # fmt: skip
     if objective not in OBJECTIVES:
         raise InputError("objective", f"expected one of {OBJECTIVES}, got {objective!r}")
     if objective == "capability":
@@ -356,32 +466,158 @@ def plan_motion(
     for name, v in (("vehicle_speed", vehicle_speed), ("vehicle_accel", vehicle_accel),
                     ("yaw_rate", yaw_rate), ("yaw_accel", yaw_accel),
                     ("max_joint_change", max_joint_change), ("tol", tol)):  # fmt: skip
-        if isinstance(v, bool) or not isinstance(v, int | float) or not 0 < v < math.inf:
-            raise InputError(name, f"expected a positive number, got {v!r}")
-    if isinstance(controls, bool) or not isinstance(controls, int) or controls < 4:
-        raise InputError("controls", f"expected an integer of at least 4, got {controls!r}")
-    if isinstance(max_iter, bool) or not isinstance(max_iter, int) or max_iter < 1:
-        raise InputError("max_iter", f"expected a positive integer, got {max_iter!r}")
+        _positive(name, v)
+    _integer("controls", controls, 4)
+    _integer("max_iter", max_iter, 1)
+    K = min(config.steps, KNOTS) if knots is None else knots
+    _integer("knots", K, 5)
+    if K > config.steps:
+        raise InputError("knots", f"at most the scenario's {config.steps} steps, got {K}")
+    dt = config.task.duration / (K - 1)
+    if horizon is not None:
+        _positive("horizon", horizon)
+        replan_every = horizon / 4 if replan_every is None else replan_every
+        _positive("replan_every", replan_every)
+        if replan_every > horizon:
+            raise InputError("replan_every", f"at most the horizon {horizon:g} s, got "
+                             f"{replan_every:g} s")  # fmt: skip
+        if replan_every < dt * (1 - 1e-9):
+            raise InputError("replan_every", f"at least one knot's step ({dt:.3g} s), got "
+                             f"{replan_every:g} s")  # fmt: skip
+    elif replan_every is not None:
+        raise InputError("replan_every", "is the receding horizon's: give the horizon too")
+    if isinstance(robust, bool) or not isinstance(robust, int | float) or not 0 <= robust < 10:
+        raise InputError("robust", f"expected a number in [0, 10) [standard deviations], got "
+                         f"{robust!r}")  # fmt: skip
     t0 = perf_counter()
-    path = motion(config)
-    current, _, _ = disturbance_along(config, path, config.seed, config.current_scale)
-    P = _Problem(path.robot, path.t, path.poses, path.f_e, current, config.drag, path.q,
-                 vehicle_speed=vehicle_speed, vehicle_accel=vehicle_accel, yaw_rate=yaw_rate,
-                 yaw_accel=yaw_accel)  # fmt: skip
-    B = basis(path.t, controls, fixed_start=start == "fixed")  # (N, K)
+    fine = motion(config)
+    series, _, scale = disturbance_along(config, fine, config.seed, config.current_scale)
+    coarse = fine if K == config.steps else motion(replace(config, steps=K))
+    real = _series(config, coarse.t, scale)
+    bounds = Bounds(vehicle_speed, vehicle_accel, yaw_rate, yaw_accel)
+    opts: dict[str, Any] = {"objective": objective, "max_joint_change": max_joint_change,
+            "max_iter": max_iter, "tol": tol}  # fmt: skip
+    if horizon is None:
+        P = _Problem(coarse.robot, coarse.t, coarse.poses, coarse.f_e, real, config.drag,
+                     coarse.q, bounds)  # fmt: skip
+        sol = _optimise(P, basis(coarse.t, controls, fixed_start=start == "fixed"),
+                        progress=progress, **opts)  # fmt: skip
+        knot_q, nit, message, success = sol.Q, sol.nit, sol.message, sol.success
+        history, windows = sol.history, 1
+    else:
+        assert replan_every is not None
+        knot_q, nit, message, success, history, windows = _receding(
+            coarse, real, config.current.scaled(scale), config.drag, bounds, horizon,
+            replan_every, controls, start == "fixed", progress, opts, robust,
+        )  # fmt: skip
+    q = knot_q if K == config.steps else resample(coarse.robot, coarse.t, knot_q, fine.t,
+                                                   fine.poses)  # fmt: skip
+    Pf = _Problem(fine.robot, fine.t, fine.poses, fine.f_e, series, config.drag, fine.q, bounds)
+    tau, w_d = Pf.torques(q)
+    tau0, w_d0 = Pf.torques(fine.q)
+    if objective == "capability":  # judged by the QP itself, on both motions
+        planned = _left(fine.robot, q, fine.f_e, w_d, limits)
+        base_value = _left(fine.robot, fine.q, fine.f_e, w_d0, limits)
+    else:
+        planned, base_value = _value(objective, tau, Pf.dt), _value(objective, tau0, Pf.dt)
+    P0 = _Problem(coarse.robot, coarse.t, coarse.poses, coarse.f_e, real, config.drag, coarse.q,
+                  bounds)  # fmt: skip
+    if np.array_equal(knot_q, coarse.q) or planned > base_value or not _keeps(P0, knot_q):
+        status = "baseline" if _keeps(P0, coarse.q) else "infeasible"
+        if status == "infeasible":
+            message = (f"the task cannot be followed within the vehicle's bounds "
+                       f"({vehicle_speed:g} m/s, {vehicle_accel:g} m/s²): not even the "
+                       f"minimum-change motion keeps them; {message}")  # fmt: skip
+        q, tau, w_d, planned, knot_q = fine.q, tau0, w_d0, base_value, coarse.q
+    else:
+        status = "optimal" if success else "improved"
+    return PlannedMotion(
+        t=fine.t, q=q, poses=fine.poses, f_e=fine.f_e, w_d=w_d, tau=tau,
+        baseline_q=fine.q, baseline_w_d=w_d0, baseline_tau=tau0, objective=objective,
+        value=planned, baseline_value=base_value, status=status, iterations=nit,
+        robot=fine.robot, history=history, elapsed=perf_counter() - t0, message=message,
+        config=config, current_scale=scale, knot_t=coarse.t, knot_q=knot_q, horizon=horizon,
+        replan_every=replan_every, windows=windows,
+    )  # fmt: skip
+
+
+def _keeps(P: _Problem, Q: FloatArray) -> bool:
+    """Whether the knots ``Q`` keep the vehicle's bounds of ``P`` (to 1e-6 of each row)."""
+    e = P.evaluate(Q[:, P.ind].ravel())
+    return not e["bad"] and bool(P.vehicle(e)[0].min() >= -1e-6)
+
+
+def _positive(name: str, v: Any) -> None:
+    if isinstance(v, bool) or not isinstance(v, int | float) or not 0 < v < math.inf:
+        raise InputError(name, f"expected a positive number, got {v!r}")
+
+
+def _integer(name: str, v: Any, least: int) -> None:
+    if isinstance(v, bool) or not isinstance(v, int) or v < least:
+        raise InputError(name, f"expected an integer of at least {least}, got {v!r}")
+
+
+def _series(config: Any, t: FloatArray, scale: float) -> Any:
+    """The scenario's current of its seed at the times ``t``, its speed times ``scale``."""
+    from ..scenario.current import CurrentSeries
+
+    c = config.current.sample(t, config.seed)
+    return CurrentSeries(c.t, c.speed * scale, c.angle)
+
+
+def _value(objective: str, tau: FloatArray, dt: float) -> float:
+    """The objective of the exact torques ``tau`` (N, n): their peak, or their effort."""
+    return float((tau**2).sum() * dt) if objective == "effort" else float(np.abs(tau).max())
+
+
+class _Solution(NamedTuple):
+    Q: FloatArray  # the knots' configurations (the baseline's if nothing better)
+    value: float
+    feasible: bool
+    success: bool
+    nit: int
+    message: str
+    history: list[float]
+
+
+def _optimise(
+    P: _Problem,
+    B: FloatArray,
+    *,
+    objective: str,
+    max_joint_change: float,
+    max_iter: int,
+    tol: float,
+    progress: Callable[[int, float], None] | None = None,
+    ahead: int = 0,
+) -> _Solution:
+    """SLSQP on one problem from its baseline (zero offsets), over the B-spline offsets ``B``.
+
+    The objective counts the knots from ``ahead`` on (a receding window's first
+    knot is where the robot already is: its torque is spent). Returns the
+    solver's last iterate when it keeps the vehicle's bounds and is no worse
+    than the baseline, else the baseline (``feasible`` says whether the
+    vehicle's bounds hold at what is returned).
+    """
+    from scipy.optimize import minimize
+
     K, m, N = B.shape[1], P.m, P.N
     U0 = P.u0().reshape(N, m)
     base = P.evaluate(U0.ravel())
-    if base["bad"]:  # pragma: no cover - the scenario's own motion closes
+    if base["bad"]:  # pragma: no cover - the minimum-change motion closes
         raise InputError("config", "the minimum-change motion does not close")
-    peak = objective in ("peak_torque", "capability")
+    peak = objective != "effort"
     dt = P.dt
 
-    def value(e: dict[str, Any]) -> float:
-        tau = e["tau"]
-        return float(np.abs(tau).max()) if peak else float((tau**2).sum() * dt)
+    def ahead_of(a: FloatArray) -> FloatArray:
+        """Rows (S N, ...) of the knots from ``ahead`` on, under each current."""
+        out: FloatArray = a.reshape(P.S, N, *a.shape[1:])[:, ahead:].reshape(-1, *a.shape[1:])
+        return out
 
-    base_value = value(base)
+    def value(e: dict[str, Any]) -> float:
+        return _value(objective, ahead_of(e["tau"]), dt) / (1 if peak else P.S)
+
+    base_value = value(base) or 1.0
     nc = K * m
 
     def u_of(x: FloatArray) -> FloatArray:
@@ -390,12 +626,13 @@ def plan_motion(
 
     def to_c(J: FloatArray) -> FloatArray:
         """A Jacobian over u (rows, N m) as one over the coefficients (rows, K m)."""
-        out: FloatArray = np.einsum("rki,kj->rji", J.reshape(len(J), N, m), B).reshape(len(J), nc)
+        out: FloatArray = (B.T @ J.reshape(len(J), N, m)).reshape(len(J), nc)
         return out
 
     def tau_jac(e: dict[str, Any]) -> FloatArray:
         """The torques' Jacobian over the coefficients (N n, K m), from each knot's own."""
-        out: FloatArray = np.einsum("kij,kl->kilj", e["dtau"], B).reshape(N * P.n, nc)
+        J = np.einsum("kij,kl->kilj", ahead_of(e["dtau"]), np.tile(B[ahead:], (P.S, 1)))
+        out: FloatArray = J.reshape(-1, nc)
         return out
 
     # A trial step past the arms' reach cannot be closed: it is reported as very bad (the
@@ -415,31 +652,21 @@ def plan_motion(
             return g
         e = P.evaluate(u_of(x))
         if not e["bad"]:
-            g[:] = 2 * dt * (e["tau"].ravel() @ tau_jac(e)) / base_value
+            g[:] = 2 * dt * (ahead_of(e["tau"]).ravel() @ tau_jac(e)) / base_value / P.S
         return g
 
     def rows(e: dict[str, Any], u: FloatArray, x: FloatArray) -> FloatArray:
+        """Every inequality row ``g >= 0``: the epigraph's (if any), the vehicle's, the reach."""
         veh = P.vehicle(e)[0]
         reach = P.reach(u)[0]
         if not peak:
             return np.concatenate((veh, reach))
-        tau = e["tau"].ravel() / base_value
+        tau = ahead_of(e["tau"]).ravel() / base_value
         z = x[nc] / base_value
         return np.concatenate((z - tau, z + tau, veh, reach))
 
-    x0 = np.concatenate((np.zeros(nc), [base_value])) if peak else np.zeros(nc)
-    n_cons = len(rows(base, U0.ravel(), x0))
-
-    def cons(x: FloatArray) -> FloatArray:
-        u = u_of(x)
-        e = P.evaluate(u)
-        return np.full(n_cons, -BAD) if e["bad"] else rows(e, u, x)
-
-    def cons_jac(x: FloatArray) -> FloatArray:
-        u = u_of(x)
-        e = P.evaluate(u)
-        if e["bad"]:
-            return np.zeros((n_cons, len(x)))
+    def jac(e: dict[str, Any], u: FloatArray) -> FloatArray:
+        """The rows' Jacobian over the coefficients (and the epigraph's z)."""
         J = to_c(np.vstack((P.vehicle(e)[1], P.reach(u)[1])))
         if not peak:
             return J
@@ -447,6 +674,25 @@ def plan_motion(
         one = np.full((Jt.shape[0], 1), 1.0 / base_value)
         return np.vstack((np.hstack((-Jt, one)), np.hstack((Jt, one)),
                           np.hstack((J, np.zeros((J.shape[0], 1))))))  # fmt: skip
+
+    # SLSQP's cost grows with its rows: it is given the working set, the epigraph's rows
+    # within WORKING of binding, and every row of the vehicle's and the reach (which keeps
+    # each trial step closable); at its solution every row is checked, and where one left
+    # out binds, the set grows and the solve resumes from there.
+    x = np.concatenate((np.zeros(nc), [value(base)])) if peak else np.zeros(nc)
+    g0 = rows(base, U0.ravel(), x)
+    g0[2 * P.S * (N - ahead) * P.n * peak :] = -np.inf
+    work = np.flatnonzero(g0 <= WORKING)
+
+    def cons(x: FloatArray) -> FloatArray:
+        u = u_of(x)
+        e = P.evaluate(u)
+        return np.full(len(work), -BAD) if e["bad"] else rows(e, u, x)[work]
+
+    def cons_jac(x: FloatArray) -> FloatArray:
+        u = u_of(x)
+        e = P.evaluate(u)
+        return np.zeros((len(work), len(x))) if e["bad"] else jac(e, u)[work]
 
     # B-spline coefficients of an offset: within +-max_joint_change, so is the offset.
     bounds = [(-max_joint_change, max_joint_change)] * nc + ([(0.0, None)] if peak else [])
@@ -459,41 +705,170 @@ def plan_motion(
         if progress is not None:
             progress(len(history), v)
 
-    res = minimize(fun, x0, jac=grad, method="SLSQP", bounds=bounds,
-                   constraints=[{"type": "ineq", "fun": cons, "jac": cons_jac}],
-                   callback=step, options={"maxiter": max_iter, "ftol": tol})  # fmt: skip
-    e = P.evaluate(u_of(res.x))
-    feasible = not e["bad"] and bool(P.vehicle(e)[0].min() >= -1e-6)
-    planned = value(e) if not e["bad"] else math.inf
-    if objective == "capability":  # judged by the QP itself, on both motions
-        base_value = _left(P, base, limits)
-        planned = _left(P, e, limits) if feasible else math.inf
-    if not feasible or planned > base_value:
-        e, planned, status = base, base_value, "baseline"
-    else:
-        status = "optimal" if res.success else "improved"
-    return PlannedMotion(
-        t=path.t, q=e["Q"], poses=path.poses, f_e=path.f_e, w_d=e["w_d"], tau=e["tau"],
-        baseline_q=base["Q"], baseline_w_d=base["w_d"], baseline_tau=base["tau"],
-        objective=objective, value=planned, baseline_value=base_value, status=status,
-        iterations=int(res.nit), robot=path.robot, history=history, elapsed=perf_counter() - t0,
-        message=str(res.message),
-    )  # fmt: skip
+    nit = 0
+    for _ in range(6):
+        res = minimize(fun, x, jac=grad, method="SLSQP", bounds=bounds,
+                       constraints=[{"type": "ineq", "fun": cons, "jac": cons_jac}],
+                       callback=step, options={"maxiter": max_iter, "ftol": tol})  # fmt: skip
+        x, nit = res.x.copy(), nit + int(res.nit)
+        u = u_of(x)
+        e = P.evaluate(u)
+        if e["bad"]:
+            break
+        g = rows(e, u, x)
+        if not np.setdiff1d(np.flatnonzero(g < -1e-7), work).size:
+            break
+        work = np.union1d(work, np.flatnonzero(g <= WORKING))
+        if peak:  # resume with the epigraph's z at the allocation's own peak: its rows hold
+            x[nc] = max(x[nc], value(e))
+    e = P.evaluate(u_of(x))
+    ok = not e["bad"] and bool(P.vehicle(e)[0].min() >= -1e-6)
+    if ok and value(e) <= value(base):
+        return _Solution(e["Q"], value(e), True, bool(res.success), nit, str(res.message),
+                         history)  # fmt: skip
+    base_ok = bool(P.vehicle(base)[0].min() >= -1e-6)
+    return _Solution(base["Q"], value(base), base_ok, False, nit, str(res.message), history)
 
 
-def _left(P: _Problem, e: dict[str, Any], limits: Any) -> float:
+def _receding(
+    path: Any,
+    real: Any,
+    model: Any,
+    drag: Any,
+    bounds: Bounds,
+    horizon: float,
+    replan_every: float,
+    controls: int,
+    fixed_start: bool,
+    progress: Callable[[int, float], None] | None,
+    opts: dict[str, Any],
+    robust: float,
+) -> tuple[FloatArray, int, str, bool, list[float], int]:
+    """The receding horizon along ``path``'s knots (see the module).
+
+    Every ``replan_every`` the next ``horizon`` is planned from the configuration
+    reached, under ``model``'s forecast from the ``real`` current then, and the
+    motion follows it to the next replanning. Each window starts from the last
+    plan (the minimum change beyond its end, or from the start); one that finds
+    nothing feasible keeps to the last plan while it lasts.
+    """
+    from ..scenario.task import follow_path
+
+    robot, t, poses, f_e = path.robot, path.t, path.poses, path.f_e
+    N, n = path.q.shape
+    dt = float(t[1] - t[0])
+    H = max(4, round(horizon / dt))
+    S = max(1, min(H, round(replan_every / dt)))
+    Q = np.empty((N, n))
+    Q[0] = path.q[0]
+    r, nit, windows, success = 0, 0, 0, True
+    history: list[float] = []
+    message = ""
+    last: tuple[int, FloatArray] | None = None  # the last plan: its first knot and its knots
+    while r < N - 1:
+        end = min(N - 1, r + H)
+        take = min(S, end - r)
+        if last is not None and end - r < 4 and last[0] + len(last[1]) - 1 >= N - 1:
+            Q[r + 1 :] = last[1][r + 1 - last[0] :]  # too few knots left to replan: keep to it
+            break
+        w = slice(r, end + 1)
+        forecast = _scenarios(model, float(t[r]), float(real.speed[r]), float(real.angle[r]),
+                              t[w], robust)  # fmt: skip
+        if last is None:
+            base = follow_path(robot, Q[r], poses[w])
+        else:  # the last plan from here, then the minimum change beyond its end
+            base = last[1][r - last[0] : end + 1 - last[0]]
+            if len(base) < end + 1 - r:
+                more = follow_path(robot, base[-1], poses[r + len(base) - 1 : end + 1])
+                base = np.vstack((base, more[1:]))
+        hist = None
+        if r > 0:
+            from ..batch import batch_kinematics
+
+            hist = batch_kinematics(robot, Q[r - 1 : r], nullspace=False)["x_b"]
+        P = _Problem(robot, t[w], poses[w], f_e[w], forecast, drag, base, bounds, history=hist)
+        k = max(4, min(controls, math.ceil(controls * (end - r) / (N - 1)) + 3))
+        free = r == 0 and not fixed_start
+        Bw = basis(t[w], k, fixed_start=not free, flat_end=end < N - 1)
+        sol = _optimise(P, Bw, ahead=0 if free else 1,
+                        progress=progress if r == 0 else None, **opts)  # fmt: skip
+        nit += sol.nit
+        windows += 1
+        if r == 0:
+            history, message = sol.history, sol.message
+        if sol.feasible or last is None or last[0] + len(last[1]) - 1 < r + take:
+            Qw, last = sol.Q, (r, sol.Q)
+            success &= sol.success
+        else:  # keep to the last plan, which reaches past the next replanning
+            Qw = last[1][r - last[0] :]
+        if r == 0:
+            Q[0] = Qw[0]
+        Q[r + 1 : r + take + 1] = Qw[1 : take + 1]
+        r += take
+    return Q, nit, message, success, history, windows
+
+
+def _scenarios(model: Any, t_now: float, speed: float, angle: float, t: FloatArray,
+               k: float) -> list[Any]:  # fmt: skip
+    """The forecast from the present, and the currents about it a window plans against.
+
+    With ``k > 0``, the four currents ``k`` conditional standard deviations from
+    the forecast in speed and in angle (within the processes' bounds).
+    """
+    from ..scenario.current import CurrentSeries
+
+    mean = model.forecast(t_now, speed, angle, t)
+    if k == 0:
+        return [mean]
+    lag = t - t_now
+    sp, an = model.speed, model.angle
+    ds, da = k * sp.spread(lag), k * an.spread(lag)
+    out = [mean]
+    for a in (1.0, -1.0):
+        for b in (1.0, -1.0):
+            speeds = np.clip(mean.speed + a * ds, sp.lower, sp.upper)
+            out.append(CurrentSeries(t, speeds, np.clip(mean.angle + b * da, an.lower, an.upper)))
+    return out
+
+
+def resample(
+    robot: Any, t_knots: FloatArray, q_knots: FloatArray, t: FloatArray, poses: FloatArray
+) -> FloatArray:
+    """A plan's knots put on other times: the independent joints' cubic spline, closed.
+
+    The independent joints follow the cubic spline through the knots (not-a-knot
+    ends), the dependent ones are closed on ``poses`` at every time
+    (:func:`~dualarm_alloc.batch.close_loop_batch`, from their linear
+    interpolation): at a knot's own time the plan's configuration comes back.
+    """
+    from scipy.interpolate import CubicSpline
+
+    from ..batch import close_loop_batch
+
+    ind = list(robot.independent)
+    guess = np.column_stack([np.interp(t, t_knots, col) for col in q_knots.T])
+    guess[:, ind] = CubicSpline(t_knots, q_knots[:, ind], axis=0)(t)
+    return close_loop_batch(robot, guess, poses)
+
+
+def _left(robot: Any, Q: FloatArray, f_e: FloatArray, w_d: FloatArray, limits: Any) -> float:
     """The largest platform wrench the QP within ``limits`` leaves along a motion [N, N·m]."""
     from ..batch import allocate_batch
 
-    s = allocate_batch(P.robot, e["Q"], P.f_e, e["w_d"], "qp", limits=limits).s
+    s = allocate_batch(robot, Q, f_e, w_d, "qp", limits=limits).s
     return float(np.linalg.norm(s, axis=1).max())
 
 
-def basis(t: FloatArray, controls: int, *, fixed_start: bool) -> FloatArray:
+def basis(
+    t: FloatArray, controls: int, *, fixed_start: bool, flat_end: bool = False
+) -> FloatArray:
     """Cubic B-splines on ``controls`` coefficients over ``t`` (N, K): the plan's offsets.
 
     Clamped at both ends; with ``fixed_start`` the first function (the only one
-    that moves the start) is dropped, so every offset is zero at ``t[0]``.
+    that moves the start) is dropped, so every offset is zero at ``t[0]``. With
+    ``flat_end`` the last three share one coefficient, so every offset ends
+    with zero slope and curvature: a receding window hands the next one the
+    baseline's velocity and acceleration (what keeps the next window feasible).
     """
     from scipy.interpolate import BSpline
 
@@ -501,5 +876,7 @@ def basis(t: FloatArray, controls: int, *, fixed_start: bool) -> FloatArray:
     inner = np.linspace(t[0], t[-1], controls - k + 1)
     knots = np.concatenate(([t[0]] * k, inner, [t[-1]] * k))
     B = BSpline.design_matrix(np.clip(t, t[0], t[-1]), knots, k).toarray()
+    if flat_end:
+        B = np.column_stack((B[:, :-3], B[:, -3:].sum(axis=1)))
     out: FloatArray = B[:, 1:] if fixed_start else B
     return out

@@ -98,6 +98,31 @@ class GaussMarkov:
             out[k] = v
         return out
 
+    def forecast(self, value: float, lag: npt.ArrayLike) -> FloatArray:
+        r"""The conditional mean ``lag`` [s] after the process was ``value``.
+
+        :math:`E[V(t + s) \mid V(t) = v] = m + (v - m)\,e^{-\mu s}`, the exact
+        forecast of the unsaturated process (the saturation is neglected: the
+        forecast stays between ``value`` and the mean, within the bounds).
+        """
+        s = np.asarray(lag, dtype=float)
+        if np.any(s < 0) or not np.all(np.isfinite(s)):
+            raise InputError("lag", "expected finite non-negative times [s]")
+        out: FloatArray = self.mean + (float(value) - self.mean) * np.exp(-self.mu * s)
+        return out
+
+    def spread(self, lag: npt.ArrayLike) -> FloatArray:
+        r"""The conditional standard deviation ``lag`` [s] ahead of a known value.
+
+        :math:`\sigma \sqrt{1 - e^{-2 \mu s}}` (unsaturated): zero at the present,
+        the stationary :math:`\sigma` far ahead.
+        """
+        s = np.asarray(lag, dtype=float)
+        if np.any(s < 0) or not np.all(np.isfinite(s)):
+            raise InputError("lag", "expected finite non-negative times [s]")
+        out: FloatArray = self.sigma * np.sqrt(1.0 - np.exp(-2.0 * self.mu * s))
+        return out
+
     def shifted(self, delta: float) -> GaussMarkov:
         """The process plus ``delta`` (mean and bounds; sigma kept)."""
         d = check.scalar("delta", delta)
@@ -164,6 +189,20 @@ class CurrentModel:
         return CurrentSeries(
             times, np.interp(times, grid.t, grid.speed), np.interp(times, grid.t, grid.angle)
         )
+
+    def forecast(
+        self, t_now: float, speed: float, angle: float, t: npt.ArrayLike
+    ) -> CurrentSeries:
+        """The current forecast at the times ``t`` [s] from its state at ``t_now``.
+
+        Each process's conditional mean (:meth:`GaussMarkov.forecast`) from the
+        speed [m/s] and side angle [rad] measured at ``t_now``: what a
+        controller knows of the current ahead, with the model and the present.
+        """
+        times = check.vector("t", t)
+        lag = times - check.scalar("t_now", t_now)
+        return CurrentSeries(times, self.speed.forecast(speed, lag),
+                             self.angle.forecast(angle, lag))  # fmt: skip
 
     def scaled(self, factor: float) -> CurrentModel:
         """The same current with every speed times ``factor``."""
