@@ -261,3 +261,31 @@ def test_a_rate_bound_holds_in_the_loop() -> None:
     assert steps.max() <= rate + 1e-9
     assert steps.max() >= 0.5 * rate  # it binds: the current's onset asks for more
     assert all("compiled" not in k for k in r.routes)  # a moving box: the general step
+
+
+def test_a_planned_motion_runs_in_mujoco() -> None:
+    """The plan on the control grid: MuJoCo's vehicle follows the planned B path, not the
+    minimum-change one, and the tool still delivers f_e."""
+    from dualarm_alloc.plan import plan_motion
+    from dualarm_alloc.scenario import ScenarioConfig
+
+    plan = plan_motion(ScenarioConfig(steps=101, seed=0))
+    r = simulate(method="exact", duration=4.0, seed=0, motion=plan)
+    base = simulate(method="exact", duration=4.0, seed=0)
+    a = _after(r)
+    assert r.drift[a].max() <= 1e-3  # B on the planned path
+    robot = DualArm.paper()
+    k = np.searchsorted(plan.t, 4.0)
+    apart = np.linalg.norm(robot.kinematics(plan.q[k]).x_b[:2] -
+                           robot.kinematics(plan.baseline_q[k]).x_b[:2])  # fmt: skip
+    assert apart > 0.01  # the two motions part: the plan was followed, not the baseline
+    b_sim = robot.kinematics(r.q[-1]).x_b[:2] - robot.kinematics(base.q[-1]).x_b[:2]
+    assert np.linalg.norm(b_sim) == pytest.approx(apart, rel=0.2)
+    peak = (np.linalg.norm(r.f_e, axis=1) + np.linalg.norm(r.w_d, axis=1)).max()
+    assert np.linalg.norm(r.w_e - r.f_e, axis=1)[a].max() <= 0.05 * peak
+    with pytest.raises(InputError, match="seed"):
+        simulate(method="exact", duration=0.1, seed=1, motion=plan)
+    with pytest.raises(InputError, match="motion"):
+        simulate(method="exact", duration=0.1, motion="fastest")
+    with pytest.raises(InputError, match="motion"):
+        simulate(method="exact", duration=0.1, contact="friction", motion="planned")

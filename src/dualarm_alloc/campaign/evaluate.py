@@ -117,11 +117,16 @@ def motion_key(kind: str, point: dict[str, Any]) -> tuple[Any, ...]:
     """
     if kind != "scenario":
         return ()
-    return tuple(point[n] for n in _MOTION)
+    key = tuple(point[n] for n in _MOTION)
+    if point["motion"] == "planned":  # planned against the point's own current
+        key += tuple(point[n] for n in _PLANNED)
+    return key
 
 
 #: The parameters a static point's motion depends on, in :func:`_motion`'s order.
 _MOTION = ("size_factor", "steps", "vehicle_dx", "vehicle_dy", "park_vehicle", "tangential")
+#: What a planned motion depends on besides (the current it is planned against).
+_PLANNED = ("motion", "seed", "current_speed", "current_direction", "task_duration")
 
 
 def _motion(
@@ -158,6 +163,21 @@ def _motion_or_error(
         return exc
 
 
+def _planned(p: dict[str, Any], current: Any, scale: float | None) -> Any:
+    """The motion of a point planned for the least peak torque under its own current."""
+    from ..plan import plan_motion
+    from ..scenario.run import ScenarioConfig
+    from ..scenario.task import ArcTask
+
+    cfg = ScenarioConfig(
+        steps=p["steps"], seed=p["seed"], size_factor=p["size_factor"], current=current,
+        task=ArcTask(tangential=p["tangential"]), vehicle_offset=(p["vehicle_dx"],
+        p["vehicle_dy"]), park_vehicle=p["park_vehicle"], peak_force=None,
+        current_scale=scale, task_duration=p["task_duration"],
+    )  # fmt: skip
+    return plan_motion(cfg).as_motion()
+
+
 @lru_cache(maxsize=256)
 def _paper_scale(seed: int, steps: int, tangential: float) -> float:
     """The paper's calibration of the current of ``seed``: on the nominal path, at size 1."""
@@ -176,16 +196,19 @@ def _scenario(p: dict[str, Any]) -> dict[str, float]:
     from ..scenario.current import CurrentModel
     from ..scenario.run import ScenarioConfig, disturbance_along
 
-    path = _motion(*motion_key("scenario", p))
     current = CurrentModel().centred(p["current_speed"], p["current_direction"])
     T = p["task_duration"]
     cfg = ScenarioConfig(steps=p["steps"], current=current, peak_force=None, task_duration=T)
-    if T is not None:  # the same path in T seconds: its clock, and the current's
-        path = replace(path, t=path.t * (T / float(path.t[-1])))
     if p["current_speed"] is None:
         scale: float | None = _paper_scale(p["seed"], p["steps"], p["tangential"])
     else:
         scale = 1.0
+    if p["motion"] == "planned":
+        path = _planned(p, current, scale)
+    else:
+        path = _motion(*motion_key("scenario", p))
+        if T is not None:  # the same path in T seconds: its clock, and the current's
+            path = replace(path, t=path.t * (T / float(path.t[-1])))
     series, w_d, scale = disturbance_along(cfg, path, p["seed"], scale)
     robot, q, f_e = path.robot, path.q, path.f_e
     mo: dict[str, Any] = {}
@@ -312,6 +335,7 @@ def _simulate(p: dict[str, Any]) -> dict[str, float]:
         calibrate=p["current_speed"] is None,
         feedforward=p["feedforward"],
         task_duration=p["task_duration"],
+        motion=p["motion"],
         **opts,
     )
     nf = 2 if dim == 3 else 3

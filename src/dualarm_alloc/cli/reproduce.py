@@ -62,6 +62,14 @@ def add(sub: Subparsers, fmt: type[argparse.HelpFormatter]) -> None:
         help="the arc takes this long [s], and every allocation carries the motion's inertial "
         "load (the robot in motion; default: at rest at every step, as the paper)",
     )
+    r.add_argument(
+        "--motion",
+        choices=("min_change", "planned"),
+        default="min_change",
+        help="the closed chain's free motion (where the vehicle goes): the paper's minimum "
+        "change of the joints, or planned for the least peak torque under this current "
+        "(dualarm-alloc plan; the planar robot only)",
+    )
     r.add_argument("--no-sweep", action="store_true", help="skip the size-factor sweep")
     add_no_figures(r)
     r.set_defaults(func=run)
@@ -73,6 +81,9 @@ def run(args: argparse.Namespace) -> int:
         if args.task_duration is not None:
             raise UsageError("--task-duration: the spatial scenario runs at rest (use simulate "
                              "--robot uvms --task-duration for the UVMS in motion)")  # fmt: skip
+        if args.motion != "min_change":
+            raise UsageError("--motion planned: the planner plans the planar paper robot "
+                             "only (the UVMS is not planned yet)")  # fmt: skip
         return _spatial(args)
     from ..scenario.figures import write_figures
     from ..scenario.report import write_csv, write_report, write_sweep_csv
@@ -82,7 +93,17 @@ def run(args: argparse.Namespace) -> int:
     steps = 1001 if args.steps is None else args.steps
     config = ScenarioConfig(steps=steps, seed=args.seed, backend=backend_name(args.backend),
                             task_duration=args.task_duration)  # fmt: skip
-    res = run_scenario(config, progress=Progress("scenario"))
+    path = None
+    if args.motion == "planned":
+        from ..plan import plan_motion
+
+        bar = Progress("plan", "iterations")
+        plan = plan_motion(config, progress=lambda i, _v: bar(min(i, 199), 200))
+        bar(200, 200)
+        print(f"planned the motion: peak exact torque {plan.baseline_value:.1f} -> "
+              f"{plan.value:.1f} N·m ({plan.status}, {plan.elapsed:.1f} s)")  # fmt: skip
+        path = plan.as_motion()
+    res = run_scenario(config, progress=Progress("scenario"), path=path)
     write_csv(res, out / "scenario.csv")
     sweep = spread = None
     if not args.no_sweep:

@@ -127,6 +127,12 @@ def _setup(res: ScenarioResult, s: dict[str, float]) -> list[str]:
         (
             "- Joint motion: the vehicle parked; the task arm alone follows the arc."
             if c.park_vehicle
+            else "- Joint motion: planned for the least peak torque of the exact allocation "
+            "under this current (`dualarm_alloc.plan.plan_motion`, B within 0.1 m/s and "
+            "0.05 m/s², the yaw within 0.1 rad/s and 0.05 rad/s², 101 knots, the loop "
+            "closed at every step); the size sweep and the seed spread stay on the "
+            "minimum-change motion, the paper's."
+            if res.motion == "planned"
             else "- Joint motion: the closed configuration nearest to the previous one at each "
             "step."
         ),

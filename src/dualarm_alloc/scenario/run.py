@@ -198,6 +198,13 @@ class Motion:
         Task-hand poses ``(x, y, theta)`` [m, m, rad].
     f_e : (N, 3) ndarray
         Task wrench at E [N, N, N·m].
+    current_scale : float or None
+        The current's speed factor a planned motion was planned against (its
+        minimum-change motion's calibration): :func:`disturbance_along` keeps
+        it. None: a motion that calibrates its own.
+    kind : str
+        ``"min_change"`` (the paper's), ``"parked"`` (the vehicle held), or
+        ``"planned"`` (:meth:`dualarm_alloc.plan.PlannedMotion.as_motion`).
     """
 
     robot: DualArm
@@ -205,11 +212,16 @@ class Motion:
     q: FloatArray
     poses: FloatArray
     f_e: FloatArray
+    current_scale: float | None = None
+    kind: str = "min_change"
 
 
 @dataclass(frozen=True, eq=False)
 class ScenarioResult:
-    """A finished run: its configuration, trajectory, disturbance and table."""
+    """A finished run: its configuration, trajectory, disturbance and table.
+
+    ``motion`` is the kind of joint motion it ran along (:attr:`Motion.kind`).
+    """
 
     config: ScenarioConfig
     robot: DualArm
@@ -222,6 +234,7 @@ class ScenarioResult:
     current_scale: float
     rows: list[dict[str, Any]]
     elapsed: float
+    motion: str = "min_change"
 
     def column(self, method: str, name: str) -> FloatArray:
         """One column of the table for one method, in step order."""
@@ -229,7 +242,12 @@ class ScenarioResult:
 
 
 def motion(config: ScenarioConfig) -> Motion:
-    """The task path of ``config`` and the minimum-change joint motion that follows it."""
+    """The task path of ``config`` and the minimum-change joint motion that follows it.
+
+    (Or the parked one, with ``config.park_vehicle``; a planned motion is
+    :func:`dualarm_alloc.plan.plan_motion`'s, run with ``run_scenario(config,
+    path=plan.as_motion())``.)
+    """
     robot = DualArm.paper().scaled(config.size_factor)
     t = np.linspace(0.0, config.task.duration, config.steps)
     q0 = np.asarray(config.q0, dtype=float)
@@ -244,16 +262,16 @@ def motion(config: ScenarioConfig) -> Motion:
             q = follow_path(robot, start, poses)
     else:
         q = follow_path(robot, q0, poses)
-    return Motion(robot, t, q, poses, config.task.wrenches(poses))
+    kind = "parked" if config.park_vehicle else "min_change"
+    return Motion(robot, t, q, poses, config.task.wrenches(poses), kind=kind)
 
 
 def disturbance(robot: DualArm, q: FloatArray, current: CurrentSeries, drag: Drag) -> FloatArray:
     """Drag wrench at B for every configuration of the trajectory [N, N, N·m]."""
-    out = np.empty((q.shape[0], 3))
-    for k in range(q.shape[0]):
-        x_b = robot.kinematics(q[k]).x_b
-        out[k] = drag.wrench_at_b(robot.vehicle, x_b, current.speed[k], current.angle[k])
-    return out
+    from ..batch import batch_kinematics
+
+    x_b = batch_kinematics(robot, q, nullspace=False)["x_b"]
+    return drag.wrenches_at_b(robot.vehicle, x_b, current.speed, current.angle)
 
 
 def calibrate_current(w_d: FloatArray, peak_force: float) -> float:
@@ -271,11 +289,14 @@ def disturbance_along(
 ) -> tuple[CurrentSeries, FloatArray, float]:
     """The current of ``seed`` along ``path``, its drag at B, and the speed factor used.
 
-    The factor is ``current_scale`` if given, else the one that calibrates the
+    The factor is ``current_scale`` if given, else the path's own (a planned
+    path's, see :attr:`Motion.current_scale`), else the one that calibrates the
     peak force to ``config.peak_force`` (1 when that is ``None``).
     """
     current = config.current.sample(path.t, seed)
     w_d1 = disturbance(path.robot, path.q, current, config.drag)
+    if current_scale is None:
+        current_scale = path.current_scale
     if current_scale is not None:
         scale = current_scale
     elif config.peak_force is not None:
@@ -360,7 +381,10 @@ def _row(
 
 
 def run_scenario(
-    config: ScenarioConfig = ScenarioConfig(), progress: Callable[[int, int], None] | None = None
+    config: ScenarioConfig = ScenarioConfig(),
+    progress: Callable[[int, int], None] | None = None,
+    *,
+    path: Motion | None = None,
 ) -> ScenarioResult:
     """Run the scenario: motion, current, drag, and every method audited at every step.
 
@@ -370,9 +394,17 @@ def run_scenario(
         The run.
     progress : callable, optional
         Called as ``progress(done, total)`` after each step.
+    path : Motion, optional
+        The joint motion to run along, made already (a plan's
+        :meth:`~dualarm_alloc.plan.PlannedMotion.as_motion`, with its current's
+        calibration); by default :func:`motion` of ``config``. Its steps must
+        be ``config.steps``.
     """
     t_start = perf_counter()
-    path = motion(config)
+    if path is None:
+        path = motion(config)
+    elif not isinstance(path, Motion) or path.q.shape[0] != config.steps:
+        raise InputError("path", f"expected a Motion of the config's {config.steps} steps")
     robot, t, q, f_e = path.robot, path.t, path.q, path.f_e
     current, w_d, scale = disturbance_along(config, path, config.seed, config.current_scale)
     limits = Limits(tau_max=config.tau_max)
@@ -415,8 +447,9 @@ def run_scenario(
         if progress is not None:
             progress(k + 1, n)
     return ScenarioResult(
-        config, robot, t, q, path.poses, f_e, current, w_d, scale, rows, perf_counter() - t_start
-    )
+        config, robot, t, q, path.poses, f_e, current, w_d, scale, rows, perf_counter() - t_start,
+        path.kind,
+    )  # fmt: skip
 
 
 def path_motion(path: Motion, current: CurrentSeries) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -441,6 +474,7 @@ def size_sweep(
 ) -> list[dict[str, float]]:
     """Paper Fig. 7: the same scenario, same platform and same current, arms scaled.
 
+    Every size on its minimum-change motion (the paper's).
     Returns one :func:`closed_form_summary` per factor, with its
     ``size_factor``. ``current_scale`` fixes the current's speed factor for
     every size (pass the main run's); ``None`` calibrates each size anew.
@@ -466,7 +500,8 @@ def seed_spread(
 
     For each seed, the current is calibrated at size 1 (as the main run is)
     and that speed factor is kept for every size, as in :func:`size_sweep`.
-    The motion does not depend on the current and is computed once per size.
+    The motion does not depend on the current and is computed once per size
+    (the minimum-change motion, the paper's).
 
     Returns
     -------

@@ -53,14 +53,16 @@ def planar_plan(
     thrusters: Any,
     dynamic: bool = False,
     task_duration: float | None = None,
+    motion: Any = "min_change",
 ) -> tuple[Plant, Reference]:
     """The paper's arc on the planar robot: its plant and its reference.
 
     ``task_duration`` [s] is how long the arc takes (the paper's 10 s by
     default); ``dynamic`` adds the planned motion's inertial load to the
-    reference (the dynamic feedforward).
+    reference (the dynamic feedforward); ``motion`` is
+    :func:`~dualarm_alloc.sim.simulate`'s.
     """
-    from ..scenario.run import PAPER_PEAK_FORCE, ScenarioConfig, disturbance_along, motion
+    from ..scenario.run import PAPER_PEAK_FORCE, ScenarioConfig, disturbance_along
     from ..scenario.task import ArcTask
     from .planar import PlanarSim
 
@@ -77,7 +79,7 @@ def planar_plan(
             "simulate runs the paper's scenario on the paper's robot (its masses, "
             "hydrodynamics and gravity may differ) for now",
         )
-    path = motion(cfg)
+    path = _path(cfg, motion, contact)
     if contact == "friction":
         path = _static_press(path, rob)
     water_series, _, _ = disturbance_along(cfg, path, seed)
@@ -108,6 +110,40 @@ def planar_plan(
     )  # fmt: skip
     plant.start(qd_path[0])
     return plant, ref
+
+
+def _path(cfg: Any, motion: Any, contact: str) -> Any:
+    """The joint motion along the arc of ``cfg``: the minimum change, or planned."""
+    from ..plan import MOTIONS, PlannedMotion, plan_motion, resample
+    from ..scenario.run import Motion
+    from ..scenario.run import motion as min_change
+
+    if isinstance(motion, str) and motion in MOTIONS:
+        if motion == "min_change":
+            return min_change(cfg)
+        plan = None
+    elif isinstance(motion, PlannedMotion):
+        plan = motion
+    else:
+        raise InputError("motion", f"expected one of {MOTIONS} or a PlannedMotion, got "
+                         f"{motion!r}")  # fmt: skip
+    if contact == "friction":
+        raise InputError("motion", "contact='friction' holds the tool still at the start: "
+                         "there is no motion to plan")  # fmt: skip
+    if plan is None:
+        plan = plan_motion(cfg)
+    made = plan.config
+    for name in ("seed", "current", "task", "peak_force", "current_scale", "size_factor", "q0",
+                 "drag", "vehicle_offset", "park_vehicle"):  # fmt: skip
+        mine, theirs = getattr(cfg, name), getattr(made, name)
+        if mine != theirs:
+            raise InputError("motion", f"the plan was made for another {name} ({theirs!r}; "
+                             f"this run: {mine!r})")  # fmt: skip
+    base = min_change(cfg)
+    q = plan.q
+    if q.shape[0] != base.q.shape[0]:
+        q = resample(base.robot, plan.t, plan.q, base.t, base.poses)
+    return Motion(base.robot, base.t, q, base.poses, base.f_e, current_scale=plan.current_scale)
 
 
 def planned_loads(
