@@ -264,3 +264,34 @@ def test_a_coarse_dt_is_refused_or_warned_and_a_short_run_says_its_window(tmp_pa
     assert main(["simulate", "--duration", "0.3", "--method", "exact", "--no-figures",
                  "--out", str(tmp_path)]) == 0  # fmt: skip
     assert "Peaks over the whole run" in (tmp_path / "report.md").read_text()
+
+
+def test_the_servo_limit_is_where_mujoco_goes_unstable() -> None:
+    """servo_limits' stable step against MuJoCo itself: the PD holding the robot against a
+    kick settles at 0.9 of it and blows up at 1.1 of it (the same model, the same servos)."""
+    import numpy as np
+
+    from dualarm_alloc import DualArm
+    from dualarm_alloc.sim.plans import planar_plan
+    from dualarm_alloc.sim.run import servo_limits
+
+    plant, _ = planar_plan(DualArm.paper(), 1.0, 1e-3, 0, None, "weld", False, True, None)
+    lim = servo_limits(plant)
+    assert lim["resolved"] == pytest.approx(0.1 * plant.kd / plant.kp)
+    mj, m = plant.mj, plant.model
+    last, peak = {}, {}
+    for factor in (0.9, 1.1):
+        d = mj.MjData(m)
+        d.qpos[:] = plant.data.qpos
+        m.opt.timestep = factor * lim["stable"]
+        m.eq_active0[:] = 0  # the servos alone: no welds, the vehicle free
+        d.eq_active[:] = 0
+        d.ctrl[:] = d.qpos[plant.joint_qpos]
+        d.qvel[plant.joint_dof] = 1.0  # the kick
+        rates = []
+        for _ in range(200):  # the joints' own rates (the whole robot keeps its momentum)
+            mj.mj_step(m, d)
+            rates.append(np.abs(d.qvel[plant.joint_dof]).max())
+        last[factor], peak[factor] = rates[-1], max(rates)
+    assert last[0.9] < 1e-3 and peak[0.9] <= 1.0  # settles
+    assert peak[1.1] > 1e3  # blows up (MuJoCo then resets the state)

@@ -96,6 +96,8 @@ class Plant(Protocol):
         The ``mujoco`` module, the model and its data.
     vehicle_dofs : ndarray of int
         The vehicle's degrees of freedom (the disturbance observer reads them).
+    joint_dof : ndarray of int
+        The joints' degrees of freedom, in the library's order.
     kp, kd : float
         The joint PD's gains [N·m/rad, N·m·s/rad].
     """
@@ -104,6 +106,7 @@ class Plant(Protocol):
     model: Any
     data: Any
     vehicle_dofs: Any
+    joint_dof: Any
     kp: float
     kd: float
 

@@ -26,6 +26,7 @@ recorded step at once, after the run).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import replace
 from time import perf_counter
@@ -52,8 +53,8 @@ __all__ = ["CONTACTS", "ESTIMATORS", "FEEDFORWARDS", "SimResult", "run_loop", "s
 #: numpy's allocation.
 MEMORY_BUDGET = 2 * 1024**3
 
-#: The coarsest control step the models take [s]: their servos and welds are faster.
-MAX_DT = 0.01
+#: Steps per time constant of the servos' tracking (``kd / kp``) a run needs at least.
+STEPS_PER_SERVO_TIME = 10.0
 
 #: The feedforwards :func:`simulate` runs: the planned motion's inertial load, or none.
 FEEDFORWARDS = ("dynamic", "static")
@@ -199,19 +200,6 @@ def _check_inputs(
     h = check.scalar("dt", dt, positive=True)
     if h > d:
         raise InputError("dt", f"must not exceed the duration ({d:g} s), got {h:g}")
-    if h > MAX_DT:
-        raise InputError(
-            "dt", f"{h:g} s is too coarse for the model: its welds act in {WELD_SOLREF[0]:g} s "
-            f"(MuJoCo softens them to 2 dt) and its joint servos faster than 0.01 s; at most "
-            f"{MAX_DT:g} s"
-        )  # fmt: skip
-    if h > 0.5 * WELD_SOLREF[0]:
-        import warnings
-
-        warnings.warn(
-            f"dt = {h:g} s: MuJoCo softens the welds' {WELD_SOLREF[0]:g} s to 2 dt = {2 * h:g} s, "
-            "so the vehicle gives way more than at 1 kHz", UserWarning, stacklevel=3,
-        )  # fmt: skip
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise InputError("seed", f"expected a non-negative integer, got {seed!r}")
     if contact not in CONTACTS:
@@ -229,6 +217,64 @@ def _check_inputs(
             "robot", "MuJoCo's medium needs the hull: the planar robot or the shipped UVMS"
         )
     return d, h
+
+
+def servo_limits(plant: Plant) -> dict[str, float]:
+    r"""The joint servos' time scales on the model built, and the control steps they allow.
+
+    MuJoCo's position servos (stiffness ``kp``, damping ``kd``) act on the joints
+    through the model's inertia. With :math:`\lambda` the largest eigenvalue of the
+    joint block of :math:`M^{-1}` (the full mass matrix at the start, the vehicle
+    and the other joints free), the stiffest servo mode has :math:`\omega^2 = k_p
+    \lambda` and damping :math:`c = k_d \lambda`. ``implicitfast`` integrates the
+    damping implicitly and the stiffness explicitly: the mode's update is stable
+    iff :math:`\omega^2 h^2 < 4 + 2 c h`, i.e. for :math:`h < (c + \sqrt{c^2 +
+    4\omega^2}) / \omega^2`. The servos track with the time constant
+    :math:`k_d / k_p`, which a run resolves with :data:`STEPS_PER_SERVO_TIME` steps.
+
+    Returns
+    -------
+    dict
+        ``omega`` [rad/s], ``damping`` [1/s], ``stable`` (the largest stable
+        step) and ``resolved`` (the largest step that resolves the tracking)
+        [s].
+    """
+    mj, m, d = plant.mj, plant.model, plant.data
+    M = np.zeros((m.nv, m.nv))
+    mj.mj_fullM(m, d, M)
+    J = plant.joint_dof
+    lam = float(np.linalg.eigvalsh(np.linalg.inv(M)[np.ix_(J, J)]).max())
+    w2, c = plant.kp * lam, plant.kd * lam
+    stable = (c + math.sqrt(c * c + 4 * w2)) / w2
+    resolved = plant.kd / plant.kp / STEPS_PER_SERVO_TIME
+    return {"omega": math.sqrt(w2), "damping": c, "stable": stable, "resolved": resolved}
+
+
+def _check_servos(plant: Plant, h: float) -> None:
+    """Refuse a control step the model's servos cannot take (:func:`servo_limits`).
+
+    A step they take but coarser than half the welds' time constant is warned of.
+    """
+    lim = servo_limits(plant)
+    if h > lim["stable"]:
+        raise InputError(
+            "dt", f"{h:g} s is too coarse for the model: its stiffest joint servo (omega = "
+            f"{lim['omega']:.4g} rad/s, damping {lim['damping']:.4g} 1/s on MuJoCo's inertia) "
+            f"is unstable above {lim['stable']:.3g} s"
+        )  # fmt: skip
+    if h > lim["resolved"]:
+        raise InputError(
+            "dt", f"{h:g} s is too coarse for the model: its joint servos track in kd/kp = "
+            f"{plant.kd / plant.kp:.3g} s, resolved by {STEPS_PER_SERVO_TIME:g} steps at "
+            f"most {lim['resolved']:.3g} s each"
+        )  # fmt: skip
+    if h > 0.5 * WELD_SOLREF[0]:
+        import warnings
+
+        warnings.warn(
+            f"dt = {h:g} s: MuJoCo softens the welds' {WELD_SOLREF[0]:g} s to 2 dt = {2 * h:g} s, "
+            "so the vehicle gives way more than at 1 kHz", UserWarning, stacklevel=4,
+        )  # fmt: skip
 
 
 def _check_memory(robot: Robot, duration: float, dt: float, record_every: int) -> None:
@@ -263,6 +309,7 @@ def simulate(
     calibrate: bool = True,
     feedforward: str = "dynamic",
     task_duration: float | None = None,
+    motion: Any = "min_change",
     **allocation_options: Any,
 ) -> SimResult:
     """Simulate the paper's scenario in MuJoCo with ``method`` in the loop.
@@ -278,7 +325,8 @@ def simulate(
     duration : float
         Simulated time [s], finite and positive.
     dt : float
-        Control and integration step [s] (1 kHz by default).
+        Control and integration step [s] (1 kHz by default); at most what the
+        model's joint servos take (:func:`servo_limits`).
     seed : int
         Seed of the scenario's current.
     current : CurrentModel or Current3D, optional
@@ -325,6 +373,12 @@ def simulate(
         How long the task's path takes [s]: the paper's arc and the plate
         circle take 10 s; 1 s traverses them 10x faster. The run still lasts
         ``duration`` (the robot holds the path's end after it).
+    motion : {"min_change", "planned"} or PlannedMotion
+        The closed chain's free motion along the planar robot's arc (the
+        spatial robot's is the minimum change): the paper's minimum change of
+        the joints, ``"planned"`` (:func:`dualarm_alloc.plan.plan_motion` for
+        the least peak torque under this run's current, planned here), or a
+        plan made already for this run's seed, current and calibration.
     **allocation_options
         Options of ``method="qp"`` (``limits``, ``thrusters``, ...).
 
@@ -365,10 +419,14 @@ def simulate(
     medium = current_model == "medium"
     if isinstance(rob, DualArm):
         plant, ref = planar_plan(rob, T, h, seed, current, contact, medium, calibrate, thrusters,
-                                 dynamic, task_duration)  # fmt: skip
-    else:
+                                 dynamic, task_duration, motion)  # fmt: skip
+    elif isinstance(motion, str) and motion == "min_change":
         plant, ref = spatial_plan(rob, T, h, seed, current, contact, medium, thrusters, dynamic,
                                   task_duration)  # fmt: skip
+    else:
+        raise InputError("motion", "a spatial robot runs its minimum-change motion (the "
+                         "planner plans the planar paper robot only)")  # fmt: skip
+    _check_servos(plant, h)
     return run_loop(
         plant,
         ref,
