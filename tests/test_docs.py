@@ -11,7 +11,7 @@ ROOT = Path(__file__).resolve().parent.parent
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
 
 
-def test_there_are_six_notebooks() -> None:
+def test_there_are_seven_notebooks() -> None:
     assert [p.name for p in NOTEBOOKS] == [
         "01_reproduce_the_paper.ipynb",
         "02_closed_form_vs_qp.ipynb",
@@ -19,6 +19,7 @@ def test_there_are_six_notebooks() -> None:
         "04_spatial_uvms.ipynb",
         "05_allocator_in_the_loop.ipynb",
         "06_campaigns.ipynb",
+        "07_planned_self_motion.ipynb",
     ]
 
 
