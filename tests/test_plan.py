@@ -287,3 +287,24 @@ def test_plan_cli_receding_horizon_beside_hindsight(tmp_path, capsys) -> None:
     capsys.readouterr()
     assert main(["plan", "--replan-every", "1", "--out", str(tmp_path / "x")]) == 2
     assert "--horizon" in capsys.readouterr().err
+
+
+def test_a_multi_start_finds_nothing_better_on_a_coarse_grid() -> None:
+    """11 knots, a free start: SLSQP from random offsets ends no lower than 1 % under the plan
+    made from the minimum-change motion (and the starts do converge, below the baseline)."""
+    from dualarm_alloc.plan.planar import _optimise, _series, basis
+
+    config = ScenarioConfig(steps=11, seed=3)
+    p = plan_motion(config, start="free")
+    path = motion(config)
+    P = _Problem(path.robot, path.t, path.poses, path.f_e, _series(config, path.t,
+                 p.current_scale), config.drag, path.q, Bounds(0.1, 0.05, 0.1, 0.05))  # fmt: skip
+    B = basis(path.t, 12, fixed_start=False)
+    rng = np.random.default_rng(1)
+    found = []
+    for _ in range(6):
+        sol = _optimise(P, B, objective="peak_torque", max_joint_change=1.0, max_iter=200,
+                        tol=1e-6, start=rng.uniform(-0.1, 0.1, B.shape[1] * P.m))  # fmt: skip
+        if sol.feasible and sol.value < p.baseline_value:
+            found.append(sol.value)
+    assert len(found) >= 2 and min(found) >= 0.99 * p.value

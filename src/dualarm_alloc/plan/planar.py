@@ -590,11 +590,13 @@ def _optimise(
     tol: float,
     progress: Callable[[int, float], None] | None = None,
     ahead: int = 0,
+    start: FloatArray | None = None,
 ) -> _Solution:
     """SLSQP on one problem from its baseline (zero offsets), over the B-spline offsets ``B``.
 
     The objective counts the knots from ``ahead`` on (a receding window's first
-    knot is where the robot already is: its torque is spent). Returns the
+    knot is where the robot already is: its torque is spent); ``start`` (K m,)
+    are the coefficients to start from (a multi-start's; default zero). Returns the
     solver's last iterate when it keeps the vehicle's bounds and is no worse
     than the baseline, else the baseline (``feasible`` says whether the
     vehicle's bounds hold at what is returned).
@@ -681,6 +683,11 @@ def _optimise(
     # out binds, the set grows and the solve resumes from there.
     x = np.concatenate((np.zeros(nc), [value(base)])) if peak else np.zeros(nc)
     g0 = rows(base, U0.ravel(), x)
+    if start is not None:
+        x[:nc] = start
+        e0 = P.evaluate(u_of(x))
+        if peak and not e0["bad"]:
+            x[nc] = value(e0)
     g0[2 * P.S * (N - ahead) * P.n * peak :] = -np.inf
     work = np.flatnonzero(g0 <= WORKING)
 
