@@ -2,10 +2,10 @@
 
 ``python -m benchmarks.plan [--out DIR] [--seeds 10]`` plans the paper's
 scenario (101 knots, B within 0.1 m/s and 0.05 m/s², a free start) for each
-current seed three times: for the peak torque of the exact allocation, for the
-QP's capability within 40 N·m, and for the peak torque on a receding horizon
-(2 s ahead, replanned every 0.5 s, under the current's forecast). It writes
-``plan.md`` and ``plan.json``:
+current seed: for the peak torque of the exact allocation and for the QP's
+capability within 40 N·m; then, with the start kept where the robot is, for the
+peak torque on a receding horizon (2 s ahead, replanned every 0.5 s, under the
+current's forecast) and with hindsight. It writes ``plan.md`` and ``plan.json``:
 
 - the peak torque's reduction against the minimum-change motion, its median
   over the seeds (goal >= 40 %) and whether it is ever higher (goal: never);
@@ -37,13 +37,14 @@ def plan_goals(seeds: int = 10) -> dict[str, Any]:
         cfg = ScenarioConfig(steps=101, seed=seed)
         p = plan_motion(cfg, start="free")
         c = plan_motion(cfg, objective="capability", limits=40.0, start="free")
-        r = plan_motion(cfg, start="free", horizon=2.0, replan_every=0.5)
+        h = plan_motion(cfg)  # the start kept, as a controller starts where the robot is
+        r = plan_motion(cfg, horizon=2.0, replan_every=0.5)
         rows.append({
             "seed": seed, "peak_base": p.baseline_value, "peak_plan": p.value,
             "reduction": p.improvement, "peak_s": p.elapsed, "peak_status": p.status,
             "left_base": c.baseline_value, "left_plan": c.value, "cap_s": c.elapsed,
             "cap_status": c.status, "rh_plan": r.value, "rh_s": r.elapsed, "rh_status": r.status,
-            "rh_ratio": r.value / p.value,
+            "rh_hindsight": h.value, "rh_ratio": r.value / h.value,
         })  # fmt: skip
         print(f"seed {seed}: peak {p.baseline_value:.1f} -> {p.value:.1f} N·m "
               f"({p.elapsed:.1f} s); left {c.baseline_value:.1f} -> {c.value:.2g} N "
@@ -80,20 +81,22 @@ def report(r: dict[str, Any]) -> str:
         f"(minimum-change: {comp0} of {n}) | {'met' if comp >= 0.8 * n else 'missed'} |",
         f"| planning time for the 10 s task | < 10 s | median {np.median(times):.1f} s, max "
         f"{times.max():.1f} s | {'met' if times.max() < 10 else 'missed'} |",
-        f"| receding horizon (2 s, every 0.5 s) against hindsight | within 15 %, median | "
+        f"| receding horizon (2 s, every 0.5 s) against hindsight, start kept | within 15 %, "
+        f"median | "
         f"{100 * (np.median(ratio) - 1):+.1f} % (range {100 * (ratio.min() - 1):+.1f} to "
         f"{100 * (ratio.max() - 1):+.1f} %) | {'met' if np.median(ratio) <= 1.15 else 'missed'} |",
         "",
         "| seed | peak min-change [N·m] | peak planned [N·m] | reduction | time [s] | "
-        "left by the QP min-change [N] | planned [N] | time [s] | receding peak [N·m] | "
-        "time [s] |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "left by the QP min-change [N] | planned [N] | time [s] | start kept: hindsight "
+        "[N·m] | receding [N·m] | time [s] |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for x in rows:
         lines.append(
             f"| {x['seed']} | {x['peak_base']:.1f} | {x['peak_plan']:.1f} | "
             f"{100 * x['reduction']:.1f} % | {x['peak_s']:.1f} | {x['left_base']:.1f} | "
-            f"{x['left_plan']:.2g} | {x['cap_s']:.1f} | {x['rh_plan']:.1f} "
+            f"{x['left_plan']:.2g} | {x['cap_s']:.1f} | {x['rh_hindsight']:.1f} | "
+            f"{x['rh_plan']:.1f} "
             f"({x['rh_status']}) | {x['rh_s']:.0f} |"
         )
     return "\n".join([*lines, ""])
