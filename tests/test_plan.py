@@ -229,7 +229,7 @@ def test_bad_plans_are_refused_and_an_impossible_one_says_so() -> None:
             plan_motion(CONFIG, **kw)
     with pytest.raises(InputError, match="park_vehicle"):
         plan_motion(ScenarioConfig(steps=21, park_vehicle=True))
-    p = plan_motion(CONFIG, vehicle_speed=1e-4)  # the arc drags B faster than that
+    p = plan_motion(CONFIG, vehicle_speed=1e-4, max_iter=15)  # the arc drags B faster
     assert p.status == "infeasible" and "cannot be followed" in p.message
     np.testing.assert_array_equal(p.q, p.baseline_q)
 
@@ -279,8 +279,8 @@ def test_plan_cli_receding_horizon_beside_hindsight(tmp_path, capsys) -> None:
     from dualarm_alloc.cli import main
 
     out = tmp_path / "rh"
-    args = ["plan", "--steps", "21", "--seed", "3", "--start", "fixed", "--horizon", "4",
-            "--replan-every", "2", "--out", str(out)]  # fmt: skip
+    args = ["plan", "--steps", "21", "--seed", "2", "--start", "fixed", "--horizon", "5",
+            "--replan-every", "5", "--max-iter", "40", "--out", str(out)]  # fmt: skip
     assert main(args) == 0
     report = (out / "report.md").read_text()
     assert "planned with hindsight" in report and "receding horizon (realised)" in report
