@@ -497,10 +497,12 @@ def plan_motion(
     bounds = Bounds(vehicle_speed, vehicle_accel, yaw_rate, yaw_accel)
     opts: dict[str, Any] = {"objective": objective, "max_joint_change": max_joint_change,
             "max_iter": max_iter, "tol": tol}  # fmt: skip
+    # The problem on the knots under the real current: the hindsight plan's, and the judge of
+    # whatever is planned (its vehicle bounds).
+    P0 = _Problem(coarse.robot, coarse.t, coarse.poses, coarse.f_e, real, config.drag, coarse.q,
+                  bounds)  # fmt: skip
     if horizon is None:
-        P = _Problem(coarse.robot, coarse.t, coarse.poses, coarse.f_e, real, config.drag,
-                     coarse.q, bounds)  # fmt: skip
-        sol = _optimise(P, basis(coarse.t, controls, fixed_start=start == "fixed"),
+        sol = _optimise(P0, basis(coarse.t, controls, fixed_start=start == "fixed"),
                         progress=progress, **opts)  # fmt: skip
         knot_q, nit, message, success = sol.Q, sol.nit, sol.message, sol.success
         history, windows = sol.history, 1
@@ -520,8 +522,6 @@ def plan_motion(
         base_value = _left(fine.robot, fine.q, fine.f_e, w_d0, limits)
     else:
         planned, base_value = _value(objective, tau, Pf.dt), _value(objective, tau0, Pf.dt)
-    P0 = _Problem(coarse.robot, coarse.t, coarse.poses, coarse.f_e, real, config.drag, coarse.q,
-                  bounds)  # fmt: skip
     if np.array_equal(knot_q, coarse.q) or planned > base_value or not _keeps(P0, knot_q):
         status = "baseline" if _keeps(P0, coarse.q) else "infeasible"
         if status == "infeasible":
@@ -759,6 +759,7 @@ def _receding(
     plan (the minimum change beyond its end, or from the start); one that finds
     nothing feasible keeps to the last plan while it lasts.
     """
+    from ..batch import batch_kinematics
     from ..scenario.task import follow_path
 
     robot, t, poses, f_e = path.robot, path.t, path.poses, path.f_e
@@ -790,8 +791,6 @@ def _receding(
                 base = np.vstack((base, more[1:]))
         hist = None
         if r > 0:
-            from ..batch import batch_kinematics
-
             hist = batch_kinematics(robot, Q[r - 1 : r], nullspace=False)["x_b"]
         P = _Problem(robot, t[w], poses[w], f_e[w], forecast, drag, base, bounds, history=hist)
         k = max(4, min(controls, math.ceil(controls * (end - r) / (N - 1)) + 3))

@@ -105,9 +105,7 @@ class GaussMarkov:
         forecast of the unsaturated process (the saturation is neglected: the
         forecast stays between ``value`` and the mean, within the bounds).
         """
-        s = np.asarray(lag, dtype=float)
-        if np.any(s < 0) or not np.all(np.isfinite(s)):
-            raise InputError("lag", "expected finite non-negative times [s]")
+        s = _lag(lag)
         out: FloatArray = self.mean + (float(value) - self.mean) * np.exp(-self.mu * s)
         return out
 
@@ -117,9 +115,7 @@ class GaussMarkov:
         :math:`\sigma \sqrt{1 - e^{-2 \mu s}}` (unsaturated): zero at the present,
         the stationary :math:`\sigma` far ahead.
         """
-        s = np.asarray(lag, dtype=float)
-        if np.any(s < 0) or not np.all(np.isfinite(s)):
-            raise InputError("lag", "expected finite non-negative times [s]")
+        s = _lag(lag)
         out: FloatArray = self.sigma * np.sqrt(1.0 - np.exp(-2.0 * self.mu * s))
         return out
 
@@ -134,6 +130,14 @@ class GaussMarkov:
         return replace(
             self, mean=self.mean * factor, sigma=self.sigma * abs(factor), lower=lo, upper=hi
         )
+
+
+def _lag(lag: npt.ArrayLike) -> FloatArray:
+    """Times ahead of the present [s]: finite and non-negative, or an InputError."""
+    s = np.asarray(lag, dtype=float)
+    if np.any(s < 0) or not np.all(np.isfinite(s)):
+        raise InputError("lag", "expected finite non-negative times [s]")
+    return s
 
 
 @dataclass(frozen=True)

@@ -130,8 +130,8 @@ def _path(cfg: Any, motion: Any, contact: str) -> Any:
     if contact == "friction":
         raise InputError("motion", "contact='friction' holds the tool still at the start: "
                          "there is no motion to plan")  # fmt: skip
-    if plan is None:
-        plan = plan_motion(cfg)
+    if plan is None:  # planned on this run's own scenario, at its steps
+        return plan_motion(cfg).as_motion()
     made = plan.config
     for name in ("seed", "current", "task", "peak_force", "current_scale", "size_factor", "q0",
                  "drag", "vehicle_offset", "park_vehicle"):  # fmt: skip
@@ -143,7 +143,8 @@ def _path(cfg: Any, motion: Any, contact: str) -> Any:
     q = plan.q
     if q.shape[0] != base.q.shape[0]:
         q = resample(base.robot, plan.t, plan.q, base.t, base.poses)
-    return Motion(base.robot, base.t, q, base.poses, base.f_e, current_scale=plan.current_scale)
+    return Motion(base.robot, base.t, q, base.poses, base.f_e, current_scale=plan.current_scale,
+                  kind="planned")  # fmt: skip
 
 
 def planned_loads(

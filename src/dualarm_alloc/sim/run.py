@@ -256,18 +256,15 @@ def _check_servos(plant: Plant, h: float) -> None:
     A step they take but coarser than half the welds' time constant is warned of.
     """
     lim = servo_limits(plant)
-    if h > lim["stable"]:
-        raise InputError(
-            "dt", f"{h:g} s is too coarse for the model: its stiffest joint servo (omega = "
-            f"{lim['omega']:.4g} rad/s, damping {lim['damping']:.4g} 1/s on MuJoCo's inertia) "
-            f"is unstable above {lim['stable']:.3g} s"
-        )  # fmt: skip
-    if h > lim["resolved"]:
-        raise InputError(
-            "dt", f"{h:g} s is too coarse for the model: its joint servos track in kd/kp = "
-            f"{plant.kd / plant.kp:.3g} s, resolved by {STEPS_PER_SERVO_TIME:g} steps at "
-            f"most {lim['resolved']:.3g} s each"
-        )  # fmt: skip
+    why = {
+        "stable": f"its stiffest joint servo (omega = {lim['omega']:.4g} rad/s, damping "
+        f"{lim['damping']:.4g} 1/s on MuJoCo's inertia) is unstable above {lim['stable']:.3g} s",
+        "resolved": f"its joint servos track in kd/kp = {plant.kd / plant.kp:.3g} s, resolved "
+        f"by {STEPS_PER_SERVO_TIME:g} steps at most {lim['resolved']:.3g} s each",
+    }
+    for limit, reason in why.items():
+        if h > lim[limit]:
+            raise InputError("dt", f"{h:g} s is too coarse for the model: {reason}")
     if h > 0.5 * WELD_SOLREF[0]:
         import warnings
 
