@@ -3,12 +3,14 @@ resuming after an interruption, and a worker killed mid-run."""
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import signal
 import subprocess
 import sys
 import time
+import tracemalloc
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +30,7 @@ from dualarm_alloc.campaign import (  # noqa: E402
     read_results,
     run_campaign,
 )
+from dualarm_alloc.campaign.grid import estimate_seconds, parameters  # noqa: E402
 from dualarm_alloc.campaign.store import parts  # noqa: E402
 from dualarm_alloc.cli import main  # noqa: E402
 from dualarm_alloc.kinematics import chain_points  # noqa: E402
@@ -592,6 +595,60 @@ def test_a_huge_grid_is_refused_before_it_is_made(capsys, tmp_path) -> None:
     )
     assert main(["sweep", "--grid", str(grid), "--out", str(tmp_path / "o")]) == 2
     assert "points, over the" in capsys.readouterr().err
+
+
+def test_the_points_are_the_product_of_the_lists_made_when_asked() -> None:
+    lists = {"vehicle_dx": [-0.1, 0.0, 0.1], "method": ["qp", "exact"], "seed": [4, 5, 6, 7]}
+    g = Grid.product("scenario", {"steps": 21}, **lists)
+    base = {n: p.default for n, p in parameters("scenario").items()} | {"steps": 21}
+    made = [base | dict(zip(lists, c, strict=True)) for c in itertools.product(*lists.values())]
+    assert len(g.points) == len(made) == 24 and list(g.points) == made
+    assert [g.points[i] for i in (0, 5, 23, -1, -24)] == [made[i] for i in (0, 5, 23, -1, -24)]
+    assert g.points[3:9:2] == made[3:9:2]
+    with pytest.raises(IndexError):
+        g.points[24]
+    # Walked with some lists slowest: the same points, in that order.
+    slow = list(g.points.ordered(("seed",)))
+    assert sorted(map(str, slow)) == sorted(map(str, made)) and slow[1]["seed"] == 4
+    assert made[7] in g.points and {**made[7], "seed": 8} not in g.points
+    # The work estimate over the lists' combinations, against the sum point by point.
+    mixed = Grid.product("simulate", {"duration": 0.5}, robot=["paper", "uvms"],
+                         dt=[1e-3, 2e-3], method=["qp", "exact", "none"])  # fmt: skip
+    by_point = sum(estimate_seconds("simulate", p) for p in mixed.points)
+    assert mixed.work() == pytest.approx(by_point)
+    sampled = Grid.from_dict({"kind": "simulate", "samples": 7, "grid": {
+        "duration": {"low": 0.1, "high": 1.0}, "robot": ["paper", "uvms"]}})  # fmt: skip
+    assert sampled.work() == pytest.approx(
+        sum(estimate_seconds("simulate", p) for p in list(sampled.points))
+    )
+    assert sampled.points[5] in sampled.points and made[0] not in sampled.points
+
+
+def test_a_grid_of_ten_million_points_holds_its_lists_not_its_points(tmp_path) -> None:
+    table = {"kind": "scenario", "steps": 2, "grid": {"seed": list(range(10_000)),
+             "current_direction": {"start": -3.0, "stop": 3.0, "num": 1000}}}  # fmt: skip
+    evaluate_point("scenario", Grid.product("scenario", {"steps": 2}).points[0])  # the imports
+    tracemalloc.start()
+    try:
+        g = Grid.from_dict(table, max_points=None)
+        assert len(g) == 10_000_000 and g.points[-1]["seed"] == 9999
+        assert g.work() == pytest.approx(10_000_000 * 2 * 1.5e-3)
+        seen: list[int] = []
+
+        def stop_after_two(done: int, total: int) -> None:
+            seen.append(total)
+            if done >= 2 * g.chunk:
+                raise KeyboardInterrupt
+
+        with pytest.raises(CampaignInterrupted) as info:
+            run_campaign(g, tmp_path / "big", engine="serial", progress=stop_after_two)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert info.value.summary.computed == 2 * g.chunk and seen[0] == 10_000_000
+    assert peak < 16 * 2**20, f"{peak / 2**20:.0f} MiB"  # the points alone would be > 10 GiB
+    rows = read_results(tmp_path / "big")
+    assert len(rows) == 16 and rows["point_id"].is_unique
 
 
 def test_a_campaign_states_its_work_first_and_a_day_of_it_needs_yes(tmp_path, capsys) -> None:

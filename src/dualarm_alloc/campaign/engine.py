@@ -22,11 +22,12 @@ and a rerun skips every point already written.
 from __future__ import annotations
 
 import hashlib
+import itertools
 import math
 import os
 import signal
 from collections import Counter
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,8 +36,8 @@ from typing import Any
 
 from ..exceptions import CampaignError, ExtraNotInstalled, InputError
 from . import store
-from .evaluate import evaluate, motion_key
-from .grid import Grid
+from .evaluate import MOTION_PARAMETERS, evaluate
+from .grid import Grid, point_id
 
 __all__ = ["ENGINES", "CampaignInterrupted", "CampaignSummary", "run_campaign"]
 
@@ -205,14 +206,17 @@ def run_campaign(
     store.remove_partial(path)
     damaged: list[tuple[str, str]] = []
     written = store.written_ids(path, damaged)
-    todo = [p for p, i in zip(grid.points, grid.ids, strict=True) if i not in written]
     from .. import __version__
 
-    others = Counter(v for i in grid.ids if (v := written.get(i, __version__)) != __version__)
-    # Points that share a joint motion go to one chunk (rows do not depend on the order).
-    todo.sort(key=lambda p: motion_key(grid.kind, p))
-    reused = len(grid) - len(todo)
-    chunks = [todo[i : i + grid.chunk] for i in range(0, len(todo), grid.chunk)]
+    reused, others = 0, Counter[str]()
+    if written:  # one pass over the ids (streamed): what is there already
+        for i in (point_id(grid.kind, p) for p in grid.points):
+            if (v := written.get(i)) is not None:
+                reused += 1
+                if v != __version__:
+                    others[v] += 1
+    total = len(grid) - reused
+    chunks = _chunks(grid, written)
     state: dict[str, Any] = {"computed": 0, "not_ok": 0, "startup": 0.0}
 
     def summary() -> CampaignSummary:
@@ -230,15 +234,15 @@ def run_campaign(
         state["computed"] += rows
         state["not_ok"] += not_ok
         if progress is not None:
-            progress(state["computed"], len(todo))
+            progress(state["computed"], total)
 
     try:
-        if progress is not None and todo:
-            progress(0, len(todo))
+        if progress is not None and total:
+            progress(0, total)
         if engine == "serial":
             for chunk in chunks:
                 finished(*run_chunk(grid.kind, str(path), chunk))
-        elif chunks:  # nothing to do starts no cluster
+        elif total:  # nothing to do starts no cluster
             state["startup"] = _run_dask(
                 grid.kind, path, chunks, engine, scheduler, workers, finished
             )
@@ -246,6 +250,20 @@ def run_campaign(
         store.remove_partial(path)
         raise CampaignInterrupted(summary()) from exc
     return summary()
+
+
+def _chunks(grid: Grid, written: Mapping[str, str]) -> Iterator[list[dict[str, Any]]]:
+    """The grid's points not ``written``, in chunks of :attr:`Grid.chunk`, made as they are read.
+
+    A static grid is walked with its motion's parameters varying slowest, so that
+    the points of a chunk share their joint motion (computed once per process);
+    rows do not depend on the order.
+    """
+    first = MOTION_PARAMETERS if grid.kind == "scenario" else ()
+    todo = (p for p in grid.points.ordered(first)
+            if not written or point_id(grid.kind, p) not in written)  # fmt: skip
+    while chunk := list(itertools.islice(todo, grid.chunk)):
+        yield chunk
 
 
 def _probe_scheduler(address: str, wait: float = 3.0) -> None:
@@ -303,7 +321,7 @@ def _workers_ignore_ctrl_c() -> Iterator[None]:
 def _run_dask(
     kind: str,
     path: Path,
-    chunks: list[list[dict[str, Any]]],
+    chunks: Iterator[list[dict[str, Any]]],
     engine: str,
     scheduler: str | None,
     workers: int | None,
@@ -345,20 +363,34 @@ def _run_dask(
                 "HTTP port? the scheduler listens on tcp://HOST:8786 by default)",
             ) from None
     errors: list[str] = []
-    futures: list[Any] = []
+    pending: set[Any] = set()
+    submitted = 0
+    # A bounded queue: a few chunks per worker in flight, the rest not yet made.
+    window = 4 * max(1, len(client.scheduler_info().get("workers", {})))
     try:
         client.run(_warm_worker, kind)  # every worker loads the library before the work
         startup = perf_counter() - t0
-        for chunk in chunks:
-            key = "dualarm-chunk-" + hashlib.sha256(repr(chunk).encode()).hexdigest()[:16]
-            futures.append(client.submit(run_chunk, kind, str(path), chunk, key=key))
-        for fut in distributed.as_completed(futures):
+        done = distributed.as_completed()
+
+        def submit(n: int) -> None:
+            nonlocal submitted
+            for chunk in itertools.islice(chunks, n):
+                key = "dualarm-chunk-" + hashlib.sha256(repr(chunk).encode()).hexdigest()[:16]
+                fut = client.submit(run_chunk, kind, str(path), chunk, key=key)
+                pending.add(fut)
+                done.add(fut)
+                submitted += 1
+
+        submit(window)
+        for fut in done:
+            pending.discard(fut)
             if fut.status == "error":
                 errors.append(f"{type(fut.exception()).__name__}: {fut.exception()}")
-                continue
-            finished(*fut.result())
+            else:
+                finished(*fut.result())
+            submit(1)
     except BaseException:
-        client.cancel(futures)
+        client.cancel(list(pending))
         raise
     finally:
         client.close()
@@ -366,7 +398,7 @@ def _run_dask(
             cluster.close()
     if errors:
         raise CampaignError(
-            f"{len(errors)} of {len(chunks)} chunks failed (the others are written; a rerun "
+            f"{len(errors)} of {submitted} chunks failed (the others are written; a rerun "
             f"retries the failed ones); first: {errors[0]}"
         )
     return startup

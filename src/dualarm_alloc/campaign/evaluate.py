@@ -127,6 +127,8 @@ def motion_key(kind: str, point: dict[str, Any]) -> tuple[Any, ...]:
 _MOTION = ("size_factor", "steps", "vehicle_dx", "vehicle_dy", "park_vehicle", "tangential")
 #: What a planned motion depends on besides (the current it is planned against).
 _PLANNED = ("motion", "seed", "current_speed", "current_direction", "task_duration")
+#: Every parameter :func:`motion_key` reads: the engine walks a grid with these slowest.
+MOTION_PARAMETERS = _MOTION + _PLANNED
 
 
 def _motion(

@@ -32,16 +32,16 @@ import itertools
 import json
 import math
 import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, overload
 
 import numpy as np
 
 from ..exceptions import GridError
 
-__all__ = ["KINDS", "PARAMETERS", "Grid", "Parameter", "load_grid", "point_id"]
+__all__ = ["KINDS", "PARAMETERS", "Grid", "Parameter", "Points", "load_grid", "point_id"]
 
 #: The kinds of run a campaign is made of.
 KINDS = ("scenario", "simulate")
@@ -183,6 +183,10 @@ COST_PLAN = 6.0
 MAX_WORK = 86400.0
 
 
+#: The parameters :func:`estimate_seconds` reads.
+ESTIMATED = ("motion", "steps", "duration", "dt", "robot")
+
+
 def estimate_seconds(kind: str, point: Mapping[str, Any]) -> float:
     """A rough estimate of one point's work for one worker [s] (see :data:`COST_SIM_STEP`)."""
     plan = COST_PLAN if point.get("motion") == "planned" else 0.0
@@ -195,6 +199,137 @@ def estimate_seconds(kind: str, point: Mapping[str, Any]) -> float:
 def parameters(kind: str) -> dict[str, Parameter]:
     """The parameters a ``kind`` of run takes, by name."""
     return {n: p for n, p in PARAMETERS.items() if kind in p.kinds}
+
+
+def _key(value: Any) -> str:
+    """A value (or a point) as canonical JSON: 0.1 and 0.1 alike, 1 and True apart."""
+    return json.dumps(value, sort_keys=True)
+
+
+class Points(Sequence[dict[str, Any]]):
+    """A grid's points, each made when asked for: the grid holds its axes, not its points.
+
+    A sequence (``len``, indexing, slices, iteration in the grid's order), so that
+    a grid of 1e7 points costs the memory of its lists of values. The points are
+    ``samples`` blocks (1 without ``samples``), each the Cartesian product of the
+    ``axes`` (the last varies fastest) over the ``base`` values and that sample's
+    draws.
+    """
+
+    def __init__(
+        self,
+        base: Mapping[str, Any],
+        axes: Mapping[str, list[Any]],
+        draws: Mapping[str, _Draw] | None = None,
+        samples: int = 1,
+        seeded: bool = True,
+    ) -> None:
+        self._base = dict(base)
+        self._axes = {n: list(v) for n, v in axes.items()}
+        self._draws = dict(draws or {})
+        self._samples = samples
+        self._seeded = seeded
+        self._block = math.prod(len(v) for v in self._axes.values())
+        self._made: set[str] | None = None
+
+    def __len__(self) -> int:
+        return self._samples * self._block
+
+    def _sample(self, s: int) -> dict[str, Any]:
+        """The base values with sample ``s``'s draws (and its seed, unless seeded)."""
+        drawn = {} if self._seeded else {"seed": s}
+        return {**self._base, **drawn, **{n: d(s) for n, d in self._draws.items()}}
+
+    @overload
+    def __getitem__(self, i: int) -> dict[str, Any]: ...
+    @overload
+    def __getitem__(self, i: slice) -> list[dict[str, Any]]: ...
+    def __getitem__(self, i: int | slice) -> dict[str, Any] | list[dict[str, Any]]:
+        if isinstance(i, slice):
+            return [self[k] for k in range(*i.indices(len(self)))]
+        n = len(self)
+        if i < 0:
+            i += n
+        if not 0 <= i < n:
+            raise IndexError(f"point {i} of a grid of {n}")
+        s, j = divmod(i, self._block)
+        point = self._sample(s)
+        for name in reversed(self._axes):
+            values = self._axes[name]
+            j, k = divmod(j, len(values))
+            point[name] = values[k]
+        return point
+
+    def __iter__(self) -> Iterator[dict[str, Any]]:
+        return self.ordered()
+
+    def ordered(self, first: Sequence[str] = ()) -> Iterator[dict[str, Any]]:
+        """Every point, the axes named in ``first`` varying slowest (then the file's order).
+
+        The engine walks a static grid with the motion's parameters first, so that
+        the points of a chunk share their joint motion. Without ``first``, the
+        grid's own order (that of indexing).
+        """
+        names = [n for n in first if n in self._axes]
+        names += [n for n in self._axes if n not in names]
+        for s in range(self._samples):
+            sample = self._sample(s)
+            for combo in itertools.product(*(self._axes[n] for n in names)):
+                yield {**sample, **dict(zip(names, combo, strict=True))}
+
+    def __contains__(self, point: object) -> bool:
+        """Whether ``point`` is one of the grid's: read off the lists, not searched for.
+
+        A grid with ``samples`` looks it up among its points (made once, kept).
+        """
+        if not isinstance(point, Mapping) or set(point) != set(self[0]):
+            return False
+        if self._samples > 1 or self._draws:
+            if self._made is None:
+                self._made = {_key(p) for p in self}
+            return _key(point) in self._made
+        for name, value in point.items():
+            allowed = self._axes.get(name, [self._base[name]])
+            if not any(_key(value) == _key(v) for v in allowed):
+                return False
+        return True
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Sequence) or isinstance(other, (str, bytes)):
+            return NotImplemented
+        return len(self) == len(other) and all(a == b for a, b in zip(self, other, strict=True))
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        return f"<{len(self):,} points over {sorted(self._axes) or 'no axes'}>"
+
+    def values(self, name: str) -> set[Any]:
+        """Every value parameter ``name`` takes in the grid (a draw's: all its samples)."""
+        if name in self._axes:
+            return set(self._axes[name])
+        if name in self._draws:
+            return {self._draws[name](s) for s in range(self._samples)}
+        if name == "seed" and not self._seeded:
+            return set(range(self._samples))
+        return {self._base[name]}
+
+    def tally(self, names: Sequence[str]) -> Iterator[tuple[dict[str, Any], int]]:
+        """``(values, count)``: each combination of the ``names`` parameters and its points.
+
+        What a sum over the points needs when it depends only on a few parameters
+        (the work estimate): it walks those parameters' combinations, not the points.
+        """
+        along = [n for n in names if n in self._axes]
+        count = self._block // math.prod(len(self._axes[n]) for n in along)
+        per_sample = any(n in self._draws or (n == "seed" and not self._seeded) for n in names)
+        samples = range(self._samples) if per_sample else range(1)
+        weight = count * (1 if per_sample else self._samples)
+        for s in samples:
+            sample = self._sample(s)
+            fixed = {n: sample[n] for n in names if n not in along and n in sample}
+            for combo in itertools.product(*(self._axes[n] for n in along)):
+                yield {**fixed, **dict(zip(along, combo, strict=True))}, weight
 
 
 def point_id(kind: str, point: Mapping[str, Any]) -> str:
@@ -214,8 +349,9 @@ class Grid:
     ----------
     kind : str
         ``"scenario"`` or ``"simulate"``.
-    points : tuple of dict
-        Every point, complete: every parameter of the kind with its value.
+    points : Points
+        Every point, complete (every parameter of the kind with its value), made
+        when asked for: a sequence over the grid's lists, not a list of points.
     chunk : int
         Points per task.
     varied : tuple of str
@@ -225,7 +361,7 @@ class Grid:
     """
 
     kind: str
-    points: tuple[dict[str, Any], ...]
+    points: Points
     chunk: int
     varied: tuple[str, ...]
     source: str
@@ -234,12 +370,17 @@ class Grid:
         return len(self.points)
 
     def work(self) -> float:
-        """The estimated work of every point, for one worker [s] (:func:`estimate_seconds`)."""
-        return float(sum(estimate_seconds(self.kind, p) for p in self.points))
+        """The estimated work of every point, for one worker [s] (:func:`estimate_seconds`).
+
+        Summed over the combinations of the parameters the estimate reads, each
+        with its count of points: a grid of 1e7 points is estimated at once.
+        """
+        return float(sum(n * estimate_seconds(self.kind, v)
+                         for v, n in self.points.tally(ESTIMATED)))  # fmt: skip
 
     @property
     def ids(self) -> list[str]:
-        """:func:`point_id` of every point, in order."""
+        """:func:`point_id` of every point, in order, as a list (the engine streams them)."""
         return [point_id(self.kind, p) for p in self.points]
 
     @classmethod
@@ -283,23 +424,16 @@ class Grid:
                 raise GridError("sample_seed needs samples = N")
             axes = {n: _values(params[n], v, f"grid.{n}") for n, v in grid.items()}
             _size(math.prod(len(v) for v in axes.values()), max_points)
-            points = tuple(
-                {**base, **dict(zip(axes, combo, strict=True))}
-                for combo in itertools.product(*axes.values())
-            )
+            points = Points(base, axes)
         else:
             if isinstance(samples, int) and not isinstance(samples, bool):
                 plain = [len(v) for v in grid.values() if isinstance(v, Sequence)
                          and not isinstance(v, (str, bytes))]  # fmt: skip
                 _size(samples * math.prod(plain), max_points)
             points = _draw(params, base, grid, samples, table.get("sample_seed", 0), fixed)
-        if not points:
-            raise GridError("the grid has no points")
-        if kind == "simulate" and any(p["method"] == "thrusters" for p in points):
+        _unique(points)
+        if kind == "simulate" and "thrusters" in points.values("method"):
             raise GridError("method 'thrusters' is a static comparison: kind 'scenario' only")
-        ids = [point_id(kind, p) for p in points]
-        if len(set(ids)) != len(ids):
-            raise GridError("the grid repeats a point (a value listed twice?)")
         default_chunk = 8 if kind == "scenario" else 1
         chunk = table.get("chunk", default_chunk)
         if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
@@ -342,6 +476,17 @@ def _values(param: Parameter, value: Any, where: str) -> list[Any]:
     return [param.check(v, f"{where}[{i}]") for i, v in enumerate(value)]
 
 
+class _Draw:
+    """Sample ``s``'s value of a drawn parameter: ``values[index[s]]``, or ``cast(index[s])``."""
+
+    def __init__(self, index: np.ndarray, values: list[Any] | None, cast: type) -> None:
+        self.index, self.values, self.cast = index, values, cast
+
+    def __call__(self, s: int) -> Any:
+        v = self.index[s]
+        return self.values[int(v)] if self.values is not None else self.cast(v)
+
+
 def _draw(
     params: dict[str, Parameter],
     base: dict[str, Any],
@@ -349,14 +494,17 @@ def _draw(
     samples: Any,
     sample_seed: Any,
     fixed: Mapping[str, Any],
-) -> tuple[dict[str, Any], ...]:
-    """``samples`` seeded draws, each crossed with the product of ``grid``'s plain lists."""
+) -> Points:
+    """``samples`` seeded draws, each crossed with the product of ``grid``'s plain lists.
+
+    The draws are kept as arrays (one number per sample), not as points.
+    """
     if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
         raise GridError(f"samples: expected a positive integer, got {samples!r}")
     if isinstance(sample_seed, bool) or not isinstance(sample_seed, int) or sample_seed < 0:
         raise GridError(f"sample_seed: expected a non-negative integer, got {sample_seed!r}")
     rng = np.random.default_rng(sample_seed)
-    draws: dict[str, list[Any]] = {}
+    draws: dict[str, _Draw] = {}
     axes: dict[str, list[Any]] = {}
     for name, value in grid.items():
         p, where = params[name], f"grid.{name}"
@@ -364,7 +512,7 @@ def _draw(
             axes[name] = _values(p, value, where)
         elif set(value) == {"choice"}:
             values = _values(p, value["choice"], f"{where}.choice")
-            draws[name] = [values[int(i)] for i in rng.integers(0, len(values), samples)]
+            draws[name] = _Draw(rng.integers(0, len(values), samples), values, int)
         elif set(value) == {"low", "high"}:
             if p.type not in (float, int):
                 raise GridError(f"{where}: a range needs a number parameter")
@@ -372,21 +520,33 @@ def _draw(
             if lo > hi:
                 raise GridError(f"{where}: low {lo} is above high {hi}")
             if p.type is int:
-                draws[name] = [int(v) for v in rng.integers(lo, hi, samples, endpoint=True)]
-            else:
-                draws[name] = [p.check(float(v), where) for v in rng.uniform(lo, hi, samples)]
+                draws[name] = _Draw(rng.integers(lo, hi, samples, endpoint=True), None, int)
+            else:  # within [low, high], both checked: every draw is a valid value
+                draws[name] = _Draw(rng.uniform(lo, hi, samples), None, float)
         else:
             raise GridError(
                 f"{where}: with samples, expected a list (crossed with every sample), "
                 f"{{ low, high }} or {{ choice = [...] }}, got keys {sorted(value)}"
             )
     seeded = "seed" in grid or "seed" in fixed
-    out = []
-    for i in range(samples):
-        drawn = {**({} if seeded else {"seed": i}), **{n: d[i] for n, d in draws.items()}}
-        for combo in itertools.product(*axes.values()):
-            out.append({**base, **drawn, **dict(zip(axes, combo, strict=True))})
-    return tuple(out)
+    return Points(base, axes, draws, samples, seeded)
+
+
+def _unique(points: Points) -> None:
+    """Refuse a grid that makes a point twice (a value listed twice, a draw repeated).
+
+    Checked on the lists and the draws, not on the points: the product of lists
+    without repeats has none, and samples differ by their seed or their draws.
+    """
+    for name, values in points._axes.items():
+        if len({_key(v) for v in values}) != len(values):
+            raise GridError(f"grid.{name}: a value is listed twice (the grid repeats a point)")
+    if points._seeded and points._samples > 1:
+        if not points._draws:
+            raise GridError("samples = N with a fixed seed and nothing drawn repeats one point")
+        rows = np.column_stack([d.index for d in points._draws.values()])
+        if len(np.unique(rows, axis=0)) != len(rows):
+            raise GridError("two samples drew the same values (the grid repeats a point)")
 
 
 def load_grid(path: str | Path, *, max_points: int | None = MAX_POINTS) -> Grid:

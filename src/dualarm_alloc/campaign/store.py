@@ -214,13 +214,13 @@ def check_manifest(out: Path, grid: Grid, extend: bool = False) -> None:
             from .grid import Grid as _Grid
 
             try:
-                old_ids = set(_Grid.from_dict(table).ids)
+                old_points = _Grid.from_dict(table, max_points=None).points
             except Exception as exc:  # an old record this version cannot rebuild
                 raise InputError("out", f"{path}: cannot read its grid ({exc})") from exc
-            missing = len(old_ids - set(grid.ids))
+            missing = sum(1 for p in old_points if p not in grid.points)
             if missing:
                 raise InputError(
-                    "out", f"--extend: this grid leaves out {missing} of the {len(old_ids)} "
+                    "out", f"--extend: this grid leaves out {missing} of the {len(old_points)} "
                     f"points {out} holds ({diff}): a superset only"
                 )  # fmt: skip
             _atomic_text(path, json.dumps(record, indent=2, sort_keys=True) + "\n")
