@@ -106,18 +106,25 @@ def test_the_page_updates_when_a_slider_moves(tmp_path, record_property) -> None
 
             before = shown()
             np.testing.assert_allclose(before, _expected(0.5, 0.0, 60.0), atol=6e-4)
-            # The current's speed slider (the first), moved to its end (2 m/s) by the keyboard.
-            # The page's own clock times it: from the key press to the first change of
-            # the table's torques (a MutationObserver in the page).
+            # The current's speed slider (the first), moved by the keyboard: to its start
+            # and back to its end, twice. The page's own clock times each move, from the
+            # key press to the first change of the table's torques (a MutationObserver in
+            # the page). The page is left a second to settle first, as a user's page is:
+            # right after it loads, the browser is still building the scene in software.
             thumb = page.get_by_role("slider").first
-            thumb.focus()
-            page.evaluate(WATCH)
             want = _expected(2.0, 0.0, 60.0)
-            thumb.press("End")
-            page.wait_for_function("window.__changed !== null", timeout=30_000)
-            latency = page.evaluate("window.__changed - window.__pressed")
+            latencies = []
+            for key in ("End", "Home", "End"):
+                page.wait_for_timeout(1000)
+                thumb.focus()
+                page.evaluate(WATCH)
+                thumb.press(key)
+                page.wait_for_function("window.__changed !== null", timeout=30_000)
+                latencies.append(page.evaluate("window.__changed - window.__pressed"))
+            latency = float(np.median(latencies))
             record_property("slider_to_torques_ms", latency)
-            print(f"the page showed new torques {latency:.0f} ms after the slider moved")
+            print(f"the page showed new torques {latency:.0f} ms after the slider moved "
+                  f"(median of {', '.join(f'{v:.0f}' for v in latencies)} ms)")  # fmt: skip
             t0 = time.perf_counter()
             while time.perf_counter() - t0 < 30:  # the last of the updates the key sent
                 now = shown()
