@@ -204,6 +204,54 @@ def test_the_momentum_rate_is_the_time_derivative_of_the_momentum() -> None:
     np.testing.assert_allclose(load.wrench_b, at_b, atol=1e-5 * np.abs(at_b).max())
 
 
+def test_the_uvms_momentum_rate_is_the_time_derivative_of_its_momentum() -> None:
+    """The UVMS along q(t) = q + t qd + t^2/2 qdd: MuJoCo's momentum of the tree (the URDF
+    loaded by MuJoCo, the vehicle a free body moved by the clamp's closure) and the fluid's
+    impulse M_A nu at the vehicle's origin (Kirchhoff), differentiated in time."""
+    import mujoco
+
+    robot = SpatialDualArm.uvms()
+    q0 = np.asarray(uvms_data.HOME, dtype=float)
+    rng = np.random.default_rng(11)
+    qd, qdd = rng.normal(0, 0.3, 12), rng.normal(0, 0.6, 12)
+    load = robot.inertial_load(q0, qd, qdd, None)
+    M_A = robot.hydrodynamics.added_mass
+
+    def momentum(t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(linear, angular about O, B) in O's frame: the clamp's, fixed in the water.
+
+        The referee's model is built at q(t) with the vehicle at MuJoCo's origin, so
+        its world moves with the vehicle; O's frame is the inertial one.
+        """
+        ref = urdf_dynamic_referee(robot, q0 + t * qd + 0.5 * t * t * qdd)
+        m, d = ref.m, ref.d
+        ref.move(qd + t * qdd, qdd)
+        mujoco.mj_subtreeVel(m, d)
+        mass = float(m.body_subtreemass[0])
+        com, v = d.subtree_com[0], d.subtree_linvel[0]
+        P = mass * v
+        L = d.subtree_angmom[0] + np.cross(com, P)
+        veh = m.body(robot.vehicle).id
+        Rv, x_v = d.xmat[veh].reshape(3, 3), d.xpos[veh]
+        iv = ref.vehicle_dof
+        nu = np.concatenate((Rv.T @ d.qvel[iv[:3]], d.qvel[iv[3:]]))  # the body's twist
+        imp = M_A @ nu
+        p_f, l_f = Rv @ imp[:3], Rv @ imp[3:]
+        P, L = P + p_f, L + l_f + np.cross(x_v, p_f)
+        clamp = m.body(robot.clamp).id
+        Rc, x_c = d.xmat[clamp].reshape(3, 3), d.xpos[clamp]
+        B = ref.points["B"]()[0]
+        return Rc.T @ P, Rc.T @ (L - np.cross(x_c, P)), Rc.T @ (B - x_c)
+
+    h = 1e-4
+    (Pp, Lp, _), (Pm, Lm, _) = momentum(h), momentum(-h)
+    F, M_O = (Pp - Pm) / (2 * h), (Lp - Lm) / (2 * h)
+    B = momentum(0.0)[2]
+    want = np.concatenate((F, M_O - np.cross(B, F)))  # at B, O's axes
+    assert np.abs(want).max() > 10.0  # the motion asks for something
+    np.testing.assert_allclose(load.wrench_b, want, atol=1e-5 * np.abs(want).max())
+
+
 # -- the added mass -----------------------------------------------------------
 
 
