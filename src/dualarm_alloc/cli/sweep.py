@@ -123,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
         )
     previous = signal.signal(signal.SIGTERM, stop)
     print(
-        f"{grid.kind} campaign: {len(grid)} points in chunks of {grid.chunk}, engine "
+        f"{grid.kind} campaign: {len(grid):,} points in chunks of {grid.chunk}, engine "
         f"{args.engine}"
         + (f" ({args.workers} workers)" if args.workers else "")
         + f"; about {_duration(work)} of one worker's time (a rough estimate)",
