@@ -651,6 +651,28 @@ def test_a_grid_of_ten_million_points_holds_its_lists_not_its_points(tmp_path) -
     assert len(rows) == 16 and rows["point_id"].is_unique
 
 
+def test_rows_of_another_schema_are_looked_for_among_the_points(tmp_path, monkeypatch) -> None:
+    import json
+
+    from dualarm_alloc.campaign import engine
+
+    g = Grid.product("scenario", {"steps": 2}, seed=[0, 1, 2, 3])
+    out = tmp_path / "out"
+    assert run_campaign(g, out, engine="serial").computed == 4
+    again = run_campaign(g, out, engine="serial")  # the same schema: the rows counted
+    assert (again.reused, again.computed) == (4, 0)
+    record = out / "_campaign.json"
+    table = json.loads(record.read_text())
+    record.write_text(json.dumps({**table, "id_schema": "an older one"}))
+    older = run_campaign(g, out, engine="serial")  # each point's id looked for: all there
+    assert (older.reused, older.computed) == (4, 0)
+    # Had the ids changed with the schema (a parameter added), none would be there.
+    record.write_text(json.dumps({**table, "id_schema": "an older one"}))
+    monkeypatch.setattr(engine, "point_id", lambda kind, p: "new-" + str(p["seed"]))
+    changed = run_campaign(g, out, engine="serial")
+    assert (changed.reused, changed.computed) == (0, 4)
+
+
 def test_a_campaign_states_its_work_first_and_a_day_of_it_needs_yes(tmp_path, capsys) -> None:
     g = Grid.product("scenario", {"steps": 101}, seed=[0, 1])
     assert g.work() == pytest.approx(2 * 101 * 1.5e-3)

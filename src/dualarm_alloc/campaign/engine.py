@@ -202,14 +202,17 @@ def run_campaign(
     start = perf_counter()
     path = Path(out)
     path.mkdir(parents=True, exist_ok=True)
-    store.check_manifest(path, grid, extend)
+    ours = store.check_manifest(path, grid, extend)
     store.remove_partial(path)
     damaged: list[tuple[str, str]] = []
     written = store.written_ids(path, damaged)
     from .. import __version__
 
-    reused, others = 0, Counter[str]()
-    if written:  # one pass over the ids (streamed): what is there already
+    if ours:  # every row there is one of the grid's points: count them
+        reused = len(written)
+        others = Counter(v for v in written.values() if v != __version__)
+    else:  # written under another schema: look for each point among them (a pass of ids)
+        reused, others = 0, Counter[str]()
         for i in (point_id(grid.kind, p) for p in grid.points):
             if (v := written.get(i)) is not None:
                 reused += 1

@@ -181,12 +181,24 @@ def remove_partial(out: Path) -> int:
     return n
 
 
-def check_manifest(out: Path, grid: Grid, extend: bool = False) -> None:
+def id_schema(kind: str) -> str:
+    """A hash of what a point's id is made of: the kind's parameters and their defaults.
+
+    Rows written under the same schema by a grid that this one holds are this
+    grid's points: their ids need not be looked for among the grid's.
+    """
+    spec = [(n, repr(p.default)) for n, p in sorted(parameters(kind).items())]
+    return hashlib.sha256(json.dumps([kind, spec]).encode()).hexdigest()[:16]
+
+
+def check_manifest(out: Path, grid: Grid, extend: bool = False) -> bool:
     """Record ``grid`` under ``out``, or check that the folder is this grid's campaign.
 
     One folder holds one campaign. A folder with another grid's record is
     refused, naming the difference; with ``extend`` a grid that holds every
     point of the recorded one (more seeds, a longer list) replaces the record.
+    Returns whether every row there is a point of ``grid`` by construction (the
+    same grid or a subset, recorded under the same :func:`id_schema`).
 
     Raises
     ------
@@ -198,7 +210,7 @@ def check_manifest(out: Path, grid: Grid, extend: bool = False) -> None:
 
     path = out / MANIFEST
     record = {"kind": grid.kind, "version": __version__, "grid": json.loads(grid.source),
-              "points": len(grid)}  # fmt: skip
+              "points": len(grid), "id_schema": id_schema(grid.kind)}  # fmt: skip
     if path.exists():
         try:
             old = json.loads(path.read_text())
@@ -207,8 +219,9 @@ def check_manifest(out: Path, grid: Grid, extend: bool = False) -> None:
             raise InputError("out", f"{path}: unreadable campaign record ({exc})") from exc
         if kind != grid.kind:
             raise InputError("out", f"{out} holds a {kind!r} campaign; this grid is {grid.kind!r}")
+        same = old.get("id_schema") == record["id_schema"]
         if table == json.loads(grid.source):
-            return
+            return same
         diff = _difference(table, json.loads(grid.source))
         if extend:
             from .grid import Grid as _Grid
@@ -224,7 +237,7 @@ def check_manifest(out: Path, grid: Grid, extend: bool = False) -> None:
                     f"points {out} holds ({diff}): a superset only"
                 )  # fmt: skip
             _atomic_text(path, json.dumps(record, indent=2, sort_keys=True) + "\n")
-            return
+            return same
         raise InputError(
             "out", f"{out} holds another campaign ({diff}): one folder, one campaign (a new "
             "--out, or --extend for a grid that adds points to it)"
@@ -232,6 +245,7 @@ def check_manifest(out: Path, grid: Grid, extend: bool = False) -> None:
     if parts(out):
         raise InputError("out", f"{out} holds chunk files but no {MANIFEST}: not a campaign")
     _atomic_text(path, json.dumps(record, indent=2, sort_keys=True) + "\n")
+    return True
 
 
 def _difference(old: Any, new: Any) -> str:
