@@ -219,7 +219,7 @@ def check_manifest(out: Path, grid: Grid, extend: bool = False) -> bool:
             raise InputError("out", f"{path}: unreadable campaign record ({exc})") from exc
         if kind != grid.kind:
             raise InputError("out", f"{out} holds a {kind!r} campaign; this grid is {grid.kind!r}")
-        same = old.get("id_schema") == record["id_schema"]
+        same = bool(old.get("id_schema") == record["id_schema"])
         if table == json.loads(grid.source):
             return same
         diff = _difference(table, json.loads(grid.source))
