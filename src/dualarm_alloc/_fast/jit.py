@@ -1,4 +1,4 @@
-"""numba's ``njit`` where the optional extra ``fast`` is installed, the plain function otherwise.
+"""numba's compiler where the optional extra ``fast`` is installed, the plain function otherwise.
 
 The compiled kernels of the library are written once, in the subset of Python
 and numpy that numba compiles; without numba the interpreter runs the same
@@ -124,18 +124,6 @@ def _announce_if_cold(fn: Callable[..., Any]) -> None:
         _announced[0] = True
         print(COLD_NOTICE, file=sys.stderr)
 
-
-# --- One compiled specialisation per problem shape -------------------------------------
-#
-# numba compiles a kernel once per tuple of argument types, and a read-only array
-# (a result's, a value object's) is another type than a writable one, a literal
-# ``True`` another than a ``bool``. Left alone, one kernel compiled up to five times
-# on the first calls of the library (2x the cold-start time). :class:`_OneShape`
-# compiles every kernel for its canonical types instead: literals as their plain
-# type, and every array the kernel never writes as read-only (a writable array
-# passes where a read-only one is expected; numba converts it for free). Which
-# arguments a kernel may write is read from its source (:func:`written_args`),
-# conservatively; where the canonical compile fails, the exact types are compiled.
 
 #: numpy functions and array methods that write into an argument.
 _WRITERS = frozenset({"copyto", "put", "place", "putmask", "fill_diagonal", "fill", "sort",
