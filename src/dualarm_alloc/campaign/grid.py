@@ -235,6 +235,24 @@ class Points(Sequence[dict[str, Any]]):
     def __len__(self) -> int:
         return self._samples * self._block
 
+    def check_unique(self) -> None:
+        """Refuse a grid that makes a point twice (a value listed twice, a draw repeated).
+
+        Checked on the lists and the draws, not on the points: the product of lists
+        without repeats has none, and samples differ by their seed or their draws.
+        """
+        for name, values in self._axes.items():
+            if len({_key(v) for v in values}) != len(values):
+                raise GridError(f"grid.{name}: a value is listed twice (the grid repeats a point)")
+        if self._seeded and self._samples > 1:
+            if not self._draws:
+                raise GridError(
+                    "samples = N with a fixed seed and nothing drawn repeats one point"
+                )
+            rows = np.column_stack([d.index for d in self._draws.values()])
+            if len(np.unique(rows, axis=0)) != len(rows):
+                raise GridError("two samples drew the same values (the grid repeats a point)")
+
     def _sample(self, s: int) -> dict[str, Any]:
         """The base values with sample ``s``'s draws (and its seed, unless seeded)."""
         drawn = {} if self._seeded else {"seed": s}
@@ -431,7 +449,7 @@ class Grid:
                          and not isinstance(v, (str, bytes))]  # fmt: skip
                 _size(samples * math.prod(plain), max_points)
             points = _draw(params, base, grid, samples, table.get("sample_seed", 0), fixed)
-        _unique(points)
+        points.check_unique()
         if kind == "simulate" and "thrusters" in points.values("method"):
             raise GridError("method 'thrusters' is a static comparison: kind 'scenario' only")
         default_chunk = 8 if kind == "scenario" else 1
@@ -530,23 +548,6 @@ def _draw(
             )
     seeded = "seed" in grid or "seed" in fixed
     return Points(base, axes, draws, samples, seeded)
-
-
-def _unique(points: Points) -> None:
-    """Refuse a grid that makes a point twice (a value listed twice, a draw repeated).
-
-    Checked on the lists and the draws, not on the points: the product of lists
-    without repeats has none, and samples differ by their seed or their draws.
-    """
-    for name, values in points._axes.items():
-        if len({_key(v) for v in values}) != len(values):
-            raise GridError(f"grid.{name}: a value is listed twice (the grid repeats a point)")
-    if points._seeded and points._samples > 1:
-        if not points._draws:
-            raise GridError("samples = N with a fixed seed and nothing drawn repeats one point")
-        rows = np.column_stack([d.index for d in points._draws.values()])
-        if len(np.unique(rows, axis=0)) != len(rows):
-            raise GridError("two samples drew the same values (the grid repeats a point)")
 
 
 def load_grid(path: str | Path, *, max_points: int | None = MAX_POINTS) -> Grid:

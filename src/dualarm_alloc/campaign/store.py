@@ -224,10 +224,8 @@ def check_manifest(out: Path, grid: Grid, extend: bool = False) -> bool:
             return same
         diff = _difference(table, json.loads(grid.source))
         if extend:
-            from .grid import Grid as _Grid
-
             try:
-                old_points = _Grid.from_dict(table, max_points=None).points
+                old_points = Grid.from_dict(table, max_points=None).points
             except Exception as exc:  # an old record this version cannot rebuild
                 raise InputError("out", f"{path}: cannot read its grid ({exc})") from exc
             missing = sum(1 for p in old_points if p not in grid.points)
