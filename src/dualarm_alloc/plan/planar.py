@@ -276,28 +276,43 @@ class _Problem:
 
     # --- what the constraints and objectives read --------------------------------
     def disturbance(self, x_b: FloatArray) -> FloatArray:
-        """The current's drag at B of every knot, B at ``x_b`` (the scenario's drag model)."""
+        """The current's drag at B, B at ``x_b`` (..., N, 3): (..., S N, 3), each current in turn.
+
+        The scenario's drag model, at every knot of each set of knots ``x_b`` holds.
+        """
         box = self.robot.vehicle
-        out: FloatArray = np.vstack(
-            [self.drag.wrenches_at_b(box, x_b, c.speed, c.angle) for c in self.currents]
-        )
-        return out
+        lead = x_b.shape[:-2]
+        xb = x_b.reshape(-1, self.N, 3)
+        B = len(xb)
+        out = np.stack([
+            self.drag.wrenches_at_b(box, xb.reshape(-1, 3), np.tile(c.speed, B),
+                                    np.tile(c.angle, B)).reshape(B, self.N, 3)
+            for c in self.currents
+        ], axis=1)  # fmt: skip
+        result: FloatArray = out.reshape(*lead, self.S * self.N, 3)
+        return result
 
     def torques(
         self, Q: FloatArray, x_b: FloatArray | None = None
     ) -> tuple[FloatArray, FloatArray]:
         """The exact allocation at every knot, and the drag it answers (B at ``x_b`` if known).
 
-        Each (S N, ...): the knots under each current in turn.
+        ``Q`` (..., N, n): one set of knots or several, allocated in one batch.
+        Each answer (..., S N, ...): the knots under each current in turn.
         """
         from ..batch import allocate_batch, batch_kinematics
 
+        lead, n = Q.shape[:-2], self.n
         if x_b is None:
-            x_b = batch_kinematics(self.robot, Q, nullspace=False)["x_b"]
-        w_d = self.disturbance(x_b)
-        S = (self.S, 1)
-        tau = allocate_batch(self.robot, np.tile(Q, S), np.tile(self.f_e, S), w_d, "exact").tau
-        return tau, w_d
+            x_b = batch_kinematics(self.robot, Q.reshape(-1, n), nullspace=False)["x_b"]
+        w_d = self.disturbance(np.reshape(x_b, (*lead, self.N, 3)))
+        sets = (int(np.prod(lead, dtype=int)), self.S, self.N)
+        QS = np.broadcast_to(Q.reshape(sets[0], 1, self.N, n), (*sets, n))
+        f_e = np.broadcast_to(self.f_e, (*sets, 3))
+        tau = allocate_batch(self.robot, QS.reshape(-1, n), f_e.reshape(-1, 3),
+                             w_d.reshape(-1, 3), "exact").tau  # fmt: skip
+        out: FloatArray = tau.reshape(*lead, self.S * self.N, n)
+        return out, w_d
 
     def evaluate(self, u: FloatArray) -> dict[str, Any]:
         key = u.tobytes()
@@ -311,12 +326,9 @@ class _Problem:
             kin = batch_kinematics(self.robot, Q)
             tau, w_d = self.torques(Q, kin["x_b"])
             G = kin["Gamma"]  # (N, n, m): dq/du (dtau: S N, n, m)
-            dtau = np.empty((self.S * self.N, self.n, self.m))
-            for j in range(self.m):
-                step = FD_STEP * G[:, :, j]
-                dtau[:, :, j] = (self.torques(Q + step)[0] - self.torques(Q - step)[0]) / (
-                    2 * FD_STEP
-                )
+            step = FD_STEP * np.moveaxis(G, 2, 0)  # (m, N, n): a step along each column
+            t = self.torques(np.concatenate((Q + step, Q - step)))[0]  # (2 m, S N, n)
+            dtau = np.moveaxis((t[: self.m] - t[self.m :]) / (2 * FD_STEP), 0, 2)
         except (LoopClosureError, SingularConfigurationError):  # past reach, or singular
             return {"bad": True}
         JB = kin["J_B"] @ G  # (N, 3, m): B's (x, y, yaw) along u
