@@ -8,7 +8,7 @@ import pytest
 from dualarm_alloc import DualArm, allocate
 from dualarm_alloc.exceptions import InputError
 from dualarm_alloc.plan import plan_motion
-from dualarm_alloc.plan.planar import REACH_MARGIN, Bounds, _Problem
+from dualarm_alloc.plan.planar import REACH_MARGIN, Bounds, _held, _Problem
 from dualarm_alloc.scenario import ScenarioConfig
 from dualarm_alloc.scenario.run import disturbance_along, motion
 
@@ -219,6 +219,33 @@ def test_the_receding_horizon_keeps_every_bound_across_its_seams() -> None:
     assert p.windows >= 8 and p.horizon == 4.0
     assert p.status in ("optimal", "improved") and p.value < p.baseline_value
     np.testing.assert_array_equal(p.q[0], p.baseline_q[0])  # the start is kept
+
+
+def test_a_window_continues_the_last_plan_with_its_offset_held() -> None:
+    """Beyond a plan's end its offset from the minimum change is held: closed, and B's path
+    as smooth across the seam as the minimum change's (its second differences)."""
+    config = ScenarioConfig(steps=41, seed=3)
+    path = motion(config)
+    robot, ind = path.robot, list(path.robot.independent)
+    offset = np.array([0.05, -0.04, 0.03])  # a plan ending at rest with this offset
+    last, end = 20, 40
+    q_last = path.q[last].copy()
+    q_last[ind] += offset
+    q_last = robot.close_loop(q_last, path.poses[last])
+    more = _held(robot, path.q, q_last, last, end, path.poses)
+    assert more.shape == (end - last, 6)
+    np.testing.assert_allclose(more[:, ind] - path.q[last + 1 :, ind], np.tile(offset, (20, 1)),
+                               atol=1e-12)  # fmt: skip
+    for k, q in enumerate(more, start=last + 1):
+        assert np.abs(robot.loop_residual(q, path.poses[k])).max() <= 1e-9
+    # B by the forward kinematics, from a history of the held offset before the seam too
+    before = [robot.close_loop(path.q[k] + q_last - path.q[last], path.poses[k])
+              for k in range(last - 3, last)]  # fmt: skip
+    qs = np.vstack((*before, q_last, more[:4]))
+    xb = np.array([robot.kinematics(q).x_b for q in qs])
+    xb0 = np.array([robot.kinematics(q).x_b for q in path.q[last - 3 : last + 5]])
+    acc, acc0 = np.diff(xb[:, :2], 2, axis=0), np.diff(xb0[:, :2], 2, axis=0)
+    assert np.abs(acc - acc0).max() <= 0.2 * np.abs(acc0).max() + 1e-6
 
 
 def test_bad_plans_are_refused_and_an_impossible_one_says_so() -> None:

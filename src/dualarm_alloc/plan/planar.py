@@ -768,8 +768,9 @@ def _receding(
     Every ``replan_every`` the next ``horizon`` is planned from the configuration
     reached, under ``model``'s forecast from the ``real`` current then, and the
     motion follows it to the next replanning. Each window starts from the last
-    plan (the minimum change beyond its end, or from the start); one that finds
-    nothing feasible keeps to the last plan while it lasts.
+    plan, and beyond its end from the minimum change with the plan's offset held
+    (:func:`_held`); the first, from the start. One that finds nothing feasible
+    keeps to the last plan while it lasts.
     """
     from ..batch import batch_kinematics
     from ..scenario.task import follow_path
@@ -796,11 +797,11 @@ def _receding(
                               t[w], robust)  # fmt: skip
         if last is None:
             base = follow_path(robot, Q[r], poses[w])
-        else:  # the last plan from here, then the minimum change beyond its end
+        else:  # the last plan from here, then its offset held beyond its end
             base = last[1][r - last[0] : end + 1 - last[0]]
             if len(base) < end + 1 - r:
-                more = follow_path(robot, base[-1], poses[r + len(base) - 1 : end + 1])
-                base = np.vstack((base, more[1:]))
+                more = _held(robot, path.q, base[-1], r + len(base) - 1, end, poses)
+                base = np.vstack((base, more))
         hist = None
         if r > 0:
             hist = batch_kinematics(robot, Q[r - 1 : r], nullspace=False)["x_b"]
@@ -824,6 +825,29 @@ def _receding(
         Q[r + 1 : r + take + 1] = Qw[1 : take + 1]
         r += take
     return Q, nit, message, success, history, windows
+
+
+def _held(robot: Any, q_min: FloatArray, q_last: FloatArray, last: int, end: int,
+          poses: FloatArray) -> FloatArray:  # fmt: skip
+    """The knots after ``last`` to ``end``: the minimum change ``q_min`` plus the offset held.
+
+    A plan ends with the offset of its independent joints from the minimum
+    change at rest (zero slope and curvature: :func:`basis`'s ``flat_end``), so
+    holding it on continues B's path smoothly, its speed and acceleration those
+    of the minimum change; the dependent joints are closed on ``poses``. Where
+    the held offset cannot close (out of reach), the minimum change from
+    ``q_last`` (:func:`~dualarm_alloc.scenario.task.follow_path`).
+    """
+    from ..batch import close_loop_batch
+    from ..scenario.task import follow_path
+
+    knots = np.arange(last + 1, end + 1)
+    guess = q_min[knots] + (q_last - q_min[last])
+    try:
+        out: FloatArray = close_loop_batch(robot, guess, poses[knots])
+    except (LoopClosureError, SingularConfigurationError):
+        out = follow_path(robot, q_last, poses[last : end + 1])[1:]
+    return out
 
 
 def _scenarios(model: Any, t_now: float, speed: float, angle: float, t: FloatArray,
