@@ -233,7 +233,7 @@ def test_a_window_continues_the_last_plan_with_its_offset_held() -> None:
     q_last[ind] += offset
     q_last = robot.close_loop(q_last, path.poses[last])
     more = _held(robot, path.q, q_last, last, end, path.poses)
-    assert more.shape == (end - last, 6)
+    assert more is not None and more.shape == (end - last, 6)
     np.testing.assert_allclose(more[:, ind] - path.q[last + 1 :, ind], np.tile(offset, (20, 1)),
                                atol=1e-12)  # fmt: skip
     for k, q in enumerate(more, start=last + 1):
@@ -246,6 +246,17 @@ def test_a_window_continues_the_last_plan_with_its_offset_held() -> None:
     xb0 = np.array([robot.kinematics(q).x_b for q in path.q[last - 3 : last + 5]])
     acc, acc0 = np.diff(xb[:, :2], 2, axis=0), np.diff(xb0[:, :2], 2, axis=0)
     assert np.abs(acc - acc0).max() <= 0.2 * np.abs(acc0).max() + 1e-6
+
+
+def test_a_receding_horizon_that_realises_worse_says_so() -> None:
+    """Without hindsight there is no falling back: a receding horizon whose forecasts missed
+    (seed 3's current turns within a window) returns what it realised, status "worse"."""
+    config = ScenarioConfig(steps=21, seed=3)
+    p = plan_motion(config, horizon=2.0, replan_every=1.0)
+    _check_plan(p, config, (0.1, 0.05, 0.1, 0.05))  # its value is the realised peak
+    assert p.status == "worse" and p.value > p.baseline_value
+    assert "forecasts missed" in p.message
+    assert not np.array_equal(p.q, p.baseline_q)
 
 
 def test_bad_plans_are_refused_and_an_impossible_one_says_so() -> None:

@@ -50,7 +50,9 @@ the configuration it has reached, under the Gauss–Markov model's conditional
 mean from the current measured then (:meth:`CurrentModel.forecast`), and moves
 along that plan until the next replanning; the vehicle's acceleration bound
 holds across each seam (the knot before it is a fixed history). The value
-reported is the one realised under the real current.
+reported is the one realised under the real current, even where it is worse
+than the minimum-change motion's (status ``"worse"``): a controller replanning
+on forecasts cannot fall back on what it learns only afterwards.
 """
 
 from __future__ import annotations
@@ -109,9 +111,12 @@ class PlannedMotion:
     status : str
         ``"optimal"`` (the solver converged), ``"improved"`` (it stopped early
         with a better motion), ``"baseline"`` (nothing better was found: the
-        baseline is returned), or ``"infeasible"`` (not even the baseline keeps
+        baseline is returned), ``"infeasible"`` (not even the baseline keeps
         the vehicle's bounds: the task cannot be followed within them, and the
-        baseline is returned only to be looked at).
+        baseline is returned only to be looked at), or, for a receding horizon
+        only, ``"worse"`` (what it realised under the real current is worse than
+        the baseline; it is returned all the same, as a controller could not
+        have known).
     iterations : int
         Solver iterations (summed over the windows of a receding horizon).
     robot : DualArm
@@ -534,7 +539,14 @@ def plan_motion(
         base_value = _left(fine.robot, fine.q, fine.f_e, w_d0, limits)
     else:
         planned, base_value = _value(objective, tau, Pf.dt), _value(objective, tau0, Pf.dt)
-    if np.array_equal(knot_q, coarse.q) or planned > base_value or not _keeps(P0, knot_q):
+    moved = not np.array_equal(knot_q, coarse.q)
+    if horizon is not None and moved and planned > base_value and _keeps(P0, knot_q):
+        # A receding horizon cannot fall back in hindsight: what it realised is its answer.
+        status = "worse"
+        message = (f"the receding horizon realised {planned:.4g}, more than the minimum-change "
+                   f"motion's {base_value:.4g}: its forecasts missed what the current did; "
+                   f"{message}")  # fmt: skip
+    elif not moved or planned > base_value or not _keeps(P0, knot_q):
         status = "baseline" if _keeps(P0, coarse.q) else "infeasible"
         if status == "infeasible":
             message = (f"the task cannot be followed within the vehicle's bounds "
@@ -795,17 +807,25 @@ def _receding(
         w = slice(r, end + 1)
         forecast = _scenarios(model, float(t[r]), float(real.speed[r]), float(real.angle[r]),
                               t[w], robust)  # fmt: skip
-        if last is None:
-            base = follow_path(robot, Q[r], poses[w])
-        else:  # the last plan from here, then its offset held beyond its end
-            base = last[1][r - last[0] : end + 1 - last[0]]
-            if len(base) < end + 1 - r:
-                more = _held(robot, path.q, base[-1], r + len(base) - 1, end, poses)
-                base = np.vstack((base, more))
         hist = None
         if r > 0:
             hist = batch_kinematics(robot, Q[r - 1 : r], nullspace=False)["x_b"]
-        P = _Problem(robot, t[w], poses[w], f_e[w], forecast, drag, base, bounds, history=hist)
+        if last is None:
+            bases = [follow_path(robot, Q[r], poses[w])]
+        else:  # the last plan from here, then its offset held beyond its end (or a fresh
+            # minimum change, where the held offset meets a singular configuration)
+            base = last[1][r - last[0] : end + 1 - last[0]]
+            bases = [base]
+            if len(base) < end + 1 - r:
+                k0 = r + len(base) - 1
+                held = _held(robot, path.q, base[-1], k0, end, poses)
+                fresh = follow_path(robot, base[-1], poses[k0 : end + 1])[1:]
+                bases = [np.vstack((base, more)) for more in (held, fresh) if more is not None]
+        for base in bases:
+            P = _Problem(robot, t[w], poses[w], f_e[w], forecast, drag, base, bounds,
+                         history=hist)  # fmt: skip
+            if not P.evaluate(P.u0())["bad"]:
+                break
         k = max(4, min(controls, math.ceil(controls * (end - r) / (N - 1)) + 3))
         free = r == 0 and not fixed_start
         Bw = basis(t[w], k, fixed_start=not free, flat_end=end < N - 1)
@@ -828,26 +848,27 @@ def _receding(
 
 
 def _held(robot: Any, q_min: FloatArray, q_last: FloatArray, last: int, end: int,
-          poses: FloatArray) -> FloatArray:  # fmt: skip
+          poses: FloatArray) -> FloatArray | None:  # fmt: skip
     """The knots after ``last`` to ``end``: the minimum change ``q_min`` plus the offset held.
 
     A plan ends with the offset of its independent joints from the minimum
     change at rest (zero slope and curvature: :func:`basis`'s ``flat_end``), so
     holding it on continues B's path smoothly, its speed and acceleration those
-    of the minimum change; the dependent joints are closed on ``poses``. Where
-    the held offset cannot close (out of reach), the minimum change from
-    ``q_last`` (:func:`~dualarm_alloc.scenario.task.follow_path`).
+    of the minimum change; the dependent joints are closed on ``poses``. None
+    where the held offset cannot close, or closes within :data:`REACH_MARGIN`
+    of the reach's ends.
     """
     from ..batch import close_loop_batch
-    from ..scenario.task import follow_path
+    from ..kinematics import reach_rows
 
     knots = np.arange(last + 1, end + 1)
-    guess = q_min[knots] + (q_last - q_min[last])
     try:
-        out: FloatArray = close_loop_batch(robot, guess, poses[knots])
-    except (LoopClosureError, SingularConfigurationError):
-        out = follow_path(robot, q_last, poses[last : end + 1])[1:]
-    return out
+        out: FloatArray = close_loop_batch(robot, q_min[knots] + (q_last - q_min[last]),
+                                           poses[knots])  # fmt: skip
+    except LoopClosureError:
+        return None
+    d, lo, hi = reach_rows(robot.chain, out, poses[knots])
+    return out if np.minimum(d - lo, hi - d).min() >= REACH_MARGIN * (hi - lo).max() else None
 
 
 def _scenarios(model: Any, t_now: float, speed: float, angle: float, t: FloatArray,
