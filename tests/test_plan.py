@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
 from dualarm_alloc import DualArm, allocate
 from dualarm_alloc.exceptions import InputError
 from dualarm_alloc.plan import plan_motion
-from dualarm_alloc.plan.planar import REACH_MARGIN, Bounds, _held, _Problem
+from dualarm_alloc.plan.planar import BRANCH_MARGIN, REACH_MARGIN, Bounds, _held, _Problem
 from dualarm_alloc.scenario import ScenarioConfig
 from dualarm_alloc.scenario.run import disturbance_along, motion
 
@@ -219,6 +221,23 @@ def test_the_receding_horizon_keeps_every_bound_across_its_seams() -> None:
     assert p.windows >= 8 and p.horizon == 4.0
     assert p.status in ("optimal", "improved") and p.value < p.baseline_value
     np.testing.assert_array_equal(p.q[0], p.baseline_q[0])  # the start is kept
+
+
+def test_a_looser_joint_bound_keeps_every_elbow_on_its_branch() -> None:
+    """With the joints let 2 rad from the minimum change, each arm's elbow stays on its side
+    of straight and no knot jumps (seed 6 had flipped both elbows, the dependent sub-chain's
+    Newton landing on its other branch, joints leaping 69 rad between knots)."""
+    config = ScenarioConfig(steps=21, seed=6)
+    p = plan_motion(config, start="free", max_joint_change=2.0)
+    robot = DualArm.paper()
+    assert p.status in ("optimal", "improved") and p.value < p.baseline_value
+    for k, q in enumerate(p.q):
+        assert np.abs(robot.loop_residual(q, p.poses[k])).max() <= 1e-9
+    for elbow in (1, 4):  # each arm's middle joint
+        side = np.sign(np.sin(p.baseline_q[:, elbow]))
+        least = math.sin(BRANCH_MARGIN) if elbow == 1 else 0.0  # independent: the margin
+        assert (side * np.sin(p.q[:, elbow])).min() >= least - 1e-9
+    assert np.abs(np.diff(p.q, axis=0)).max() <= 0.5  # 0.5 rad in 0.5 s at most
 
 
 def test_a_window_continues_the_last_plan_with_its_offset_held() -> None:

@@ -80,6 +80,8 @@ FD_STEP = 1e-6
 #: How far inside its reach each knot's dependent sub-chain is kept, as a fraction of
 #: the reachable interval (0.02 of the paper robot's 0.4 m: 8 mm).
 REACH_MARGIN = 0.02
+#: How far from straight an independent elbow is kept [rad] (:meth:`_Problem.branch_rows`).
+BRANCH_MARGIN = 0.05
 #: SLSQP is given the epigraph's rows ``(z -+ tau) / peak >= 0`` where they are within
 #: ``WORKING`` of binding (the torques of at least a quarter of the peak); the rest are
 #: checked at its solution, and added where they bind.
@@ -219,6 +221,12 @@ class _Problem:
         self.bounds_w = (bounds.yaw_rate * self.dt, bounds.yaw_accel * self.dt**2)
         self.history = np.zeros((0, 3)) if history is None else np.atleast_2d(history)
         self.m = len(self.ind)
+        # Each arm's middle joint: the side of straight it is on is the arm's branch. An
+        # independent one is kept there by a row; a dependent one by the closure (straight is
+        # the end of the sub-chain's reach), which refuses a Newton that lands on the other.
+        elbows = (robot.n_clamp // 2, robot.n_clamp + (robot.n_joints - robot.n_clamp) // 2)
+        self.elbows = [j for j in elbows if j in self.ind]
+        self.dep_elbows = [j for j in elbows if j not in self.ind]
         self._Q = q_base.copy()  # the last closed configurations: each closure's start
         self._cache: dict[bytes, dict[str, Any]] = {}
 
@@ -238,17 +246,40 @@ class _Problem:
 
         Q: FloatArray = self._Q.copy()
         Q[:, self.ind] = u.reshape(self.N, self.m)
-        Q = close_loop_batch(self.robot, Q, self.poses)
+        closed = close_loop_batch(self.robot, Q, self.poses)
+        # every joint on the turn of its start: the knots' angles stay continuous
+        Q = closed - 2 * math.pi * np.round((closed - Q) / (2 * math.pi))
+        el = self.dep_elbows
+        if np.any(np.sin(Q[:, el]) * np.sin(self.q_base[:, el]) <= 0):
+            raise LoopClosureError("the closure landed on the other branch of the dependent "
+                                   "sub-chain (its elbow past straight)")  # fmt: skip
         self._Q = Q
         return Q
 
     def reach(self, u: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """:meth:`reach_rows` of ``u``, kept with its evaluation (the solver asks twice)."""
+        """:meth:`reach_rows` and :meth:`branch_rows` of ``u``, kept with its evaluation."""
         e = self.evaluate(u)
         if "reach" not in e:
-            e["reach"] = self.reach_rows(u)
+            (g1, J1), (g2, J2) = self.reach_rows(u), self.branch_rows(u)
+            e["reach"] = (np.concatenate((g1, g2)), np.vstack((J1, J2)))
         out: tuple[FloatArray, FloatArray] = e["reach"]
         return out
+
+    def branch_rows(self, u: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Each independent elbow on the side of straight it starts on, as ``g >= 0``; dg/du.
+
+        ``g = s sin(q) - sin(BRANCH_MARGIN)``, ``s`` the side of the minimum-change
+        motion at the knot; its gradient ``s cos(q)`` on the knot's own joint.
+        """
+        N, m = self.N, self.m
+        cols = [self.ind.index(j) for j in self.elbows]
+        U = u.reshape(N, m)[:, cols]
+        side = np.sign(np.sin(self.q_base[:, self.elbows]))
+        g = side * np.sin(U) - math.sin(BRANCH_MARGIN)  # (N, elbows)
+        J = np.zeros((N, len(cols), N, m))
+        for i, c in enumerate(cols):
+            J[np.arange(N), i, np.arange(N), c] = side[:, i] * np.cos(U[:, i])
+        return g.ravel(), J.reshape(N * len(cols), N * m)
 
     def reach_rows(self, u: FloatArray) -> tuple[FloatArray, FloatArray]:
         """The dependent sub-chain's reach at every knot as ``g >= 0`` (two rows), and dg/du.
