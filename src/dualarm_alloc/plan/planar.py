@@ -25,8 +25,11 @@ planned pose of the hull):
 **Constraints.** B's speed :math:`|p_{k+1} - p_k| \le v \Delta t`, its
 acceleration :math:`|p_{k+1} - 2 p_k + p_{k-1}| \le a \Delta t^2`, the yaw rate
 and yaw acceleration likewise; each joint within ``max_joint_change`` of the
-minimum-change motion (which keeps the arms' reach and branch: no elbow
-flips); and the joints' limits where the robot has them.
+minimum-change motion; the arms' branch kept (no elbow flips: each arm's
+middle joint stays on its side of straight, an independent one by a row
+:data:`BRANCH_MARGIN` from it, a dependent one by the closure, which refuses a
+Newton that lands on the sub-chain's other branch); and the joints' limits
+where the robot has them.
 
 **Derivatives** are the library's own: a knot's configuration moves with its
 independent joints along :math:`\Gamma = \partial q / \partial u` (the
@@ -460,7 +463,7 @@ def plan_motion(
         Keep the scenario's start configuration, or let the plan choose it.
     max_joint_change : float
         How far each joint may move from the minimum-change motion [rad]
-        (keeps the arms on their branch).
+        (the arms keep their branch however large).
     knots : int, optional
         Knots the plan is made on (at least 5, at most the scenario's steps;
         default :data:`KNOTS` or the steps if fewer); the plan is then put on
