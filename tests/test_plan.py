@@ -76,6 +76,9 @@ def _check_plan(p, config: ScenarioConfig, bounds: tuple[float, float, float, fl
         np.testing.assert_allclose(p.tau[k], tau, atol=1e-8)
         d, lo, hi = robot.reach(q, p.poses[k])
         assert min(d - lo, hi - d) / (hi - lo) >= REACH_MARGIN - 1e-6
+    for elbow in (1, 4):  # the arms keep their branch, and no knot jumps
+        assert (np.sign(np.sin(p.baseline_q[:, elbow])) * np.sin(p.q[:, elbow])).min() > 0
+    assert np.abs(np.diff(p.q, axis=0)).max() <= 1.0
     v, a, w, wa = bounds
     slack = 1 + 1e-5
     assert np.linalg.norm(np.diff(x_b[:, :2], axis=0), axis=1).max() <= v * dt * slack
