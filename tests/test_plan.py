@@ -278,6 +278,7 @@ def test_a_receding_horizon_that_realises_worse_says_so() -> None:
     _check_plan(p, config, (0.1, 0.05, 0.1, 0.05))  # its value is the realised peak
     assert p.status == "worse" and p.value > p.baseline_value
     assert "forecasts missed" in p.message
+    assert p.against_baseline == f"{100 * (p.value / p.baseline_value - 1):.1f} % higher"
     assert not np.array_equal(p.q, p.baseline_q)
 
 

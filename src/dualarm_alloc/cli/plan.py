@@ -97,6 +97,6 @@ def run(args: argparse.Namespace) -> int:
                      f"{p.replan_every:g} s.")  # fmt: skip
     write_plan_report(p, out / "report.md", figures, settings, hindsight)
     print(f"{p.status}: {p.objective} {p.baseline_value:.4g} -> {p.value:.4g} "
-          f"({100 * p.improvement:.1f} % lower) in {p.elapsed:.1f} s; wrote "
+          f"({p.against_baseline}) in {p.elapsed:.1f} s; wrote "
           f"{out / 'plan.csv'}, {len(figures)} figures and {out / 'report.md'}")  # fmt: skip
     return 0

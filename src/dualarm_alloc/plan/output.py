@@ -125,7 +125,7 @@ def write_plan_report(p: PlannedMotion, path: Path, figures: Sequence[Path], set
                f", {100 * (p.value / hindsight.value - 1):+.1f} % from the plan made knowing "
                "the whole current") + ".", ""]),
         f"Status **{p.status}** after {p.iterations} SLSQP iterations in {p.elapsed:.1f} s "
-        f"({p.message}); the plan is {100 * p.improvement:.1f} % lower"
+        f"({p.message}); the plan is {p.against_baseline}"
         + ("" if p.baseline_value else " (the baseline is already 0)") + ".",
         "",
         "Every knot of the plan is closed (the tool on its path, the clamp at O), B's speed "

@@ -178,6 +178,12 @@ class PlannedMotion:
         """How much lower the plan's objective is than the baseline's, as a fraction."""
         return 1.0 - self.value / self.baseline_value if self.baseline_value else 0.0
 
+    @property
+    def against_baseline(self) -> str:
+        """:attr:`improvement` in words: ``"38.0 % lower"``, or ``"59.3 % higher"``."""
+        f = self.improvement
+        return f"{100 * abs(f):.1f} % {'lower' if f >= 0 else 'higher'}"
+
     def as_motion(self) -> Any:
         """The planned motion as the scenario's :class:`~dualarm_alloc.scenario.run.Motion`.
 
