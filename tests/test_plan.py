@@ -10,7 +10,7 @@ import pytest
 from dualarm_alloc import DualArm, allocate
 from dualarm_alloc.exceptions import InputError
 from dualarm_alloc.plan import plan_motion
-from dualarm_alloc.plan.planar import BRANCH_MARGIN, REACH_MARGIN, Bounds, _held, _Problem
+from dualarm_alloc.plan.planar import BRANCH_MARGIN, REACH_MARGIN, Bounds, _Problem, _window_bases
 from dualarm_alloc.scenario import ScenarioConfig
 from dualarm_alloc.scenario.run import disturbance_along, motion
 
@@ -254,7 +254,9 @@ def test_a_window_continues_the_last_plan_with_its_offset_held() -> None:
     q_last = path.q[last].copy()
     q_last[ind] += offset
     q_last = robot.close_loop(q_last, path.poses[last])
-    more = _held(robot, path.q, q_last, last, end, path.poses)
+    # a plan whose last knot is ``last``: the window from there, its offset held beyond
+    more = next(_window_bases(robot, path.q, q_last, (last, q_last[None]), last, end,
+                              path.poses))[1:]  # fmt: skip
     assert more is not None and more.shape == (end - last, 6)
     np.testing.assert_allclose(more[:, ind] - path.q[last + 1 :, ind], np.tile(offset, (20, 1)),
                                atol=1e-12)  # fmt: skip

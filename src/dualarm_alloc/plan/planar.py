@@ -61,7 +61,7 @@ on forecasts cannot fall back on what it learns only afterwards.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field, replace
 from time import perf_counter
 from typing import Any, NamedTuple
@@ -580,13 +580,14 @@ def plan_motion(
     else:
         planned, base_value = _value(objective, tau, Pf.dt), _value(objective, tau0, Pf.dt)
     moved = not np.array_equal(knot_q, coarse.q)
-    if horizon is not None and moved and planned > base_value and _keeps(P0, knot_q):
+    keeps = moved and _keeps(P0, knot_q)
+    if horizon is not None and keeps and planned > base_value:
         # A receding horizon cannot fall back in hindsight: what it realised is its answer.
         status = "worse"
         message = (f"the receding horizon realised {planned:.4g}, more than the minimum-change "
                    f"motion's {base_value:.4g}: its forecasts missed what the current did; "
                    f"{message}")  # fmt: skip
-    elif not moved or planned > base_value or not _keeps(P0, knot_q):
+    elif not keeps or planned > base_value:
         status = "baseline" if _keeps(P0, coarse.q) else "infeasible"
         if status == "infeasible":
             message = (f"the task cannot be followed within the vehicle's bounds "
@@ -821,11 +822,10 @@ def _receding(
     reached, under ``model``'s forecast from the ``real`` current then, and the
     motion follows it to the next replanning. Each window starts from the last
     plan, and beyond its end from the minimum change with the plan's offset held
-    (:func:`_held`); the first, from the start. One that finds nothing feasible
+    (:func:`_window_bases`); the first, from the start. One that finds nothing feasible
     keeps to the last plan while it lasts.
     """
     from ..batch import batch_kinematics
-    from ..scenario.task import follow_path
 
     robot, t, poses, f_e = path.robot, path.t, path.poses, path.f_e
     N, n = path.q.shape
@@ -850,22 +850,11 @@ def _receding(
         hist = None
         if r > 0:
             hist = batch_kinematics(robot, Q[r - 1 : r], nullspace=False)["x_b"]
-        if last is None:
-            bases = [follow_path(robot, Q[r], poses[w])]
-        else:  # the last plan from here, then its offset held beyond its end (or a fresh
-            # minimum change, where the held offset meets a singular configuration)
-            base = last[1][r - last[0] : end + 1 - last[0]]
-            bases = [base]
-            if len(base) < end + 1 - r:
-                k0 = r + len(base) - 1
-                held = _held(robot, path.q, base[-1], k0, end, poses)
-                fresh = follow_path(robot, base[-1], poses[k0 : end + 1])[1:]
-                bases = [np.vstack((base, more)) for more in (held, fresh) if more is not None]
-        for base in bases:
+        for base in _window_bases(robot, path.q, Q[r], last, r, end, poses):
             P = _Problem(robot, t[w], poses[w], f_e[w], forecast, drag, base, bounds,
                          history=hist)  # fmt: skip
             if not P.evaluate(P.u0())["bad"]:
-                break
+                break  # it closes and is not singular (else: the last one offered)
         k = max(4, min(controls, math.ceil(controls * (end - r) / (N - 1)) + 3))
         free = r == 0 and not fixed_start
         Bw = basis(t[w], k, fixed_start=not free, flat_end=end < N - 1)
@@ -887,28 +876,40 @@ def _receding(
     return Q, nit, message, success, history, windows
 
 
-def _held(robot: Any, q_min: FloatArray, q_last: FloatArray, last: int, end: int,
-          poses: FloatArray) -> FloatArray | None:  # fmt: skip
-    """The knots after ``last`` to ``end``: the minimum change ``q_min`` plus the offset held.
+def _window_bases(robot: Any, q_min: FloatArray, q_now: FloatArray,
+                  last: tuple[int, FloatArray] | None, r: int, end: int,
+                  poses: FloatArray) -> Iterator[FloatArray]:  # fmt: skip
+    """The knots ``r`` to ``end`` a receding window may start from, best first, made lazily.
 
-    A plan ends with the offset of its independent joints from the minimum
-    change at rest (zero slope and curvature: :func:`basis`'s ``flat_end``), so
-    holding it on continues B's path smoothly, its speed and acceleration those
-    of the minimum change; the dependent joints are closed on ``poses``. None
-    where the held offset cannot close, or closes within :data:`REACH_MARGIN`
-    of the reach's ends.
+    The first window: the minimum change from ``q_now``. Later ones: the last
+    plan from ``r``, and beyond its end the minimum change ``q_min`` with the
+    plan's offset held (a plan's offset ends at rest, zero slope and curvature:
+    :func:`basis`'s ``flat_end``, so B's path runs on smoothly) where it closes
+    within the reach's margin; then the minimum change from the plan's end
+    (:func:`~dualarm_alloc.scenario.task.follow_path`).
     """
     from ..batch import close_loop_batch
     from ..kinematics import reach_rows
+    from ..scenario.task import follow_path
 
-    knots = np.arange(last + 1, end + 1)
+    if last is None:
+        yield follow_path(robot, q_now, poses[r : end + 1])
+        return
+    base = last[1][r - last[0] : end + 1 - last[0]]
+    if len(base) == end + 1 - r:
+        yield base
+        return
+    k0 = r + len(base) - 1
+    knots = np.arange(k0 + 1, end + 1)
     try:
-        out: FloatArray = close_loop_batch(robot, q_min[knots] + (q_last - q_min[last]),
-                                           poses[knots])  # fmt: skip
+        held = close_loop_batch(robot, q_min[knots] + (base[-1] - q_min[k0]), poses[knots])
     except LoopClosureError:
-        return None
-    d, lo, hi = reach_rows(robot.chain, out, poses[knots])
-    return out if np.minimum(d - lo, hi - d).min() >= REACH_MARGIN * (hi - lo).max() else None
+        pass
+    else:  # offered where it keeps REACH_MARGIN inside the reach
+        d, lo, hi = reach_rows(robot.chain, held, poses[knots])
+        if np.minimum(d - lo, hi - d).min() >= REACH_MARGIN * (hi - lo).max():
+            yield np.vstack((base, held))
+    yield np.vstack((base, follow_path(robot, base[-1], poses[k0 : end + 1])[1:]))
 
 
 def _scenarios(model: Any, t_now: float, speed: float, angle: float, t: FloatArray,
