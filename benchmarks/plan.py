@@ -13,7 +13,12 @@ current's forecast) and with hindsight. It writes ``plan.md`` and ``plan.json``:
   10; the minimum-change motion's, beside it);
 - the planning's wall time against the task's own 10 s (goal < 10 s);
 - the receding horizon's realised peak against the plan made with hindsight
-  (goal: within 15 %, median over the seeds).
+  (goal: within 15 %, median over the seeds);
+- the UVMS's plate circle (201 steps, planned on 51 knots, the same bounds,
+  the start kept) for the peak thrust of its eight thrusters, judged by the QP
+  within the URDF's effort limits on every step, on ``--uvms-seeds`` current
+  seeds (goal: at least 30 % lower than on the minimum-change motion, on every
+  seed).
 """
 
 from __future__ import annotations
@@ -27,10 +32,20 @@ import numpy as np
 __all__ = ["main", "plan_goals"]
 
 
-def plan_goals(seeds: int = 10) -> dict[str, Any]:
-    """Both objectives on ``seeds`` current seeds (see the module)."""
+def plan_goals(seeds: int = 10, uvms_seeds: int = 3) -> dict[str, Any]:
+    """Both objectives on ``seeds`` current seeds, the UVMS's thrust on ``uvms_seeds``."""
     from dualarm_alloc.plan import plan_motion
     from dualarm_alloc.scenario import ScenarioConfig
+    from dualarm_alloc.scenario.spatial import SpatialConfig
+
+    uvms = []
+    for seed in range(uvms_seeds):
+        u = plan_motion(SpatialConfig(seed=seed), objective="thrust")
+        uvms.append({"seed": seed, "base": u.baseline_value, "plan": u.value,
+                     "reduction": u.improvement, "s": u.elapsed, "status": u.status,
+                     "iterations": u.iterations})  # fmt: skip
+        print(f"uvms seed {seed}: peak thrust {u.baseline_value:.1f} -> {u.value:.1f} N "
+              f"({u.status}, {u.elapsed:.0f} s)", file=sys.stderr)  # fmt: skip
 
     rows = []
     for seed in range(seeds):
@@ -50,7 +65,7 @@ def plan_goals(seeds: int = 10) -> dict[str, Any]:
               f"({p.elapsed:.1f} s); left {c.baseline_value:.1f} -> {c.value:.2g} N "
               f"({c.elapsed:.1f} s); receding {r.value:.1f} N·m ({r.elapsed:.1f} s)",
               file=sys.stderr)  # fmt: skip
-    return {"rows": rows}
+    return {"rows": rows, "uvms": uvms}
 
 
 def report(r: dict[str, Any]) -> str:
@@ -63,6 +78,13 @@ def report(r: dict[str, Any]) -> str:
     times = np.array([x["peak_s"] for x in rows] + [x["cap_s"] for x in rows])
     ratio = np.array([x["rh_ratio"] for x in rows])
     n = len(rows)
+    uv = r.get("uvms", [])
+    ured = np.array([x["reduction"] for x in uv]) if uv else np.zeros(1)
+    uvms_goal = [
+        f"| UVMS plate circle: peak thrust (eight thrusters, the QP on 201 steps) | >= 30 % "
+        f"lower, every seed | {100 * ured.min():.1f} % lowest, {100 * np.median(ured):.1f} % "
+        f"median over {len(uv)} seeds | {'met' if ured.min() >= 0.3 else 'missed'} |"
+    ][: len(uv) and 1]
     lines = [
         "# Planner benchmark: the self-motion against the minimum-change motion",
         "",
@@ -85,6 +107,7 @@ def report(r: dict[str, Any]) -> str:
         f"median | "
         f"{100 * (np.median(ratio) - 1):+.1f} % (range {100 * (ratio.min() - 1):+.1f} to "
         f"{100 * (ratio.max() - 1):+.1f} %) | {'met' if np.median(ratio) <= 1.15 else 'missed'} |",
+        *uvms_goal,
         "",
         "| seed | peak min-change [N·m] | peak planned [N·m] | reduction | time [s] | "
         "left by the QP min-change [N] | planned [N] | time [s] | start kept: hindsight "
@@ -99,6 +122,12 @@ def report(r: dict[str, Any]) -> str:
             f"{x['rh_plan']:.1f} "
             f"({x['rh_status']}) | {x['rh_s']:.0f} |"
         )
+    if uv:
+        head = "| UVMS seed | peak thrust min-change [N] | planned [N] | reduction | status | "
+        lines += ["", head + "SLSQP iterations | time [s] |", "|---|---|---|---|---|---|---|"]
+        lines += [f"| {x['seed']} | {x['base']:.1f} | {x['plan']:.1f} | "
+                  f"{100 * x['reduction']:.1f} % | {x['status']} | {x['iterations']} | "
+                  f"{x['s']:.0f} |" for x in uv]  # fmt: skip
     return "\n".join([*lines, ""])
 
 
@@ -108,8 +137,9 @@ def main(argv: list[str] | None = None) -> int:
 
     p = parser("plan", __doc__)
     p.add_argument("--seeds", type=int, default=10, help="current seeds 0..N-1")
+    p.add_argument("--uvms-seeds", type=int, default=3, help="the UVMS's current seeds 0..N-1")
     args = p.parse_args(argv)
-    return write_goals(args.out, "plan", plan_goals(args.seeds), report)
+    return write_goals(args.out, "plan", plan_goals(args.seeds, args.uvms_seeds), report)
 
 
 if __name__ == "__main__":

@@ -39,8 +39,8 @@ def test_jacobians_against_finite_differences_of_the_closed_loop() -> None:
         um[i] -= h
         fresh = _problem()  # a second problem: its closures start from scratch
         ep, em = fresh.evaluate(up), fresh.evaluate(um)
-        dtau = (ep["tau"][knot] - em["tau"][knot]) / (2 * h)
-        np.testing.assert_allclose(e["dtau"][knot][:, joint], dtau, rtol=1e-5, atol=1e-5)
+        dtau = (ep["load"][knot] - em["load"][knot]) / (2 * h)
+        np.testing.assert_allclose(e["dload"][knot][:, joint], dtau, rtol=1e-5, atol=1e-5)
         dxb = (ep["x_b"][knot] - em["x_b"][knot]) / (2 * h)
         np.testing.assert_allclose(e["JB"][knot][:, joint], dxb, rtol=1e-6, atol=1e-8)
         J = P.reach(u)[1]

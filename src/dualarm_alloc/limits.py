@@ -262,8 +262,15 @@ class Thrusters:
         if self.frame == "world":
             out: FloatArray = self.B_u
             return out
-        R = kin.R_b  # type: ignore[attr-defined]
-        return np.vstack((R @ self.B_u[:3], R @ self.B_u[3:]))
+        out = self.matrices(kin.R_b[None])[0]  # type: ignore[attr-defined]
+        return np.ascontiguousarray(out)
+
+    def matrices(self, R_b: FloatArray) -> FloatArray:
+        """:meth:`matrix` at every vehicle attitude ``R_b`` (N, 3, 3): (N, d, m)."""
+        R = np.asarray(R_b, dtype=float)
+        if self.frame == "world":
+            return np.broadcast_to(self.B_u, (len(R), *self.B_u.shape))
+        return np.concatenate((R @ self.B_u[:3], R @ self.B_u[3:]), axis=1)
 
     @classmethod
     def from_layout(

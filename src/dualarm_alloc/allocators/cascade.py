@@ -104,11 +104,23 @@ def unconstrained(
     tau0 = np.array(exact_torque(JeT, JBT, fe, wd, ti))
     if thrusters is None:
         return tau0, None
-    # u minimises |tau0 - J_B^T B_u u|_W^2 + u^T C u.
-    G = kin.J_B.T @ thrusters.matrix(kin)
+    return thrust_split(kin.J_B.T @ thrusters.matrix(kin), tau0, thrusters.cost, weight)
+
+
+def thrust_split(
+    G: FloatArray, tau0: FloatArray, cost: FloatArray, weight: FloatArray | None = None
+) -> tuple[FloatArray, FloatArray]:
+    r"""The exact torque ``tau0`` shared with thrusters whose torque map is ``G = J_B^T B_u``.
+
+    ``u`` minimises :math:`|\tau_0 - G u|_W^2 + u^T C u`; answers ``(tau0 - G u, u)``.
+    One row (``G`` (n, m), ``tau0`` (n,)) or a stack of them (``G`` (N, n, m), ``tau0``
+    (N, n)), the same formula.
+    """
     WG = G if weight is None else weight @ G
-    u = np.linalg.solve(G.T @ WG + thrusters.cost, WG.T @ tau0)
-    tau: FloatArray = tau0 - G @ u
+    GT = np.swapaxes(G, -1, -2)
+    WGT = np.swapaxes(WG, -1, -2)
+    u: FloatArray = np.asarray(np.linalg.solve(GT @ WG + cost, WGT @ tau0[..., None]))[..., 0]
+    tau: FloatArray = tau0 - (G @ u[..., None])[..., 0]
     return tau, u
 
 

@@ -1,4 +1,4 @@
-"""``dualarm-alloc plan``: the self-motion of the paper's scenario planned for the least torque."""
+"""``dualarm-alloc plan``: a scenario's self-motion planned for the least torque or thrust."""
 
 from __future__ import annotations
 
@@ -15,20 +15,27 @@ def add(sub: Subparsers, fmt: type[argparse.HelpFormatter]) -> None:
     p = sub.add_parser(
         "plan",
         help="plan the closed chain's self-motion for the least torque",
-        description="Plan where the vehicle goes along the paper's task (the closed chain's "
-        "free motion) so that the exact allocation needs the least: the peak torque, the "
-        "QP's capability within --tau-max, or the effort; the loop closed at every knot, "
-        "B's speed and acceleration bounded. Writes plan.csv (both motions), figures and "
-        "report.md into --out.",
+        description="Plan where the vehicle goes along the task (the closed chain's free "
+        "motion) so that the allocation needs the least: on the paper robot the peak torque, "
+        "the QP's capability within --tau-max, or the effort; on the UVMS's plate circle the "
+        "peak thrust of its eight thrusters (the default there), the peak torque or the "
+        "effort. The loop is closed at every knot, B's speed and acceleration bounded. "
+        "Writes plan.csv (both motions), figures and report.md into --out.",
         formatter_class=fmt,
     )
-    p.add_argument("--robot", choices=("paper",), default="paper",
-                   help="the planar paper robot (the UVMS is not planned yet)")  # fmt: skip
-    p.add_argument("--objective", choices=("peak_torque", "capability", "effort"),
-                   default="peak_torque", help="what to minimise")  # fmt: skip
+    p.add_argument("--robot", choices=("paper", "uvms"), default="paper",
+                   help="the planar paper robot's scenario, or the shipped UVMS's plate "
+                   "circle")  # fmt: skip
+    p.add_argument("--objective", choices=("peak_torque", "capability", "effort", "thrust"),
+                   default=None, help="what to minimise (default peak_torque on the paper "
+                   "robot, thrust on the UVMS)")  # fmt: skip
     add_seed(p)
-    p.add_argument("--steps", type=number(int, positive=True, least=5), default=101,
-                   help="knots over the task's 10 s")  # fmt: skip
+    p.add_argument("--steps", type=number(int, positive=True, least=5), default=None,
+                   help="the scenario's steps over its 10 s (default 101 on the paper robot, "
+                   "201 on the UVMS)")  # fmt: skip
+    p.add_argument("--knots", type=number(int, positive=True, least=5), default=None,
+                   help="knots the plan is made on (default 101 on the paper robot, 51 on "
+                   "the UVMS, at most --steps)")  # fmt: skip
     p.add_argument("--tau-max", type=number(float, positive=True), default=None,
                    help="the QP's torque limit of --objective capability [N·m]")  # fmt: skip
     p.add_argument("--start", choices=("fixed", "free"), default="free",
@@ -51,6 +58,21 @@ def add(sub: Subparsers, fmt: type[argparse.HelpFormatter]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Plan, then write the CSV, the figures and the report."""
+    uvms = args.robot == "uvms"
+    if args.objective is None:
+        args.objective = "thrust" if uvms else "peak_torque"
+    steps = (201 if uvms else 101) if args.steps is None else int(args.steps)
+    if args.knots is not None and args.knots > steps:
+        raise UsageError(f"--knots must be at most --steps ({steps})")
+    if uvms and args.objective == "capability":
+        raise UsageError("--objective capability is the paper robot's; the UVMS plans thrust, "
+                         "peak_torque or effort")  # fmt: skip
+    if not uvms and args.objective == "thrust":
+        raise UsageError("--objective thrust is the UVMS's (--robot uvms): the paper robot's "
+                         "plans have no thrusters")  # fmt: skip
+    if uvms and args.horizon is not None:
+        raise UsageError("--horizon is the paper robot's: the UVMS is planned with the whole "
+                         "current known")  # fmt: skip
     if args.objective == "capability" and args.tau_max is None:
         raise UsageError("--objective capability needs --tau-max (the QP's limit)")
     if args.objective != "capability" and args.tau_max is not None:
@@ -66,12 +88,14 @@ def run(args: argparse.Namespace) -> int:
     from ..plan import plan_motion
     from ..plan.output import write_plan_csv, write_plan_figures, write_plan_report
     from ..scenario import ScenarioConfig
+    from ..scenario.spatial import SpatialConfig
 
     total = int(args.max_iter)
-    config = ScenarioConfig(steps=int(args.steps), seed=int(args.seed))
+    config = (SpatialConfig(steps=steps, seed=int(args.seed)) if uvms else
+              ScenarioConfig(steps=steps, seed=int(args.seed)))  # fmt: skip
     opts = {"objective": args.objective, "limits": args.tau_max, "start": args.start,
             "vehicle_speed": args.vehicle_speed, "vehicle_accel": args.vehicle_accel,
-            "max_iter": total}  # fmt: skip
+            "max_iter": total, "knots": args.knots}  # fmt: skip
     runs: list[tuple[str, dict[str, Any]]] = [("plan", {})]
     if args.horizon is not None:  # hindsight first, then the receding horizon beside it
         runs.append(("receding", {"horizon": args.horizon, "replan_every": args.replan_every}))
@@ -87,8 +111,10 @@ def run(args: argparse.Namespace) -> int:
     p, hindsight = plans[-1], (plans[0] if len(plans) > 1 else None)
     write_plan_csv(p, out / "plan.csv")
     figures = [] if args.no_figures else write_plan_figures(p, out, args.tau_max, hindsight)
+    knots = len(p.knot_t) if p.knot_t is not None else steps
+    scenario = "The UVMS's plate circle" if uvms else "The paper's scenario"
     settings = (
-        f"The paper's scenario (seed {args.seed}, {args.steps} knots), objective "
+        f"{scenario} (seed {args.seed}, {steps} steps, planned on {knots} knots), objective "
         f"{args.objective}, start {args.start}, B within {args.vehicle_speed:g} m/s and "
         f"{args.vehicle_accel:g} m/s². Command: `dualarm-alloc " + " ".join(args.argv) + "`."
     )

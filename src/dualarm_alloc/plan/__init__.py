@@ -9,8 +9,11 @@ the loop closed at every knot and the vehicle's speed and acceleration bounded.
 It plans the planar paper robot (a
 :class:`~dualarm_alloc.scenario.ScenarioConfig`) with the objectives
 ``"peak_torque"``, ``"capability"`` and ``"effort"``, with the whole current
-known or on a receding horizon under its forecast; see
-:mod:`dualarm_alloc.plan.planar`. A plan runs in the scenario
+known or on a receding horizon under its forecast (see
+:mod:`dualarm_alloc.plan.planar`), and the shipped UVMS's plate circle (a
+:class:`~dualarm_alloc.scenario.spatial.SpatialConfig`) for the peak thrust
+of its eight thrusters, the peak torque or the effort (see
+:mod:`dualarm_alloc.plan.spatial`). A plan runs in the scenario
 (``run_scenario(config, path=plan.as_motion())``, ``reproduce --motion planned``), in
 MuJoCo (``simulate(motion=plan)``) and in campaigns (the ``motion`` parameter).
 """

@@ -64,7 +64,7 @@ import math
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field, replace
 from time import perf_counter
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
@@ -73,7 +73,7 @@ from ..exceptions import InputError, LoopClosureError, SingularConfigurationErro
 
 __all__ = ["KNOTS", "MOTIONS", "OBJECTIVES", "PlannedMotion", "plan_motion", "resample"]
 
-OBJECTIVES = ("peak_torque", "capability", "effort")
+OBJECTIVES = ("peak_torque", "capability", "effort", "thrust")
 #: A scenario's motion: the minimum change of the joints, or planned by :func:`plan_motion`.
 MOTIONS = ("min_change", "planned")
 #: Knots a plan is made on by default (the scenario's steps, if fewer).
@@ -85,6 +85,9 @@ FD_STEP = 1e-6
 REACH_MARGIN = 0.02
 #: How far from straight an independent elbow is kept [rad] (:meth:`_Problem.branch_rows`).
 BRANCH_MARGIN = 0.05
+#: The vehicle's rows ``1 - |d|² / b²`` are given to SLSQP less this: its iterates, which
+#: may stop a little outside what it is given, stay within the true bounds (0.05 % of each).
+SLACK = 1e-3
 #: SLSQP is given the epigraph's rows ``(z -+ tau) / peak >= 0`` where they are within
 #: ``WORKING`` of binding (the torques of at least a quarter of the peak); the rest are
 #: checked at its solution, and added where they bind.
@@ -145,6 +148,9 @@ class PlannedMotion:
         The receding horizon's [s] (None: planned with the whole current known).
     windows : int
         Plans made (1 with hindsight, one per replanning with a horizon).
+    thrust, baseline_thrust : (N, m) ndarray or None
+        The UVMS's thrust along both motions (the QP with its eight thrusters
+        within the URDF's effort limits) [N]; None for the planar robot.
     """
 
     t: FloatArray
@@ -172,6 +178,8 @@ class PlannedMotion:
     horizon: float | None = None
     replan_every: float | None = None
     windows: int = 1
+    thrust: FloatArray | None = None
+    baseline_thrust: FloatArray | None = None
 
     @property
     def improvement(self) -> float:
@@ -230,6 +238,7 @@ class _Problem:
         self.bounds_w = (bounds.yaw_rate * self.dt, bounds.yaw_accel * self.dt**2)
         self.history = np.zeros((0, 3)) if history is None else np.atleast_2d(history)
         self.m = len(self.ind)
+        self.width = self.n  # the load's columns: the torques
         # Each arm's middle joint: the side of straight it is on is the arm's branch. An
         # independent one is kept there by a row; a dependent one by the closure (straight is
         # the end of the sub-chain's reach), which refuses a Newton that lands on the other.
@@ -377,7 +386,7 @@ class _Problem:
         except (LoopClosureError, SingularConfigurationError):  # past reach, or singular
             return {"bad": True}
         JB = kin["J_B"] @ G  # (N, 3, m): B's (x, y, yaw) along u
-        out = {"Q": Q, "tau": tau, "w_d": w_d, "x_b": kin["x_b"], "dtau": dtau, "JB": JB,
+        out = {"Q": Q, "load": tau, "w_d": w_d, "x_b": kin["x_b"], "dload": dtau, "JB": JB,
                "bad": False}  # fmt: skip
         if len(self._cache) > 8:
             self._cache.clear()
@@ -444,27 +453,36 @@ def plan_motion(
     horizon: float | None = None,
     replan_every: float | None = None,
     robust: float = 1.0,
+    thrusters: Any = None,
     max_iter: int = 200,
     tol: float = 1e-6,
     progress: Callable[[int, float], None] | None = None,
 ) -> PlannedMotion:
-    """Plan the self-motion of the paper's scenario that needs the least (see the module).
+    """Plan the self-motion of a scenario that needs the least (see the module).
 
     Parameters
     ----------
-    config : ScenarioConfig, optional
-        The scenario (its robot, arc, current and seed); by default
-        ``ScenarioConfig(steps=101)``. The plan's baseline is its
-        minimum-change motion.
-    objective : {"peak_torque", "capability", "effort"}
-        What to minimise (see the module).
+    config : ScenarioConfig or SpatialConfig, optional
+        The scenario (its robot, path, current and seed); by default
+        ``ScenarioConfig(steps=101)``, the paper's. A
+        :class:`~dualarm_alloc.scenario.spatial.SpatialConfig` plans the
+        shipped UVMS's plate circle (:mod:`dualarm_alloc.plan.spatial`). The
+        plan's baseline is the scenario's minimum-change motion.
+    objective : {"peak_torque", "capability", "effort", "thrust"}
+        What to minimise (see the module). ``"thrust"`` (the UVMS's eight
+        thrusters' peak) and ``"capability"`` (the planar robot's) are each one
+        robot's.
+    thrusters : Thrusters, optional
+        The UVMS's thrusters of ``"thrust"`` (default the scenario's eight,
+        within its ``thrust_max``); refused elsewhere.
     limits : Limits or float, optional
         The QP's torque limits of ``"capability"`` (a float: the same on every
         joint) [N·m]; required there, refused elsewhere.
     vehicle_speed, vehicle_accel : float
         Bounds on B's speed [m/s] and acceleration [m/s²], positive.
     yaw_rate, yaw_accel : float
-        Bounds on the vehicle's yaw rate [rad/s] and acceleration [rad/s²].
+        Bounds on the vehicle's yaw rate [rad/s] and acceleration [rad/s²] (the
+        UVMS: its angular rate and acceleration, about any axis).
     start : {"fixed", "free"}
         Keep the scenario's start configuration, or let the plan choose it.
     max_joint_change : float
@@ -496,28 +514,21 @@ def plan_motion(
     ------
     InputError
         An unknown objective or start, a non-positive bound, a config that is
-        not the planar scenario's, ``limits`` missing for ``"capability"`` (or
-        given elsewhere), knots or a horizon out of range.
+        neither scenario's, ``limits`` missing for ``"capability"`` (or
+        given elsewhere), ``"thrust"`` without the UVMS's thrusters, an
+        objective the robot does not plan, knots or a horizon out of range.
     """
     from ..scenario import ScenarioConfig
     from ..scenario.run import disturbance_along, motion
+    from ..scenario.spatial import SpatialConfig
 
     config = ScenarioConfig(steps=101) if config is None else config
-    if not isinstance(config, ScenarioConfig):
-        raise InputError("config", f"expected a ScenarioConfig, got {type(config).__name__}")
-    if config.park_vehicle:
-        raise InputError("config", "park_vehicle holds the vehicle still: the chain has no "
-                         "free motion left to plan")  # fmt: skip
+    spatial = isinstance(config, SpatialConfig)
+    if not isinstance(config, ScenarioConfig) and not spatial:
+        raise InputError("config", f"expected a ScenarioConfig (the paper robot) or a "
+                         f"SpatialConfig (the UVMS), got {type(config).__name__}")  # fmt: skip
     if objective not in OBJECTIVES:
         raise InputError("objective", f"expected one of {OBJECTIVES}, got {objective!r}")
-    if objective == "capability":
-        from ..limits import Limits
-
-        if limits is None:
-            raise InputError("limits", "objective 'capability' needs the QP's limits")
-        limits = limits if isinstance(limits, Limits) else Limits(limits)
-    elif limits is not None:
-        raise InputError("limits", f"are the QP's of 'capability', not of {objective!r}")
     if start not in ("fixed", "free"):
         raise InputError("start", f"expected 'fixed' or 'free', got {start!r}")
     for name, v in (("vehicle_speed", vehicle_speed), ("vehicle_accel", vehicle_accel),
@@ -526,8 +537,44 @@ def plan_motion(
         _positive(name, v)
     _integer("controls", controls, 4)
     _integer("max_iter", max_iter, 1)
+    if knots is not None:
+        _integer("knots", knots, 5)
+    bounds = Bounds(vehicle_speed, vehicle_accel, yaw_rate, yaw_accel)
+    if spatial:
+        from .spatial import SPATIAL_OBJECTIVES, plan_uvms
+
+        if objective not in SPATIAL_OBJECTIVES:
+            raise InputError("objective", f"the UVMS plans one of {SPATIAL_OBJECTIVES}, got "
+                             f"{objective!r}")  # fmt: skip
+        for name, given in (("limits", limits), ("horizon", horizon),
+                            ("replan_every", replan_every)):  # fmt: skip
+            if given is not None:
+                raise InputError(name, "is not planned for the UVMS (its objectives are judged "
+                                 "within the URDF's effort limits, with the whole current "
+                                 "known)")  # fmt: skip
+        if thrusters is not None and objective != "thrust":
+            raise InputError("thrusters", f"are the objective 'thrust''s, not {objective!r}'s")
+        return plan_uvms(config, objective=objective, bounds=bounds, start=start,
+                         max_joint_change=max_joint_change, knots=knots, controls=controls,
+                         max_iter=max_iter, tol=tol, thrusters=thrusters,
+                         progress=progress)  # fmt: skip
+    if objective == "thrust":
+        raise InputError("thrusters", "objective 'thrust' plans the UVMS's thrusters (a "
+                         "SpatialConfig); the planar paper robot's plans have none")  # fmt: skip
+    if thrusters is not None:
+        raise InputError("thrusters", "are the UVMS's objective 'thrust''s")
+    if config.park_vehicle:
+        raise InputError("config", "park_vehicle holds the vehicle still: the chain has no "
+                         "free motion left to plan")  # fmt: skip
+    if objective == "capability":
+        from ..limits import Limits
+
+        if limits is None:
+            raise InputError("limits", "objective 'capability' needs the QP's limits")
+        limits = limits if isinstance(limits, Limits) else Limits(limits)
+    elif limits is not None:
+        raise InputError("limits", f"are the QP's of 'capability', not of {objective!r}")
     K = min(config.steps, KNOTS) if knots is None else knots
-    _integer("knots", K, 5)
     if K > config.steps:
         raise InputError("knots", f"at most the scenario's {config.steps} steps, got {K}")
     dt = config.task.duration / (K - 1)
@@ -551,7 +598,6 @@ def plan_motion(
     series, _, scale = disturbance_along(config, fine, config.seed, config.current_scale)
     coarse = fine if K == config.steps else motion(replace(config, steps=K))
     real = _series(config, coarse.t, scale)
-    bounds = Bounds(vehicle_speed, vehicle_accel, yaw_rate, yaw_accel)
     opts: dict[str, Any] = {"objective": objective, "max_joint_change": max_joint_change,
             "max_iter": max_iter, "tol": tol}  # fmt: skip
     # The problem on the knots under the real current: the hindsight plan's, and the judge of
@@ -612,6 +658,12 @@ def _keeps(P: _Problem, Q: FloatArray) -> bool:
     return not e["bad"] and bool(P.vehicle(e)[0].min() >= -1e-6)
 
 
+def _holds(P: Problem, e: dict[str, Any], u: FloatArray) -> bool:
+    """Whether an evaluation keeps the vehicle's bounds and the reach (to 1e-6 of each row)."""
+    g = np.concatenate((P.vehicle(e)[0], P.reach(u)[0]))
+    return bool(g.min(initial=0.0) >= -1e-6)
+
+
 def _positive(name: str, v: Any) -> None:
     if isinstance(v, bool) or not isinstance(v, int | float) or not 0 < v < math.inf:
         raise InputError(name, f"expected a positive number, got {v!r}")
@@ -645,8 +697,31 @@ class _Solution(NamedTuple):
     history: list[float]
 
 
+class Problem(Protocol):
+    """What :func:`_optimise` asks of a problem: the planar :class:`_Problem`, or the UVMS's.
+
+    ``evaluate(u)`` answers a dict with ``bad``, and where it is not, ``Q`` (N, n),
+    ``load`` (S N, width) (the torques or the thrust whose peak or effort is the
+    objective) and ``dload`` (S N, width, m) its derivative by each knot's own
+    independent joints (and ``dload_side``, by its neighbours', where they move it).
+    ``vehicle(e)`` and ``reach(u)`` are rows ``g >= 0`` and their Jacobians over u.
+    """
+
+    N: int
+    m: int
+    n: int
+    S: int
+    width: int
+    dt: float
+
+    def u0(self) -> FloatArray: ...
+    def evaluate(self, u: FloatArray) -> dict[str, Any]: ...
+    def vehicle(self, e: dict[str, Any]) -> tuple[FloatArray, FloatArray]: ...
+    def reach(self, u: FloatArray) -> tuple[FloatArray, FloatArray]: ...
+
+
 def _optimise(
-    P: _Problem,
+    P: Problem,
     B: FloatArray,
     *,
     objective: str,
@@ -682,7 +757,7 @@ def _optimise(
         return out
 
     def value(e: dict[str, Any]) -> float:
-        return _value(objective, ahead_of(e["tau"]), dt) / (1 if peak else P.S)
+        return _value(objective, ahead_of(e["load"]), dt) / (1 if peak else P.S)
 
     base_value = value(base) or 1.0
     nc = K * m
@@ -697,8 +772,17 @@ def _optimise(
         return out
 
     def tau_jac(e: dict[str, Any]) -> FloatArray:
-        """The torques' Jacobian over the coefficients (N n, K m), from each knot's own."""
-        J = np.einsum("kij,kl->kilj", ahead_of(e["dtau"]), np.tile(B[ahead:], (P.S, 1)))
+        """The loads' Jacobian over the coefficients (N L, K m).
+
+        From each knot's own joints, and its neighbours' where the load moves
+        with them too (``dload_side``: the UVMS's drag, through the twist).
+        """
+        J = np.einsum("kij,kl->kilj", ahead_of(e["dload"]), np.tile(B[ahead:], (P.S, 1)))
+        if "dload_side" in e:  # one current: d load_k / d u_{k-1}, d u_{k+1}
+            zero = np.zeros((1, K))
+            shifted = (np.vstack((zero, B[:-1])), np.vstack((B[1:], zero)))
+            for d, Bs in zip(e["dload_side"], shifted, strict=True):
+                J += np.einsum("kij,kl->kilj", d[ahead:], Bs[ahead:])
         out: FloatArray = J.reshape(-1, nc)
         return out
 
@@ -719,16 +803,16 @@ def _optimise(
             return g
         e = P.evaluate(u_of(x))
         if not e["bad"]:
-            g[:] = 2 * dt * (ahead_of(e["tau"]).ravel() @ tau_jac(e)) / base_value / P.S
+            g[:] = 2 * dt * (ahead_of(e["load"]).ravel() @ tau_jac(e)) / base_value / P.S
         return g
 
     def rows(e: dict[str, Any], u: FloatArray, x: FloatArray) -> FloatArray:
         """Every inequality row ``g >= 0``: the epigraph's (if any), the vehicle's, the reach."""
-        veh = P.vehicle(e)[0]
+        veh = P.vehicle(e)[0] - SLACK  # the solver's bounds, a hair inside the vehicle's
         reach = P.reach(u)[0]
         if not peak:
             return np.concatenate((veh, reach))
-        tau = ahead_of(e["tau"]).ravel() / base_value
+        tau = ahead_of(e["load"]).ravel() / base_value
         z = x[nc] / base_value
         return np.concatenate((z - tau, z + tau, veh, reach))
 
@@ -753,7 +837,7 @@ def _optimise(
         e0 = P.evaluate(u_of(x))
         if peak and not e0["bad"]:
             x[nc] = value(e0)
-    g0[2 * P.S * (N - ahead) * P.n * peak :] = -np.inf
+    g0[2 * P.S * (N - ahead) * P.width * peak :] = -np.inf
     work = np.flatnonzero(g0 <= WORKING)
 
     def cons(x: FloatArray) -> FloatArray:
@@ -794,11 +878,11 @@ def _optimise(
         if peak:  # resume with the epigraph's z at the allocation's own peak: its rows hold
             x[nc] = max(x[nc], value(e))
     e = P.evaluate(u_of(x))
-    ok = not e["bad"] and bool(P.vehicle(e)[0].min() >= -1e-6)
+    ok = not e["bad"] and _holds(P, e, u_of(x))
     if ok and value(e) <= value(base):
         return _Solution(e["Q"], value(e), True, bool(res.success), nit, str(res.message),
                          history)  # fmt: skip
-    base_ok = bool(P.vehicle(base)[0].min() >= -1e-6)
+    base_ok = _holds(P, base, U0.ravel())
     return _Solution(base["Q"], value(base), base_ok, False, nit, str(res.message), history)
 
 

@@ -77,12 +77,25 @@ class FossenDamping:
         twist_b : (6,) ndarray, optional
             The vehicle's own twist at B, world axes (``J_B @ qdot``); default still.
         """
-        R = np.asarray(R_b, dtype=float)
         nu = np.zeros(6) if twist_b is None else np.asarray(twist_b, dtype=float)
+        out: FloatArray = self.wrenches_at_b(np.asarray(R_b, dtype=float)[None], point_b,
+                                             np.asarray(water, dtype=float)[None],
+                                             nu[None])[0]  # fmt: skip
+        return out
+
+    def wrenches_at_b(
+        self, R_b: FloatArray, point_b: FloatArray, water: FloatArray, twist_b: FloatArray
+    ) -> FloatArray:
+        """:meth:`wrench_at_b` of every row: ``R_b`` (N, 3, 3), ``water`` (N, 3), twists (N, 6)."""
+        R = np.asarray(R_b, dtype=float)
+        nu = np.asarray(twist_b, dtype=float)
         # The vehicle origin moves with v_B + omega x (origin - B).
-        r_ob = -(R @ point_b)
-        v_origin = nu[:3] + np.cross(nu[3:], r_ob)
-        nu_r = np.concatenate((R.T @ (v_origin - water), R.T @ nu[3:]))
-        tb = self.body_wrench(nu_r)
-        f, m = R @ tb[:3], R @ tb[3:]
-        return np.concatenate((f, m + np.cross(r_ob, f)))
+        r_ob = -(R @ np.asarray(point_b, dtype=float))
+        v_origin = nu[:, :3] + np.cross(nu[:, 3:], r_ob)
+        RT = np.swapaxes(R, 1, 2)
+        rel = np.concatenate(((RT @ (v_origin - water)[..., None])[..., 0],
+                              (RT @ nu[:, 3:, None])[..., 0]), axis=1)  # fmt: skip
+        tb = self.body_wrench(rel)
+        f, m = (R @ tb[:, :3, None])[..., 0], (R @ tb[:, 3:, None])[..., 0]
+        out: FloatArray = np.concatenate((f, m + np.cross(r_ob, f)), axis=1)
+        return out

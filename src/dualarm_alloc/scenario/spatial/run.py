@@ -155,6 +155,8 @@ def run_spatial(
     robot: SpatialDualArm | None = None,
     q0: Any = None,
     *,
+    path: Any = None,
+    thrusters: Thrusters | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> SpatialResult:
     """Run the spatial scenario: close the loop on the path, allocate and audit every method.
@@ -167,6 +169,13 @@ def run_spatial(
         Default the shipped UVMS.
     q0 : (n,) array_like, optional
         Start configuration; default the UVMS's ``HOME``.
+    path : (steps, n) array_like, optional
+        Closed configurations to run along instead of the minimum-change motion
+        (a planned motion, :func:`~dualarm_alloc.plan.plan_motion`); each is
+        checked to put the tool on the task's pose.
+    thrusters : Thrusters, optional
+        The thrusters of ``qp_thrusters``; default the UVMS's eight within
+        ``config.thrust_max``.
     progress : callable, optional
         Called as ``progress(done, total)`` after each step.
 
@@ -181,7 +190,7 @@ def run_spatial(
     cfg = SpatialConfig() if config is None else config
     rob = SpatialDualArm.uvms() if robot is None else robot
     t0 = perf_counter()
-    plan = spatial_plan(cfg, rob, q0)
+    plan = spatial_plan(cfg, rob, q0, path=path)
     t, Q, f_e, water, kins, worst = (
         plan.t,
         plan.q,
@@ -192,7 +201,7 @@ def run_spatial(
     )
     N, n = cfg.steps, rob.n_joints
     limits = Limits.from_urdf(rob)
-    thrusters = uvms.thrusters(cfg.thrust_max)
+    thrusters = uvms.thrusters(cfg.thrust_max) if thrusters is None else thrusters
     qdot = np.gradient(Q, t, axis=0)
     w_d = np.array(
         [
@@ -270,17 +279,28 @@ class SpatialPlan:
 
 
 def spatial_plan(
-    cfg: SpatialConfig, robot: SpatialDualArm, q0: Any = None, *, hold_vehicle: bool = False
+    cfg: SpatialConfig,
+    robot: SpatialDualArm,
+    q0: Any = None,
+    *,
+    hold_vehicle: bool = False,
+    path: Any = None,
 ) -> SpatialPlan:
     """The plate circle, closed at every step with the smallest change of all joints.
 
     With ``hold_vehicle`` only the tool arm moves: the vehicle and the clamping
-    arm keep their start (what a dynamic run asks of a heavy vehicle).
+    arm keep their start (what a dynamic run asks of a heavy vehicle). With
+    ``path`` (steps, n), its configurations are taken instead, each checked
+    to close on the task's pose (to 1e-8) from the same start as the
+    minimum-change motion's.
 
     Raises
     ------
     LoopClosureError
-        If the path leaves the robot's reach (the step is named).
+        If the path leaves the robot's reach (the step is named), or a
+        configuration of ``path`` does not close.
+    InputError
+        For a ``path`` of the wrong shape or with a non-finite entry.
     """
     from ...exceptions import LoopClosureError
     from ...spatial import uvms
@@ -295,13 +315,21 @@ def spatial_plan(
     kins: list[SpatialKinematics] = []
     worst = 0.0
     moving = range(robot.n_task) if hold_vehicle else None
+    given = None if path is None else check.matrix("path", path, (N, robot.n_joints))
     for k in range(N):
-        try:
-            q = robot.close_loop(q, X_path[k], joints=moving)
-        except LoopClosureError as exc:
-            raise type(exc)(f"step {k} (t = {t[k]:.3g} s): {exc}", *_loop_args(exc)) from exc
+        if given is not None:
+            q = given[k]
+        else:
+            try:
+                q = robot.close_loop(q, X_path[k], joints=moving)
+            except LoopClosureError as exc:
+                raise type(exc)(f"step {k} (t = {t[k]:.3g} s): {exc}", *_loop_args(exc)) from exc
         kin = robot.kinematics(q)
-        worst = max(worst, float(np.abs(kin.X_e - X_path[k]).max()))
+        err = float(np.abs(kin.X_e - X_path[k]).max())
+        if given is not None and err > 1e-8:
+            raise LoopClosureError(f"path: step {k} (t = {t[k]:.3g} s) leaves the tool "
+                                   f"{err:.3g} off the task's pose")  # fmt: skip
+        worst = max(worst, err)
         Q[k] = q
         kins.append(kin)
     return SpatialPlan(t, Q, X_path, f_e, water, kins, worst)

@@ -1,0 +1,142 @@
+"""The UVMS planner: its derivatives against re-closed differences, its plan against the QP."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dualarm_alloc import allocate
+from dualarm_alloc.exceptions import InputError
+from dualarm_alloc.limits import Limits
+from dualarm_alloc.plan import plan_motion
+from dualarm_alloc.plan.planar import Bounds
+from dualarm_alloc.plan.spatial import _SpatialProblem, position_limits
+from dualarm_alloc.scenario import ScenarioConfig
+from dualarm_alloc.scenario.spatial import SpatialConfig, spatial_plan
+from dualarm_alloc.spatial import SpatialDualArm, uvms
+from dualarm_alloc.spatial.kinematics import rotation_log
+
+#: Seed 4: not one of the benchmark's (0-2), 11 steps (the benchmark's 201 on 51 knots).
+CONFIG = SpatialConfig(steps=11, seed=4)
+BOUNDS = Bounds(0.1, 0.05, 0.1, 0.05)
+
+
+def _problem(objective: str = "thrust") -> _SpatialProblem:
+    robot = SpatialDualArm.uvms()
+    c = spatial_plan(CONFIG, robot)
+    return _SpatialProblem(robot, c.t, c.X_e, c.f_e, c.water, CONFIG.damping, c.q, BOUNDS,
+                           objective, uvms.thrusters(CONFIG.thrust_max))  # fmt: skip
+
+
+def test_uvms_jacobians_against_differences_of_the_re_closed_loop() -> None:
+    """The thrust's own and neighbour derivatives, B's twist along u and every row's Jacobian."""
+    P = _problem()
+    rng = np.random.default_rng(2)
+    u = P.u0() + rng.uniform(-0.03, 0.03, P.u0().size)
+    e = P.evaluate(u)
+    assert not e["bad"]
+    prev, nxt = e["dload_side"]
+    h = 1e-5
+    Jv, Jr = P.vehicle(e)[1], P.reach(u)[1]
+    for knot, joint in ((0, 0), (4, 2), (7, 5), (10, 3)):
+        i = knot * P.m + joint
+        up, um = u.copy(), u.copy()
+        up[i] += h
+        um[i] -= h
+        fresh = _problem()  # closures from the minimum-change motion, not from u's
+        ep, em = fresh.evaluate(up), fresh.evaluate(um)
+        d = (ep["load"] - em["load"]) / (2 * h)  # every knot's thrust: the loop re-closed
+        # the closures' 1e-10 over the step: differences good to about 1e-5 of the largest
+        tol = {"rtol": 1e-5, "atol": 1e-5 * np.abs(d).max()}
+        np.testing.assert_allclose(e["dload"][knot][:, joint], d[knot], **tol)
+        if knot + 1 < P.N:
+            np.testing.assert_allclose(prev[knot + 1][:, joint], d[knot + 1], **tol)
+        if knot > 0:
+            np.testing.assert_allclose(nxt[knot - 1][:, joint], d[knot - 1], **tol)
+        far = [k for k in range(P.N) if abs(k - knot) > 1]
+        assert np.abs(d[far]).max() <= tol["atol"]  # nothing else moves
+        pb = (ep["kins"][knot].p_b - em["kins"][knot].p_b) / (2 * h)
+        np.testing.assert_allclose(e["JB"][knot][:3, joint], pb, rtol=1e-6, atol=1e-8)
+        gp, gm = fresh.vehicle(ep)[0], fresh.vehicle(em)[0]
+        np.testing.assert_allclose(Jv[:, i], (gp - gm) / (2 * h), rtol=1e-4, atol=1e-5)
+        gp, gm = fresh.reach(up)[0], fresh.reach(um)[0]
+        np.testing.assert_allclose(Jr[:, i], (gp - gm) / (2 * h), rtol=1e-4, atol=1e-5)
+
+
+def test_the_planned_thrust_is_the_qp_s_where_no_bound_binds() -> None:
+    """The planner's load at each knot against the public allocate() with the thrusters."""
+    P = _problem()
+    e = P.evaluate(P.u0())
+    limits = Limits.from_urdf(P.robot)
+    for k in (0, 5, 10):
+        res = allocate(P.robot, e["Q"][k], P.f_e[k], e["w_d"][k], "qp", limits=limits,
+                       thrusters=P.thrusters)  # fmt: skip
+        np.testing.assert_allclose(e["load"][k], res.u, rtol=1e-6, atol=1e-5)
+
+
+def test_a_uvms_plan_lowers_the_peak_thrust_and_keeps_every_bound() -> None:
+    """Closure by forward kinematics, B's rates by differences, limits, the QP's own thrust."""
+    p = plan_motion(CONFIG, objective="thrust")
+    assert p.status in ("optimal", "improved")
+    assert p.value <= 0.7 * p.baseline_value  # the issue's goal: at least 30 % lower
+    robot = SpatialDualArm.uvms()
+    c = spatial_plan(CONFIG, robot)
+    lo, hi = position_limits(robot)
+    assert np.all(p.q >= lo - 1e-9) and np.all(p.q <= hi + 1e-9)
+    kins = [robot.kinematics(q) for q in p.q]
+    for kin, X in zip(kins, c.X_e, strict=True):
+        assert np.abs(kin.X_e - X).max() <= 1e-9  # the tool on its pose, the clamp at O
+    dt = p.t[1] - p.t[0]
+    P = np.array([k.p_b for k in kins])
+    assert np.linalg.norm(np.diff(P, axis=0), axis=1).max() <= 0.1 * dt * (1 + 1e-5)
+    assert np.linalg.norm(np.diff(P, 2, axis=0), axis=1).max() <= 0.05 * dt**2 * (1 + 1e-5)
+    R = np.array([k.R_b for k in kins])
+    w = np.array([rotation_log(R[k + 1] @ R[k].T) for k in range(len(R) - 1)])
+    assert np.linalg.norm(w, axis=1).max() <= 0.1 * dt * (1 + 1e-5)
+    # the value: the QP with the eight thrusters along the plan, recomputed here
+    limits = Limits.from_urdf(robot)
+    qdot = np.gradient(p.q, p.t, axis=0)
+    peak = 0.0
+    for k, kin in enumerate(kins):
+        w_d = CONFIG.damping.wrench_at_b(kin.R_b, robot.point_b, c.water[k], kin.J_B @ qdot[k])
+        np.testing.assert_allclose(p.w_d[k], w_d, atol=1e-9)
+        res = allocate(robot, p.q[k], c.f_e[k], w_d, "qp", limits=limits,
+                       thrusters=uvms.thrusters(CONFIG.thrust_max))  # fmt: skip
+        assert res.status.value == "optimal"
+        peak = max(peak, float(np.abs(res.u).max()))
+    assert peak == pytest.approx(p.value, rel=1e-6)
+    assert p.thrust is not None and np.abs(p.thrust).max() == pytest.approx(p.value)
+
+
+def test_uvms_plans_refuse_what_they_do_not_plan() -> None:
+    for kwargs, name in (
+        ({"objective": "capability", "limits": 40.0}, "objective"),
+        ({"horizon": 2.0}, "horizon"),
+        ({"objective": "peak_torque", "thrusters": uvms.thrusters()}, "thrusters"),
+        ({"vehicle_speed": 0.0}, "vehicle_speed"),
+    ):
+        with pytest.raises(InputError) as info:
+            plan_motion(CONFIG, **kwargs)
+        assert info.value.field == name
+    with pytest.raises(InputError) as info:
+        plan_motion(ScenarioConfig(steps=11), objective="thrust")
+    assert info.value.field == "thrusters"
+
+
+def test_plan_cli_uvms(tmp_path, capsys) -> None:
+    from dualarm_alloc.cli import main
+
+    out = tmp_path / "plan"
+    argv = ["plan", "--robot", "uvms", "--steps", "11", "--max-iter", "3", "--out", str(out)]
+    assert main(argv) == 0
+    rows = (out / "plan.csv").read_text().splitlines()
+    head = rows[0].split(",")
+    assert len(rows) == 1 + 2 * 11 and "z_b" in head and "u_7" in head
+    assert {p.name for p in out.glob("*.png")} == {"plan_path.png", "plan_thrust.png",
+                                                    "plan_convergence.png"}  # fmt: skip
+    report = (out / "report.md").read_text()
+    assert "least thrust" in report and "UVMS" in report
+    capsys.readouterr()
+    assert main(["plan", "--robot", "paper", "--objective", "thrust", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "--robot uvms" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
