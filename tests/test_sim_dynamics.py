@@ -295,3 +295,68 @@ def test_the_servo_limit_is_where_mujoco_goes_unstable() -> None:
         last[factor], peak[factor] = rates[-1], max(rates)
     assert last[0.9] < 1e-3 and peak[0.9] <= 1.0  # settles
     assert peak[1.1] > 1e3  # blows up (MuJoCo then resets the state)
+
+
+def test_mujoco_forward_the_dynamic_exact_torque_starts_the_planned_motion() -> None:
+    """Open loop (servos off), one step from rest: MuJoCo's qacc is qdd, its weld's wrench f_e.
+
+    The state is on a motion of the closed chain that starts from rest (the tool
+    held on its pose, the clamp at O, the vehicle starting to move). At rest the
+    loop's ``Jdot qdot`` vanishes: MuJoCo's constraints leave that term out (their
+    reference acceleration is Baumgarte's), so a moving state would carry its
+    error. The hull's added mass is the armature plus the rest of Fossen's form
+    (``hull_inertia``), iterated to its fixed point on MuJoCo's own ``qacc``.
+
+    MuJoCo's welds are soft: its constraint solve gives way by ``R = (1 - d) / d``
+    of the constraint space's inertia, ``d`` the impedance (at most 0.9999). A
+    stretched arm amplifies that into its joints' accelerations (one joint here:
+    13 % at d = 0.9999, 135 % at 0.999), linearly in ``R``. So MuJoCo is solved at
+    both impedances and taken to its hard limit ``R = 0`` (Richardson's
+    extrapolation, exact to first order in ``R``); the contact wrench is good to
+    0.1 % at d = 0.9999 already.
+    """
+    from dualarm_alloc import allocate
+    from dualarm_alloc.batch import batch_kinematics
+
+    robot = DualArm.paper()
+    plant, ref = planar_plan(robot, 0.05, 1e-3, 0, None, "weld", False, True, None)
+    m, d = plant.model, plant.data
+    m.actuator_gainprm[:, 0] = 0.0  # PD off: the torque alone drives the joints
+    m.actuator_biasprm[:, 1:3] = 0.0
+    q, f_e = plant.reference_q0, ref.f_e[0]
+    kin = batch_kinematics(robot, q[None])
+    qdd = kin["Gamma"][0] @ np.array([0.6, -0.4, 0.5])  # a self-motion: J_e qdd = 0
+    w_d = np.array([60.0, -35.0, 8.0])  # the current's drag at B [N, N, N m]
+    iv, ij = plant.vehicle_dof, plant.joint_dof
+
+    def forward(tau, impedance):
+        m.eq_solimp[:, :2] = impedance
+        d.qvel[:] = 0.0
+        d.qacc[:] = 0.0
+        for _ in range(60):  # the added mass beyond the armature, from MuJoCo's qacc
+            d.qfrc_applied[:] = 0.0
+            d.qfrc_applied[ij] = tau
+            d.qfrc_applied[iv] = w_d + hull_inertia(
+                plant._iplant, plant._fplant, d.qpos, d.qvel, d.qacc, np.zeros(2)
+            )
+            last = d.qacc.copy()
+            mujoco.mj_forward(m, d)
+            if np.abs(d.qacc - last).max() <= 1e-12 * max(1.0, np.abs(d.qacc).max()):
+                break
+        return d.qacc.copy(), plant.measure()[0]
+
+    def hard(tau):
+        (q1, _), (q2, w_e) = forward(tau, 0.999), forward(tau, 0.9999)
+        r1, r2 = 0.001 / 0.999, 0.0001 / 0.9999
+        return q2 + (q2 - q1) * r2 / (r1 - r2), w_e
+
+    zero = np.zeros(robot.n_joints)
+    tau = allocate(robot, q, f_e, w_d, "exact", qd=zero, qdd=qdd).tau
+    qacc, w_e = hard(tau)
+    scale = np.abs(qdd).max()
+    np.testing.assert_allclose(qacc[ij], qdd, rtol=0.01, atol=0.01 * scale)
+    np.testing.assert_allclose(qacc[iv], kin["J_B"][0] @ qdd, rtol=0.01, atol=0.01 * scale)
+    np.testing.assert_allclose(w_e, f_e, rtol=0.01, atol=0.01 * np.abs(f_e).max())
+    # The static torque (the same f_e and w_d, the motion ignored) does not start it.
+    qacc0, _ = hard(allocate(robot, q, f_e, w_d, "exact").tau)
+    assert np.abs(qacc0[ij] - qdd).max() > 0.2 * scale
