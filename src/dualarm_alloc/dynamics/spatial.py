@@ -42,9 +42,9 @@ class SpatialTree:
         cont = np.array([j.nq == 2 for j in joints])
         iq = np.array([j.idx_q for j in joints], dtype=np.int64)
         k = np.arange(len(joints))
-        self.plain = np.column_stack((k[~cont], iq[~cont]))
-        self.cont = np.column_stack((k[cont], iq[cont]))
-        self.q0 = q0
+        self.plain = np.ascontiguousarray(np.column_stack((k[~cont], iq[~cont])), dtype=np.int64)
+        self.cont = np.ascontiguousarray(np.column_stack((k[cont], iq[cont])), dtype=np.int64)
+        self.q0 = np.ascontiguousarray(q0, dtype=float)
         self.fc = int(model.getFrameId(robot.clamp))
         hyd = robot.hydrodynamics
         placed = None if np.allclose(R, np.eye(3)) and np.allclose(p, 0.0) else (R, p)
@@ -66,25 +66,20 @@ class SpatialTree:
         self.tree = ClosedTree(pin, model, self.fc, point_b, self.idx_v, hyd, vehicle=placed,
                                world_axes=True, weights=weights, buoyancy=buoy,
                                gravity=None if grav is None else grav.vector)  # fmt: skip
-        self._plain_k, self._plain_q = self.plain[:, 0].copy(), self.plain[:, 1].copy()
-        self._any_cont = bool(len(self.cont))
         # Where the joints sit in Pinocchio's configuration in order, one slice writes them.
         n, k0 = len(joints), int(iq[0]) if len(joints) else 0
-        in_order = not self._any_cont and np.array_equal(iq, np.arange(k0, k0 + n))
+        in_order = not len(self.cont) and np.array_equal(iq, np.arange(k0, k0 + n))
         self._slice = slice(k0, k0 + n) if in_order else None
 
     def configuration(self, q: FloatArray) -> FloatArray:
         """Pinocchio's configuration of the library's ``q`` (the root at the identity)."""
-        out: FloatArray = self.q0.copy()
         if self._slice is not None:
+            out: FloatArray = self.q0.copy()
             out[self._slice] = q
             return out
-        out[self._plain_q] = q[self._plain_k]
-        if self._any_cont:
-            a = q[self.cont[:, 0]]
-            out[self.cont[:, 1]] = np.cos(a)
-            out[self.cont[:, 1] + 1] = np.sin(a)
-        return out
+        from .._fast.held import to_pinocchio  # the kinematics' own map, compiled
+
+        return to_pinocchio(q, self.q0, self.plain, self.cont)  # type: ignore[no-any-return]
 
 
 def spatial_load(
