@@ -41,9 +41,14 @@ def plan_goals(seeds: int = 10, uvms_seeds: int = 3) -> dict[str, Any]:
     uvms = []
     for seed in range(uvms_seeds):
         u = plan_motion(SpatialConfig(seed=seed), objective="thrust")
+        pb = np.array([u.robot.kinematics(q).p_b for q in u.q])  # B on the judged steps
+        dt = float(u.t[1] - u.t[0])
         uvms.append({"seed": seed, "base": u.baseline_value, "plan": u.value,
                      "reduction": u.improvement, "s": u.elapsed, "status": u.status,
-                     "iterations": u.iterations})  # fmt: skip
+                     "iterations": u.iterations,
+                     "speed": float(np.linalg.norm(np.diff(pb, axis=0), axis=1).max() / dt),
+                     "accel": float(np.linalg.norm(np.diff(pb, 2, axis=0), axis=1).max() / dt**2),
+                     "travel": float(np.linalg.norm(pb[-1] - pb[0]))})  # fmt: skip
         print(f"uvms seed {seed}: peak thrust {u.baseline_value:.1f} -> {u.value:.1f} N "
               f"({u.status}, {u.elapsed:.0f} s)", file=sys.stderr)  # fmt: skip
 
@@ -124,10 +129,15 @@ def report(r: dict[str, Any]) -> str:
         )
     if uv:
         head = "| UVMS seed | peak thrust min-change [N] | planned [N] | reduction | status | "
-        lines += ["", head + "SLSQP iterations | time [s] |", "|---|---|---|---|---|---|---|"]
+        lines += ["", head + "SLSQP iterations | time [s] | B's largest speed on the 201 "
+                  "steps [m/s] | acceleration [m/s²] | start to end [m] |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
         lines += [f"| {x['seed']} | {x['base']:.1f} | {x['plan']:.1f} | "
                   f"{100 * x['reduction']:.1f} % | {x['status']} | {x['iterations']} | "
-                  f"{x['s']:.0f} |" for x in uv]  # fmt: skip
+                  f"{x['s']:.0f} | {x['speed']:.3f} | {x['accel']:.3f} | "
+                  f"{x['travel']:.2f} |" for x in uv]  # fmt: skip
+        lines += ["", "The vehicle is bounded on the 51 knots (0.1 m/s, 0.05 m/s²); the spline "
+                  "between them, closed at every step, is what the speeds above measure."]
     return "\n".join([*lines, ""])
 
 
