@@ -136,8 +136,11 @@ def report(r: dict[str, Any]) -> str:
                   f"{100 * x['reduction']:.1f} % | {x['status']} | {x['iterations']} | "
                   f"{x['s']:.0f} | {x['speed']:.3f} | {x['accel']:.3f} | "
                   f"{x['travel']:.2f} |" for x in uv]  # fmt: skip
-        lines += ["", "The vehicle is bounded on the 51 knots (0.1 m/s, 0.05 m/s²); the spline "
-                  "between them, closed at every step, is what the speeds above measure."]
+        lines += [
+            "",
+            "The vehicle is bounded on the 51 knots (0.1 m/s, 0.05 m/s²); the spline "
+            "between them, closed at every step, is what the speeds above measure.",
+        ]
     return "\n".join([*lines, ""])
 
 
