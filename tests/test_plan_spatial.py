@@ -108,6 +108,18 @@ def test_a_uvms_plan_lowers_the_peak_thrust_and_keeps_every_bound() -> None:
     assert p.thrust is not None and np.abs(p.thrust).max() == pytest.approx(p.value)
 
 
+def test_a_uvms_peak_torque_plan_is_judged_by_the_exact_allocation() -> None:
+    """The exact torque's peak along the plan, recomputed with allocate(), never above the base."""
+    p = plan_motion(CONFIG, objective="peak_torque", max_iter=60)
+    assert p.status in ("optimal", "improved")
+    assert p.value <= 0.5 * p.baseline_value  # 238.6 -> 53.0 N·m here: the wrists unloaded
+    robot = SpatialDualArm.uvms()
+    peak = max(float(np.abs(allocate(robot, q, f, w, "exact").tau).max())
+               for q, f, w in zip(p.q, p.f_e, p.w_d, strict=True))  # fmt: skip
+    assert peak == pytest.approx(p.value, rel=1e-9)
+    assert p.thrust is not None  # the thrust is reported beside it, of the same run
+
+
 def test_uvms_plans_refuse_what_they_do_not_plan() -> None:
     for kwargs, name in (
         ({"objective": "capability", "limits": 40.0}, "objective"),

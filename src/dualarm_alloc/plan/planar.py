@@ -85,9 +85,6 @@ FD_STEP = 1e-6
 REACH_MARGIN = 0.02
 #: How far from straight an independent elbow is kept [rad] (:meth:`_Problem.branch_rows`).
 BRANCH_MARGIN = 0.05
-#: The vehicle's rows ``1 - |d|² / b²`` are given to SLSQP less this: its iterates, which
-#: may stop a little outside what it is given, stay within the true bounds (0.05 % of each).
-SLACK = 1e-3
 #: SLSQP is given the epigraph's rows ``(z -+ tau) / peak >= 0`` where they are within
 #: ``WORKING`` of binding (the torques of at least a quarter of the peak); the rest are
 #: checked at its solution, and added where they bind.
@@ -239,6 +236,7 @@ class _Problem:
         self.history = np.zeros((0, 3)) if history is None else np.atleast_2d(history)
         self.m = len(self.ind)
         self.width = self.n  # the load's columns: the torques
+        self.slack = 0.0  # the vehicle's rows as they are (SLSQP ends within them here)
         # Each arm's middle joint: the side of straight it is on is the arm's branch. An
         # independent one is kept there by a row; a dependent one by the closure (straight is
         # the end of the sub-chain's reach), which refuses a Newton that lands on the other.
@@ -713,6 +711,7 @@ class Problem(Protocol):
     S: int
     width: int
     dt: float
+    slack: float  # the vehicle's rows are given to SLSQP less this (0: as they are)
 
     def u0(self) -> FloatArray: ...
     def evaluate(self, u: FloatArray) -> dict[str, Any]: ...
@@ -808,7 +807,7 @@ def _optimise(
 
     def rows(e: dict[str, Any], u: FloatArray, x: FloatArray) -> FloatArray:
         """Every inequality row ``g >= 0``: the epigraph's (if any), the vehicle's, the reach."""
-        veh = P.vehicle(e)[0] - SLACK  # the solver's bounds, a hair inside the vehicle's
+        veh = P.vehicle(e)[0] - P.slack  # the solver's bounds, a hair inside the vehicle's
         reach = P.reach(u)[0]
         if not peak:
             return np.concatenate((veh, reach))

@@ -72,6 +72,10 @@ FD_STEP = 1e-6
 JUMP = 0.5
 #: The closure's continuation moves the independent joints by at most this per substep [rad].
 SUBSTEP = 0.1
+#: The vehicle's rows ``1 - |d|² / b²`` are given to SLSQP less this: at its iteration
+#: limit it can stop a little outside what it is given (6.6e-5 on the 51 knots of seed 0),
+#: and the true bounds must hold at what is returned (0.05 % inside each).
+SLACK = 1e-3
 #: The clamping arm's smallest singular value is kept above this fraction of the
 #: minimum-change motion's at each knot (its wrist off alignment).
 CONDITION_MARGIN = 0.5
@@ -108,6 +112,7 @@ class _SpatialProblem:
     """
 
     S = 1  # one current (a hindsight plan)
+    slack = SLACK
 
     def __init__(self, robot: Any, t: FloatArray, poses: FloatArray, f_e: FloatArray,
                  water: FloatArray, damping: Any, q_base: FloatArray, bounds: Any,
