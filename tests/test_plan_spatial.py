@@ -126,6 +126,7 @@ def test_uvms_plans_refuse_what_they_do_not_plan() -> None:
         ({"horizon": 2.0}, "horizon"),
         ({"objective": "peak_torque", "thrusters": uvms.thrusters()}, "thrusters"),
         ({"vehicle_speed": 0.0}, "vehicle_speed"),
+        ({"objective": "thrust", "thrusters": "eight"}, "thrusters"),
     ):
         with pytest.raises(InputError) as info:
             plan_motion(CONFIG, **kwargs)

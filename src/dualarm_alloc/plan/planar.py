@@ -552,6 +552,12 @@ def plan_motion(
                                  "known)")  # fmt: skip
         if thrusters is not None and objective != "thrust":
             raise InputError("thrusters", f"are the objective 'thrust''s, not {objective!r}'s")
+        if thrusters is not None:
+            from ..limits import Thrusters
+
+            if not isinstance(thrusters, Thrusters) or thrusters.B_u.shape[0] != 6:
+                raise InputError("thrusters", f"expected the UVMS's spatial Thrusters (6 rows), "
+                                 f"got {thrusters!r}")  # fmt: skip
         return plan_uvms(config, objective=objective, bounds=bounds, start=start,
                          max_joint_change=max_joint_change, knots=knots, controls=controls,
                          max_iter=max_iter, tol=tol, thrusters=thrusters,
