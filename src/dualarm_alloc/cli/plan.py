@@ -44,8 +44,8 @@ def add(sub: Subparsers, fmt: type[argparse.HelpFormatter]) -> None:
                    help="bound on B's speed [m/s]")  # fmt: skip
     p.add_argument("--vehicle-accel", type=number(float, positive=True), default=0.05,
                    help="bound on B's acceleration [m/s²]")  # fmt: skip
-    p.add_argument("--max-iter", type=number(int, positive=True), default=200,
-                   help="SLSQP's iteration limit")  # fmt: skip
+    p.add_argument("--max-iter", type=number(int, positive=True), default=None,
+                   help="SLSQP's iteration limit (default 200, the UVMS 400)")  # fmt: skip
     p.add_argument("--horizon", type=number(float, positive=True), default=None,
                    help="plan on a receding horizon of this long [s] under the current's "
                    "forecast (and compare with the plan made with hindsight)")  # fmt: skip
@@ -90,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
     from ..scenario import ScenarioConfig
     from ..scenario.spatial import SpatialConfig
 
-    total = int(args.max_iter)
+    total = int(args.max_iter) if args.max_iter is not None else (400 if uvms else 200)
     config = (SpatialConfig(steps=steps, seed=int(args.seed)) if uvms else
               ScenarioConfig(steps=steps, seed=int(args.seed)))  # fmt: skip
     opts = {"objective": args.objective, "limits": args.tau_max, "start": args.start,

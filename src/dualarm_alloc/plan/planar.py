@@ -452,7 +452,7 @@ def plan_motion(
     replan_every: float | None = None,
     robust: float = 1.0,
     thrusters: Any = None,
-    max_iter: int = 200,
+    max_iter: int | None = None,
     tol: float = 1e-6,
     progress: Callable[[int, float], None] | None = None,
 ) -> PlannedMotion:
@@ -503,7 +503,8 @@ def plan_motion(
         currents ``robust`` conditional standard deviations from it in speed
         and in angle (:meth:`GaussMarkov.spread`); 0: the forecast alone.
     max_iter, tol : int, float
-        SLSQP's iteration limit and tolerance (per window).
+        SLSQP's iteration limit and tolerance (per window); the limit by default
+        200 for the paper robot, 400 for the UVMS (seed 0's plate circle takes 203).
     progress : callable, optional
         ``progress(iteration, objective)`` after each iteration (of the first
         window, for a receding horizon).
@@ -534,6 +535,8 @@ def plan_motion(
                     ("max_joint_change", max_joint_change), ("tol", tol)):  # fmt: skip
         _positive(name, v)
     _integer("controls", controls, 4)
+    if max_iter is None:  # the UVMS's 72 coefficients and its end rows take longer
+        max_iter = 400 if spatial else 200
     _integer("max_iter", max_iter, 1)
     if knots is not None:
         _integer("knots", knots, 5)

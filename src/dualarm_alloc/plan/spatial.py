@@ -360,6 +360,24 @@ class _SpatialProblem:
         add(phi, [(0, d_this), (1, d_next)], self.bounds_w[0], 0)
         add(phi[1:] - phi[:-1], [(0, -d_this[:-1]), (1, d_this[1:] - d_next[:-1]),
                                  (2, d_next[1:])], self.bounds_w[1], 0)  # fmt: skip
+        # The accelerations at the two ends, extrapolated from the first (last) two: the
+        # spline through the knots carries them on to the ends, where no difference sees them
+        # (free, they let B's acceleration on the scenario's steps reach twice its bound).
+        head, tail, M = slice(0, 4), slice(N - 4, N), N - 1  # the first and last four knots
+        w = np.array([-1.0, 4.0, -5.0, 2.0])  # 2 (last difference) - (the one before)
+        for knots, wk in ((head, w[::-1]), (tail, w)):
+            d = np.einsum("k,ka->a", wk, P[knots])[None]
+            add(d, [(o, wk[o] * Jv[knots][o][None]) for o in range(4)], self.bounds_v[1],
+                knots.start)  # fmt: skip
+        # the same of the rotation: 2 (phi_1 - phi_0) - (phi_2 - phi_1), and at the end
+        start = [(0, -2 * d_this[0]), (1, -2 * d_next[0] + 3 * d_this[1]),
+                 (2, 3 * d_next[1] - d_this[2]), (3, -d_next[2])]  # fmt: skip
+        end = [(0, d_this[M - 3]), (1, d_next[M - 3] - 3 * d_this[M - 2]),
+               (2, -3 * d_next[M - 2] + 2 * d_this[M - 1]), (3, 2 * d_next[M - 1])]  # fmt: skip
+        first_end = -2 * phi[0] + 3 * phi[1] - phi[2]
+        last_end = 2 * phi[M - 1] - 3 * phi[M - 2] + phi[M - 3]
+        for first, terms, d in ((0, start, first_end), (N - 4, end, last_end)):
+            add(d[None], [(o, D[None]) for o, D in terms], self.bounds_w[1], first)
         return np.concatenate(rows), np.vstack(jac)
 
 
