@@ -120,6 +120,14 @@ def test_a_uvms_peak_torque_plan_is_judged_by_the_exact_allocation() -> None:
     assert p.thrust is not None  # the thrust is reported beside it, of the same run
 
 
+def test_a_uvms_plan_that_finds_nothing_within_the_bounds_says_so() -> None:
+    """One iteration: the minimum-change motion (which breaks the bounds) comes back, named."""
+    p = plan_motion(CONFIG, objective="thrust", max_iter=1)
+    assert p.status == "infeasible" and "breaks them too" in p.message
+    np.testing.assert_array_equal(p.q, p.baseline_q)
+    assert p.value == p.baseline_value
+
+
 def test_uvms_plans_refuse_what_they_do_not_plan() -> None:
     for kwargs, name in (
         ({"objective": "capability", "limits": 40.0}, "objective"),

@@ -459,16 +459,22 @@ def plan_uvms(config: Any, *, objective: str, bounds: Any, start: str, max_joint
     q = resample_spatial(robot, coarse.t, sol.Q, fine.t, fine.X_e) if moved else fine.q
     value, run = judge(config, robot, q, objective, thrusters)
     base_value, base = judge(config, robot, None, objective, thrusters)
+    message = sol.message
     if moved and value <= base_value:
         status = "optimal" if sol.success else "improved"
     else:
         status = "baseline" if sol.feasible else "infeasible"
         q, run, value = fine.q, base, base_value
+        if status == "infeasible":
+            message = (f"no motion within the vehicle's bounds was found ({bounds.speed:g} m/s, "
+                       f"{bounds.accel:g} m/s²), and the minimum-change motion breaks them too: "
+                       f"it is returned only to be looked at (more iterations, or looser "
+                       f"bounds); {message}")  # fmt: skip
     return PlannedMotion(
         t=fine.t, q=q, poses=fine.X_e, f_e=fine.f_e, w_d=run.w_d, tau=run.tau["exact"],
         baseline_q=fine.q, baseline_w_d=base.w_d, baseline_tau=base.tau["exact"],
         objective=objective, value=value, baseline_value=base_value, status=status,
         iterations=sol.nit, robot=robot, history=sol.history, elapsed=perf_counter() - t0,
-        message=sol.message, config=config, knot_t=coarse.t, knot_q=sol.Q,
+        message=message, config=config, knot_t=coarse.t, knot_q=sol.Q,
         thrust=run.u["qp_thrusters"], baseline_thrust=base.u["qp_thrusters"],
     )  # fmt: skip
