@@ -20,6 +20,7 @@ MuJoCo (``simulate(motion=plan)``) and in campaigns (the ``motion`` parameter).
 
 from __future__ import annotations
 
-from .planar import KNOTS, MOTIONS, OBJECTIVES, PlannedMotion, plan_motion, resample
+from .motion import plan_motion
+from .planar import KNOTS, MOTIONS, OBJECTIVES, PlannedMotion, resample
 
 __all__ = ["KNOTS", "MOTIONS", "OBJECTIVES", "PlannedMotion", "plan_motion", "resample"]

@@ -71,10 +71,11 @@ import numpy as np
 from .._validate import FloatArray
 from ..exceptions import InputError, LoopClosureError, SingularConfigurationError
 
-__all__ = ["KNOTS", "MOTIONS", "OBJECTIVES", "PlannedMotion", "plan_motion", "resample"]
+__all__ = ["KNOTS", "MOTIONS", "OBJECTIVES", "PlannedMotion", "plan_planar", "resample"]
 
 OBJECTIVES = ("peak_torque", "capability", "effort", "thrust")
-#: A scenario's motion: the minimum change of the joints, or planned by :func:`plan_motion`.
+#: A scenario's motion: the minimum change of the joints, or planned by
+#: :func:`~dualarm_alloc.plan.plan_motion`.
 MOTIONS = ("min_change", "planned")
 #: Knots a plan is made on by default (the scenario's steps, if fewer).
 KNOTS = 101
@@ -435,141 +436,30 @@ class _Problem:
         return np.concatenate(rows), np.vstack(jac)
 
 
-def plan_motion(
-    config: Any = None,
+def plan_planar(
+    config: Any,
     *,
-    objective: str = "peak_torque",
-    vehicle_speed: float = 0.1,
-    vehicle_accel: float = 0.05,
-    yaw_rate: float = 0.1,
-    yaw_accel: float = 0.05,
-    start: str = "fixed",
-    max_joint_change: float = 1.0,
-    limits: Any = None,
-    knots: int | None = None,
-    controls: int = 12,
-    horizon: float | None = None,
-    replan_every: float | None = None,
-    robust: float = 1.0,
-    thrusters: Any = None,
-    max_iter: int | None = None,
-    tol: float = 1e-6,
-    progress: Callable[[int, float], None] | None = None,
+    objective: str,
+    bounds: Bounds,
+    start: str,
+    max_joint_change: float,
+    limits: Any,
+    knots: int | None,
+    controls: int,
+    horizon: float | None,
+    replan_every: float | None,
+    robust: float,
+    max_iter: int,
+    tol: float,
+    progress: Callable[[int, float], None] | None,
 ) -> PlannedMotion:
-    """Plan the self-motion of a scenario that needs the least (see the module).
+    """Plan the paper robot's scenario (see the module).
 
-    Parameters
-    ----------
-    config : ScenarioConfig or SpatialConfig, optional
-        The scenario (its robot, path, current and seed); by default
-        ``ScenarioConfig(steps=101)``, the paper's. A
-        :class:`~dualarm_alloc.scenario.spatial.SpatialConfig` plans the
-        shipped UVMS's plate circle (:mod:`dualarm_alloc.plan.spatial`). The
-        plan's baseline is the scenario's minimum-change motion.
-    objective : {"peak_torque", "capability", "effort", "thrust"}
-        What to minimise (see the module). ``"thrust"`` (the UVMS's eight
-        thrusters' peak) and ``"capability"`` (the planar robot's) are each one
-        robot's.
-    thrusters : Thrusters, optional
-        The UVMS's thrusters of ``"thrust"`` (default the scenario's eight,
-        within its ``thrust_max``); refused elsewhere.
-    limits : Limits or float, optional
-        The QP's torque limits of ``"capability"`` (a float: the same on every
-        joint) [N·m]; required there, refused elsewhere.
-    vehicle_speed, vehicle_accel : float
-        Bounds on B's speed [m/s] and acceleration [m/s²], positive.
-    yaw_rate, yaw_accel : float
-        Bounds on the vehicle's yaw rate [rad/s] and acceleration [rad/s²] (the
-        UVMS: its angular rate and acceleration, about any axis).
-    start : {"fixed", "free"}
-        Keep the scenario's start configuration, or let the plan choose it.
-    max_joint_change : float
-        How far each joint may move from the minimum-change motion [rad]
-        (the arms keep their branch however large).
-    knots : int, optional
-        Knots the plan is made on (at least 5, at most the scenario's steps;
-        default :data:`KNOTS` or the steps if fewer); the plan is then put on
-        the scenario's steps (:func:`resample`).
-    controls : int
-        Cubic B-spline coefficients per independent joint over the task: the
-        plan is the minimum-change motion plus their offset (at least 4).
-    horizon, replan_every : float, optional
-        A receding horizon [s]: plan ``horizon`` ahead under the current's
-        forecast, every ``replan_every`` (default a quarter of the horizon);
-        both at least one knot's step, ``replan_every <= horizon``. None
-        (the default): one plan with the whole current known (hindsight).
-    robust : float
-        A receding window plans the peak over the forecast and the four
-        currents ``robust`` conditional standard deviations from it in speed
-        and in angle (:meth:`GaussMarkov.spread`); 0: the forecast alone.
-    max_iter, tol : int, float
-        SLSQP's iteration limit and tolerance (per window); the limit by default
-        200 for the paper robot, 400 for the UVMS (seed 0's plate circle takes 203).
-    progress : callable, optional
-        ``progress(iteration, objective)`` after each iteration (of the first
-        window, for a receding horizon).
-
-    Raises
-    ------
-    InputError
-        An unknown objective or start, a non-positive bound, a config that is
-        neither scenario's, ``limits`` missing for ``"capability"`` (or
-        given elsewhere), ``"thrust"`` without the UVMS's thrusters, an
-        objective the robot does not plan, knots or a horizon out of range.
+    :func:`~dualarm_alloc.plan.plan_motion` checks the arguments it shares
+    with the UVMS, and documents them all.
     """
-    from ..scenario import ScenarioConfig
     from ..scenario.run import disturbance_along, motion
-    from ..scenario.spatial import SpatialConfig
 
-    config = ScenarioConfig(steps=101) if config is None else config
-    spatial = isinstance(config, SpatialConfig)
-    if not isinstance(config, ScenarioConfig) and not spatial:
-        raise InputError("config", f"expected a ScenarioConfig (the paper robot) or a "
-                         f"SpatialConfig (the UVMS), got {type(config).__name__}")  # fmt: skip
-    if objective not in OBJECTIVES:
-        raise InputError("objective", f"expected one of {OBJECTIVES}, got {objective!r}")
-    if start not in ("fixed", "free"):
-        raise InputError("start", f"expected 'fixed' or 'free', got {start!r}")
-    for name, v in (("vehicle_speed", vehicle_speed), ("vehicle_accel", vehicle_accel),
-                    ("yaw_rate", yaw_rate), ("yaw_accel", yaw_accel),
-                    ("max_joint_change", max_joint_change), ("tol", tol)):  # fmt: skip
-        _positive(name, v)
-    _integer("controls", controls, 4)
-    if max_iter is None:  # the UVMS's 72 coefficients and its end rows take longer
-        max_iter = 400 if spatial else 200
-    _integer("max_iter", max_iter, 1)
-    if knots is not None:
-        _integer("knots", knots, 5)
-    bounds = Bounds(vehicle_speed, vehicle_accel, yaw_rate, yaw_accel)
-    if spatial:
-        from .spatial import SPATIAL_OBJECTIVES, plan_uvms
-
-        if objective not in SPATIAL_OBJECTIVES:
-            raise InputError("objective", f"the UVMS plans one of {SPATIAL_OBJECTIVES}, got "
-                             f"{objective!r}")  # fmt: skip
-        for name, given in (("limits", limits), ("horizon", horizon),
-                            ("replan_every", replan_every)):  # fmt: skip
-            if given is not None:
-                raise InputError(name, "is not planned for the UVMS (its objectives are judged "
-                                 "within the URDF's effort limits, with the whole current "
-                                 "known)")  # fmt: skip
-        if thrusters is not None and objective != "thrust":
-            raise InputError("thrusters", f"are the objective 'thrust''s, not {objective!r}'s")
-        if thrusters is not None:
-            from ..limits import Thrusters
-
-            if not isinstance(thrusters, Thrusters) or thrusters.B_u.shape[0] != 6:
-                raise InputError("thrusters", f"expected the UVMS's spatial Thrusters (6 rows), "
-                                 f"got {thrusters!r}")  # fmt: skip
-        return plan_uvms(config, objective=objective, bounds=bounds, start=start,
-                         max_joint_change=max_joint_change, knots=knots, controls=controls,
-                         max_iter=max_iter, tol=tol, thrusters=thrusters,
-                         progress=progress)  # fmt: skip
-    if objective == "thrust":
-        raise InputError("thrusters", "objective 'thrust' plans the UVMS's thrusters (a "
-                         "SpatialConfig); the planar paper robot's plans have none")  # fmt: skip
-    if thrusters is not None:
-        raise InputError("thrusters", "are the UVMS's objective 'thrust''s")
     if config.park_vehicle:
         raise InputError("config", "park_vehicle holds the vehicle still: the chain has no "
                          "free motion left to plan")  # fmt: skip
@@ -644,7 +534,7 @@ def plan_motion(
         status = "baseline" if _keeps(P0, coarse.q) else "infeasible"
         if status == "infeasible":
             message = (f"the task cannot be followed within the vehicle's bounds "
-                       f"({vehicle_speed:g} m/s, {vehicle_accel:g} m/s²): not even the "
+                       f"({bounds.speed:g} m/s, {bounds.accel:g} m/s²): not even the "
                        f"minimum-change motion keeps them; {message}")  # fmt: skip
         q, tau, w_d, planned, knot_q = fine.q, tau0, w_d0, base_value, coarse.q
     else:
