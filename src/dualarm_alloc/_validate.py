@@ -97,7 +97,7 @@ def vector(field: str, value: Any, size: int | None = None) -> FloatArray:
         and value.dtype is _F64
         and value.ndim == 1
         and (size is None or value.shape[0] == size)
-        and _in_range(value.tolist())
+        and in_range_list(value.tolist())
     ):  # the common case, without real_array's dtype inspection
         copy: FloatArray = value.copy()  # results keep these read-only; the caller's stay writable
         return copy
@@ -117,7 +117,7 @@ def floats(field: str, value: Any, size: int) -> list[float]:
     """
     if type(value) is np.ndarray and value.dtype is _F64 and value.shape == (size,):
         out: list[float] = value.tolist()
-        if _in_range(out):
+        if in_range_list(out):
             return out
     return vector(field, value, size).tolist()  # type: ignore[no-any-return]
 
@@ -141,14 +141,18 @@ def step_floats(
     """
     if is_f64_vector(q, n) and is_f64_vector(f_e, d) and is_f64_vector(w_d, d):
         a, b, c = q.tolist(), f_e.tolist(), w_d.tolist()
-        if _in_range(a + b + c):
+        if in_range_list(a + b + c):
             return a, b, c
     return None
 
 
 def wrenches(f_e: Any, w_d: Any, d: int) -> tuple[FloatArray, FloatArray]:
     """:func:`vector` of ``f_e`` and ``w_d`` (size ``d``), in one check for float64 arrays."""
-    if is_f64_vector(f_e, d) and is_f64_vector(w_d, d) and _in_range(f_e.tolist() + w_d.tolist()):
+    if (
+        is_f64_vector(f_e, d)
+        and is_f64_vector(w_d, d)
+        and in_range_list(f_e.tolist() + w_d.tolist())
+    ):
         return f_e.copy(), w_d.copy()
     return vector("f_e", f_e, d), vector("w_d", w_d, d)
 
@@ -189,7 +193,7 @@ def in_range(v: Any) -> bool:
     return True
 
 
-def _in_range(values: list[float]) -> bool:
+def in_range_list(values: list[float]) -> bool:
     """All finite and within :data:`MAX_MAGNITUDE`.
 
     A sum of plain floats is NaN or inf iff an entry is (the entries are

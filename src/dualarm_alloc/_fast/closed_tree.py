@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from .fossen import relative_fluid_wrench
-from .jit import jit
+from .jit import jit, jitable
 from .linalg import apply_qt, back, qr
 
 __all__ = ["held_accelerations", "held_rates", "root_fluid", "through_the_clamp"]
@@ -36,33 +36,25 @@ def root_fluid(M_A: Any, nu: Any, nu_dot: Any, water: Any) -> Any:
 
 @jit
 def held_rates(J: Any, iv: Any, qd: Any, v: Any) -> Any:
-    """``(ok, R, V, beta, X, Jq, nu)`` of the clamp's Jacobian ``J`` (its ``nr`` held rows).
+    """``(ok, X, nu)`` of the clamp's Jacobian ``J`` (its ``nr`` held rows).
 
-    The root's block ``J[:, :nr]`` is factored once (Householder QR,
-    :func:`.linalg.qr`: ``R``, ``V``, ``beta``), ``X`` solves it against the
-    library's joints' columns ``Jq = J[:, iv]`` and ``nu = -X qd``; ``v``
-    (Pinocchio's velocity) gets ``nu`` and ``qd``. ``ok`` is False where the
-    block is singular (the clamp does not fix the vehicle): nothing else is
-    then meaningful.
+    ``X`` solves the root's block ``J[:, :nr]`` (Householder QR,
+    :func:`.linalg.qr`) against the library's joints' columns ``J[:, iv]``
+    and ``nu = -X qd``; ``v`` (Pinocchio's velocity) gets ``nu`` and ``qd``.
+    ``ok`` is False where the block is singular (the clamp does not fix the
+    vehicle): nothing else is then meaningful.
     """
     nr = J.shape[0]
     n = iv.shape[0]
-    Jv = np.empty((nr, nr))
-    Jq = np.empty((nr, n))
-    for i in range(nr):
-        for c in range(nr):
-            Jv[i, c] = J[i, c]
-        for k in range(n):
-            Jq[i, k] = J[i, iv[k]]
-    R, V, beta, _, rank = qr(Jv, False)
     X = np.zeros((nr, n))
     nu = np.zeros(nr)
+    R, V, beta, rank = _root_block(J)
     if rank < nr:
-        return False, R, V, beta, X, Jq, nu
+        return False, X, nu
     col = np.empty(nr)
     for k in range(n):
         for i in range(nr):
-            col[i] = Jq[i, k]
+            col[i] = J[i, iv[k]]
         apply_qt(V, beta, nr, col)
         x = back(R, col, nr)
         for i in range(nr):
@@ -75,24 +67,25 @@ def held_rates(J: Any, iv: Any, qd: Any, v: Any) -> Any:
         v[i] = nu[i]
     for k in range(n):
         v[iv[k]] = qd[k]
-    return True, R, V, beta, X, Jq, nu
+    return True, X, nu
 
 
 @jit
-def held_accelerations(
-    R: Any, V: Any, beta: Any, Jq: Any, qdd: Any, drift: Any, iv: Any, a: Any
-) -> Any:
+def held_accelerations(J: Any, iv: Any, qdd: Any, drift: Any, a: Any) -> Any:
     """The root's ``nu_dot`` from the clamp's zero acceleration; ``a`` gets it and ``qdd``.
 
-    ``J_O,nu nu_dot = -(J_O,q qdd + Jdot_O v)``, on :func:`held_rates`' factors.
+    ``J_O,nu nu_dot = -(J_O,q qdd + Jdot_O v)``, the root's block factored
+    as :func:`held_rates` factors it (non-singular there).
     """
-    nr, n = Jq.shape
+    nr = J.shape[0]
+    n = iv.shape[0]
     rhs = np.empty(nr)
     for i in range(nr):
         s = drift[i]
         for k in range(n):
-            s += Jq[i, k] * qdd[k]
+            s += J[i, iv[k]] * qdd[k]
         rhs[i] = -s
+    R, V, beta, _ = _root_block(J)
     apply_qt(V, beta, nr, rhs)
     nu_dot = back(R, rhs, nr)
     for i in range(nr):
@@ -102,28 +95,59 @@ def held_accelerations(
     return nu_dot
 
 
+@jitable
+def _root_block(J: Any) -> Any:
+    """``(R, V, beta, rank)``: the Householder QR of ``J``'s root block ``J[:, :nr]``."""
+    nr = J.shape[0]
+    Jv = np.empty((nr, nr))
+    for i in range(nr):
+        for c in range(nr):
+            Jv[i, c] = J[i, c]
+    R, V, beta, _, rank = qr(Jv, False)
+    return R, V, beta, rank
+
+
 @jit
-def through_the_clamp(Q: Any, X: Any, iv: Any, b: Any, R: Any) -> Any:
+def through_the_clamp(
+    Q: Any, X: Any, iv: Any, b: Any, R: Any, M_A: Any, H: Any, nu: Any, nu_dot: Any, water: Any
+) -> Any:
     """``(tau_in, wrench_b)``: the tree's forces on the loop's joints, its root's rows at B.
 
-    ``tau_in = Q_q - X^T Q_nu`` (``Q`` as RNEA's, the fluid's on the root
-    included); the root's rows, a wrench at the root's origin in its axes, moved
-    to B (``b`` in the root frame) and turned by ``R^T`` (the world's axes in the
-    root's; the identity for the root's own axes). Planar roots ``(f_x, f_y, m)``.
+    The hull's added-mass wrench joins RNEA's ``Q`` on the root's rows first
+    (``M_A`` empty: none): Fossen's form on the vehicle frame's twist
+    ``H nu`` (``H`` the twist map from the root frame to the vehicle's, the
+    identity where they are one), relative to ``water`` (empty: still),
+    mapped back by ``H^T``. Then ``tau_in = Q_q - X^T Q_nu``, and the root's
+    rows, a wrench at the root's origin in its axes, moved to B (``b`` in the
+    root frame). ``R`` is the world's axes in the root's (the identity for the
+    root's own): ``water`` is given in the world's, the momentum rate returned
+    in them. Planar roots ``(f_x, f_y, m)``.
     """
     nr, n = X.shape
+    Qr = np.empty(nr)
+    for i in range(nr):
+        Qr[i] = Q[i]
+    if M_A.shape[0] != 0:
+        nw = water.shape[0]
+        w = np.zeros(nw)  # the water in the vehicle frame's axes: H's rotation after R
+        for i in range(nw):
+            for j in range(nw):
+                for k in range(nw):
+                    w[i] += H[i, j] * R[j, k] * water[k]
+        f = relative_fluid_wrench(M_A, H @ nu, H @ nu_dot, w)
+        Qr += H.T @ f
     tau = np.empty(n)
     for k in range(n):
         s = Q[iv[k]]
         for i in range(nr):
-            s -= X[i, k] * Q[i]
+            s -= X[i, k] * Qr[i]
         tau[k] = s
     if nr == 3:
-        f0, f1 = Q[0], Q[1]
-        return tau, np.array((f0, f1, Q[2] - (b[0] * f1 - b[1] * f0)))
-    f0, f1, f2 = Q[0], Q[1], Q[2]
-    m = np.array((Q[3] - (b[1] * f2 - b[2] * f1), Q[4] - (b[2] * f0 - b[0] * f2),
-                  Q[5] - (b[0] * f1 - b[1] * f0)))  # fmt: skip
+        f0, f1 = Qr[0], Qr[1]
+        return tau, np.array((f0, f1, Qr[2] - (b[0] * f1 - b[1] * f0)))
+    f0, f1, f2 = Qr[0], Qr[1], Qr[2]
+    m = np.array((Qr[3] - (b[1] * f2 - b[2] * f1), Qr[4] - (b[2] * f0 - b[0] * f2),
+                  Qr[5] - (b[0] * f1 - b[1] * f0)))  # fmt: skip
     f = np.array((f0, f1, f2))
     out = np.empty(6)
     out[:3] = R.T @ f

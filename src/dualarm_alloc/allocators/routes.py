@@ -59,7 +59,7 @@ import importlib.util
 import math
 from collections.abc import Callable
 from time import perf_counter
-from typing import Any, NamedTuple, cast
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -230,15 +230,8 @@ class AllocationProblem:
             if isinstance(motion, InertialLoad):  # found by the caller (a simulation's plan)
                 load = _checked_load(motion, robot.n_joints, robot.dim)
             else:
-                n = robot.n_joints
-                qv: FloatArray
-                if self.kin is not None:
-                    qv = self.kin.q
-                elif check.is_f64_vector(q, n) and np.isfinite(qa := cast(Any, q)).all():
-                    qv = qa  # a float vector, checked at once
-                else:
-                    qv = check.vector("q", q, n)
-                load = robot.inertial_load(qv, *motion)
+                # The robot checks q (a Kinematics' is checked already).
+                load = robot.inertial_load(q if self.kin is None else self.kin.q, *motion)
             if not zero_motion(load):
                 load.tau.setflags(write=False)
                 self.load, self.t_in = load, load.tau

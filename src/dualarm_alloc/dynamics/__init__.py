@@ -59,24 +59,18 @@ def motion_arrays(
     if qd is None or qdd is None:
         missing = "qd" if qd is None else "qdd"
         raise InputError(missing, "the motion needs both qd and qdd (zeros for none)")
-    n = robot.n_joints
+    n, k = robot.n_joints, 2 if robot.dim == 3 else 3
     if (
         check.is_f64_vector(qd, n)
         and check.is_f64_vector(qdd, n)
-        and np.isfinite(qd).all()
-        and np.isfinite(qdd).all()
-    ):
-        v, a = np.array(qd), np.array(qdd)  # the common case, checked at once
-    else:
-        v = check.vector("qd", qd, n)
-        a = check.vector("qdd", qdd, n)
-    k = 2 if robot.dim == 3 else 3
-    if water is None:
-        w = None
-    elif check.is_f64_vector(water, k) and np.isfinite(water).all():
-        w = np.array(water)  # the common case, checked at once
-    else:
-        w = check.vector("water", water, k)
+        and (water is None or check.is_f64_vector(water, k))
+    ):  # the common case, every entry checked at once (vector's rule)
+        values = qd.tolist() + qdd.tolist() + ([] if water is None else water.tolist())
+        if check.in_range_list(values):
+            return qd.copy(), qdd.copy(), None if water is None else water.copy()
+    v = check.vector("qd", qd, n)
+    a = check.vector("qdd", qdd, n)
+    w = None if water is None else check.vector("water", water, k)
     return v, a, w
 
 
@@ -136,4 +130,4 @@ def at_rest(robot: Robot) -> tuple[Any, Any, None] | None:
 
 def zero_motion(load: InertialLoad) -> bool:
     """The load of a robot at rest: every entry exactly zero (the statics hold to the bit)."""
-    return not (load.tau.any() or load.wrench_b.any())
+    return not (np.count_nonzero(load.tau) or np.count_nonzero(load.wrench_b))

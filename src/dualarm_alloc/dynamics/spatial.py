@@ -18,7 +18,7 @@ import numpy as np
 from .._validate import FloatArray
 from .tree import ClosedTree, InertialLoad
 
-__all__ = ["SpatialTree", "spatial_load"]
+__all__ = ["SpatialTree"]
 
 
 class SpatialTree:
@@ -70,6 +70,9 @@ class SpatialTree:
         n, k0 = len(joints), int(iq[0]) if len(joints) else 0
         in_order = not len(self.cont) and np.array_equal(iq, np.arange(k0, k0 + n))
         self._slice = slice(k0, k0 + n) if in_order else None
+        from .._fast.held import to_pinocchio  # the kinematics' own map, compiled
+
+        self._to_pinocchio = to_pinocchio
 
     def configuration(self, q: FloatArray) -> FloatArray:
         """Pinocchio's configuration of the library's ``q`` (the root at the identity)."""
@@ -77,21 +80,13 @@ class SpatialTree:
             out: FloatArray = self.q0.copy()
             out[self._slice] = q
             return out
-        from .._fast.held import to_pinocchio  # the kinematics' own map, compiled
+        return self._to_pinocchio(q, self.q0, self.plain, self.cont)  # type: ignore[no-any-return]
 
-        return to_pinocchio(q, self.q0, self.plain, self.cont)  # type: ignore[no-any-return]
-
-
-def spatial_load(
-    robot: Any,
-    tree: SpatialTree,
-    q: FloatArray,
-    qd: FloatArray,
-    qdd: FloatArray,
-    water: FloatArray | None,
-) -> InertialLoad:
-    """The inertial load of a spatial robot at ``q``, world (clamp) axes."""
-    return tree.tree.load(tree.configuration(q), qd, qdd, water)
+    def load(
+        self, q: FloatArray, qd: FloatArray, qdd: FloatArray, water: FloatArray | None
+    ) -> InertialLoad:
+        """The inertial load at the library's ``q`` (checked), world (clamp) axes."""
+        return self.tree.load(self.configuration(q), qd, qdd, water)
 
 
 def _inertials(urdf: str) -> list[tuple[str, float, FloatArray]]:

@@ -50,11 +50,11 @@ from ..hydrodynamics import Hydrodynamics
 __all__ = ["ClosedTree", "InertialLoad"]
 
 
-def _kernels() -> tuple[Any, Any, Any, Any]:
+def _kernels() -> tuple[Any, Any, Any]:
     """The compiled algebra between Pinocchio's calls (numba loads with it, on first use)."""
     from .._fast import closed_tree as k
 
-    return k.held_rates, k.held_accelerations, k.through_the_clamp, k.root_fluid
+    return k.held_rates, k.held_accelerations, k.through_the_clamp
 
 
 _STILL = np.zeros(0)  # still water
@@ -148,8 +148,16 @@ class ClosedTree:
         self.rows = np.array([0, 1, 5]) if self.nr == 3 else np.arange(6)
         self._local = pin.ReferenceFrame.LOCAL
         self._zero = np.zeros(model.nv)
+        self._v, self._a = np.zeros(model.nv), np.zeros(model.nv)
         self._eye3 = np.eye(3)
-        self._k: tuple[Any, Any, Any, Any] | None = None
+        # The twist map from the root frame to the vehicle's (the identity where they are one).
+        self._H = np.eye(self.nr)
+        if vehicle is not None:
+            R, p = vehicle
+            self._H[:3, :3], self._H[3:, 3:] = R.T, R.T
+            self._H[:3, 3:] = -R.T @ _skew(p)
+        self._M_A = np.zeros((0, 0)) if hydrodynamics is None else hydrodynamics.added_mass
+        self._k: tuple[Any, Any, Any] | None = None
 
     def load(
         self,
@@ -158,43 +166,42 @@ class ClosedTree:
         qdd: FloatArray,
         water: FloatArray | None,
     ) -> InertialLoad:
-        """The inertial load at Pinocchio's ``q_pin`` moving with ``qd``, ``qdd``.
+        r"""The inertial load at Pinocchio's ``q_pin`` moving with ``qd``, ``qdd``.
 
         ``water`` is the water's velocity [m/s] (3 for a spatial robot, 2 in
         the plane), ``None`` for still water, in the root frame's axes or, with
         ``world_axes``, the clamp's (as the returned ``wrench_b`` then is).
+
+        Three Pinocchio passes (the joints' Jacobians, the clamp's drift
+        :math:`\dot J_O v`, RNEA) with the compiled algebra between them
+        (:mod:`dualarm_alloc._fast.closed_tree`).
         """
         pin, model, data = self.pin, self.model, self.data
-        rows, iv, nr = self.rows, self.iv, self.nr
-        v = self._zero.copy()
+        v, a = self._v, self._a  # Pinocchio's velocity and acceleration, filled by the kernels
         pin.computeJointJacobians(model, data, q_pin)
-        Rc = None
-        if self.world_axes:  # the clamp's axes in the root's, from the placements just found
-            Rc = pin.updateFramePlacement(model, data, self.fc).rotation
-            if water is not None:
-                water = Rc @ water
+        Rc = pin.updateFramePlacement(model, data, self.fc).rotation if self.world_axes else (
+            self._eye3
+        )  # fmt: skip
         J = pin.getFrameJacobian(model, data, self.fc, self._local)
-        if nr == 3:
-            J = J[rows]
-        rates, accelerations, through, _ = self._k or self._load_kernels()
-        ok, R, V, beta, X, Jq, nu = rates(J, iv, qd, v)
+        if self.nr == 3:
+            J = J[self.rows]
+        rates, accelerations, through = self._k or self._load_kernels()
+        ok, X, nu = rates(J, self.iv, qd, v)
         if not ok:  # the held clamp does not fix the vehicle's motion
             raise SingularConfigurationError("the clamp's Jacobian on the vehicle", math.inf, 0.0)
         # The clamp's acceleration with the rates alone (no accelerations): Jdot v.
         pin.forwardKinematics(model, data, q_pin, v, self._zero)
         drift = pin.getFrameAcceleration(model, data, self.fc, self._local).vector
-        if nr == 3:
-            drift = drift[rows]
-        a = self._zero.copy()
-        nu_dot = accelerations(R, V, beta, Jq, qdd, drift, iv, a)
+        if self.nr == 3:
+            drift = drift[self.rows]
+        nu_dot = accelerations(J, self.iv, qdd, drift, a)
         if self.gravity is None:
-            Q = pin.rnea(model, data, q_pin, v, a).copy()
+            Q = pin.rnea(model, data, q_pin, v, a)
         else:  # the net weights act on the bodies: RNEA subtracts their generalised forces
-            g = self.gravity if Rc is None else Rc @ self.gravity
-            Q = pin.rnea(model, data, q_pin, v, a, self._weight_forces(g)).copy()
-        if self.hyd is not None:
-            Q[:nr] += self._fluid(nu, nu_dot, water)
-        tau, at_b = through(Q, X, iv, self.point_b, self._eye3 if Rc is None else Rc)
+            g = self.gravity if not self.world_axes else Rc @ self.gravity
+            Q = pin.rnea(model, data, q_pin, v, a, self._weight_forces(g))
+        w = _STILL if water is None else water
+        tau, at_b = through(Q, X, self.iv, self.point_b, Rc, self._M_A, self._H, nu, nu_dot, w)
         return InertialLoad(tau, at_b, nu, nu_dot)
 
     def _weight_forces(self, g: FloatArray) -> Any:
@@ -232,15 +239,8 @@ class ClosedTree:
         )  # fmt: skip
         M = np.array(pin.crba(model, data, q_pin))
         M = np.triu(M) + np.triu(M, 1).T  # CRBA fills the upper triangle
-        if self.hyd is not None:
-            MA = self.hyd.added_mass
-            if self.vehicle is not None:  # to the root: the twist map of the fixed placement
-                R, p = self.vehicle
-                H = np.zeros((6, 6))
-                H[:3, :3], H[3:, 3:] = R.T, R.T
-                H[:3, 3:] = -R.T @ _skew(p)
-                MA = H.T @ MA @ H
-            M[:nr, :nr] += MA
+        if self.hyd is not None:  # to the root through the vehicle's fixed placement
+            M[:nr, :nr] += self._H.T @ self.hyd.added_mass @ self._H
         pin.computeJointJacobians(model, data, q_pin)
         J = pin.getFrameJacobian(model, data, self.fc, self._local)[rows]
         X = np.linalg.solve(J[:, :nr], J[:, iv])
@@ -250,38 +250,7 @@ class ClosedTree:
         out: FloatArray = G.T @ M @ G
         return np.asarray(0.5 * (out + out.T), dtype=float)
 
-    def _fluid(self, nu: FloatArray, nu_dot: FloatArray, water: FloatArray | None) -> FloatArray:
-        """The hull's added-mass wrench on the velocity relative to the water (root frame)."""
-        assert self.hyd is not None  # for mypy: called with one
-        if self.vehicle is not None:  # spatial only: to the vehicle frame, and back
-            R, p = self.vehicle
-
-            def to_v(t: FloatArray) -> FloatArray:
-                return np.concatenate((R.T @ (t[:3] + cross(t[3:], p)), R.T @ t[3:]))
-
-            # Two frames of one body: body-frame rates and their derivatives map alike.
-            nv_, av_ = to_v(nu), to_v(nu_dot)
-            wv = None if water is None else R.T @ water
-            fv = self._fluid_at(self.hyd, nv_, av_, wv, 6)
-            f = R @ fv[:3]
-            return np.concatenate((f, R @ fv[3:] + cross(p, f)))
-        return self._fluid_at(self.hyd, nu, nu_dot, water, self.nr)
-
-    def _fluid_at(
-        self,
-        hyd: Hydrodynamics,
-        nu: FloatArray,
-        nu_dot: FloatArray,
-        water: FloatArray | None,
-        nr: int,
-    ) -> FloatArray:
-        """The added-mass wrench at the vehicle frame's origin, its axes (water in them too)."""
-        w = _STILL if water is None else np.ascontiguousarray(water, dtype=float)
-        fluid = (self._k or self._load_kernels())[3]
-        out: FloatArray = fluid(hyd.added_mass, nu, nu_dot, w)
-        return out
-
-    def _load_kernels(self) -> tuple[Any, Any, Any, Any]:
+    def _load_kernels(self) -> tuple[Any, Any, Any]:
         """The compiled kernels, kept on the tree once loaded (no lookup per call)."""
         self._k = _kernels()
         return self._k

@@ -288,11 +288,11 @@ class SpatialDualArm(Robot):
         On a free-flyer Pinocchio model of the same URDF (its masses and
         inertias), built once (:mod:`dualarm_alloc.dynamics.spatial`).
         """
-        from ..dynamics.spatial import SpatialTree, spatial_load
-
         if self._dyn is None:
+            from ..dynamics.spatial import SpatialTree
+
             self._dyn = SpatialTree(self, self._pin)
-        return spatial_load(self, self._dyn, check.vector("q", q, self._n), qd, qdd, water)
+        return self._dyn.load(check.vector("q", q, self._n), qd, qdd, water)
 
     def closed_inertia(self, q: ArrayLike) -> FloatArray:
         """The closed chain's joint-space inertia at ``q``, added mass included."""
