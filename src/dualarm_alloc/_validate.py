@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, TypeGuard
 
 import numpy as np
 from numpy.typing import NDArray
@@ -125,7 +125,7 @@ def floats(field: str, value: Any, size: int) -> list[float]:
 _F64 = np.dtype(np.float64)
 
 
-def is_f64_vector(v: Any, n: int) -> bool:
+def is_f64_vector(v: Any, n: int) -> TypeGuard[FloatArray]:
     """``v`` is a float64 ndarray of shape ``(n,)`` (its entries not yet checked)."""
     return type(v) is np.ndarray and v.dtype is _F64 and v.shape == (n,)
 

@@ -231,7 +231,7 @@ class AllocationProblem:
                 load = _checked_load(motion, robot.n_joints, robot.dim)
             else:
                 # The robot checks q (a Kinematics' is checked already).
-                load = robot.inertial_load(q if self.kin is None else self.kin.q, *motion)
+                load = robot.inertial_load(self.q if self.kin is None else self.kin.q, *motion)
             if not zero_motion(load):
                 load.tau.setflags(write=False)
                 self.load, self.t_in = load, load.tau
