@@ -266,15 +266,14 @@ class SpatialDualArm(Robot):
         ql = check.vector("q", q, self._n)
         pin, model, data = self._pin, self._loaded.model, self._data
         pin.computeJointJacobians(model, data, self._to_pin(ql))
-        pin.updateFramePlacements(model, data)
         fc, fe, fb = self._frames
-        oMf = data.oMf
+        place = pin.updateFramePlacement  # the three frames alone (not every frame of the URDF)
         JeT, JBT, X_e, X_b, cond = self._held(
             pin.getFrameJacobian(model, data, fc, self._lwa),
             pin.getFrameJacobian(model, data, fe, self._lwa),
-            oMf[fc].homogeneous,
-            oMf[fe].homogeneous,
-            oMf[fb].homogeneous,
+            place(model, data, fc).homogeneous,
+            place(model, data, fe).homogeneous,
+            place(model, data, fb).homogeneous,
             self._iv,
             self._nt,
         )
