@@ -115,3 +115,30 @@ def test_cli_video_and_bag(tmp_path) -> None:
     assert code == 0 and video.stat().st_size > 0
     assert (bag / "metadata.yaml").exists() and list(bag.glob("*.mcap"))
     assert "v.gif" in (tmp_path / "o" / "report.md").read_text()
+
+
+@needs_gl
+def test_the_background_is_the_sea_and_the_scene_is_kept(run, tmp_path) -> None:
+    """No skybox: the renderer's black background gets the sea, the scene's pixels stay.
+
+    On a frame drawn by hand (the overlay alone), then on a rendered GIF.
+    """
+    from dualarm_alloc.sim.video import SEA, _Overlay
+
+    w, h = 320, 240
+    scene = np.zeros((h, w, 3), dtype=np.uint8)
+    scene[100:140, 50:90] = (200, 120, 30)  # a lit body
+    scene[150, 60] = (1, 1, 1)  # the darkest lit pixel is kept too
+    from PIL import ImageDraw
+
+    out = _Overlay(run, w, h, PIL, ImageDraw)(scene.copy(), 0)
+    np.testing.assert_array_equal(out[100:140, 50:90], scene[100:140, 50:90])
+    assert tuple(out[150, 60]) == (1, 1, 1)
+    top, bottom = (np.round(255 * np.array(c)) for c in SEA)
+    np.testing.assert_allclose(out[-1, w // 2], bottom, atol=1)  # under the time's label
+    np.testing.assert_allclose(out[h // 2, 5], (top + bottom) / 2, atol=2)
+    # In a rendered frame no pixel is left black: the background is the sea.
+    path = run.render(tmp_path / "run.gif", fps=10, size=(w, h), progress=False)
+    frame = np.asarray(PIL.open(path).convert("RGB"))
+    assert not (frame.max(axis=2) == 0).any()
+    assert _green(frame) > 20

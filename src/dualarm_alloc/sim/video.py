@@ -47,6 +47,10 @@ HULL_RGBA = (0.95, 0.85, 0.2, 0.35)
 STRUCTURE_RGBA = (0.45, 0.45, 0.5, 1.0)
 PATH_RGBA = (0.2, 0.2, 0.2, 0.8)
 WORKPIECE_RGBA = (0.7, 0.7, 0.75, 0.35)
+#: The sea behind the scene (RGB, top and bottom of the frame): lit from above.
+SEA = ((0.10, 0.19, 0.30), (0.04, 0.09, 0.21))
+#: Pillow's lookup table of a lit pixel's mask: black (the background) 0, anything else 255.
+_LIT = [0] + [255] * 255
 #: The arrows' colours (RGBA): f_e, the measured w_e, the current's w_d.
 ARROWS = {
     "f_e": (0.1, 0.75, 0.2, 0.9),
@@ -191,10 +195,8 @@ def visual_model(scene: Scene, width: int = 640, height: int = 480) -> Any:
                                      group=1)  # fmt: skip
     spec.worldbody.add_geom(type=mj.mjtGeom.mjGEOM_BOX, size=[0.04 * extent] * 3,
                             rgba=STRUCTURE_RGBA, contype=0, conaffinity=0, group=1)  # fmt: skip
-    sky = spec.add_texture(name="__sea__", type=mj.mjtTexture.mjTEXTURE_SKYBOX,
-                           builtin=mj.mjtBuiltin.mjBUILTIN_GRADIENT, rgb1=[0.25, 0.45, 0.6],
-                           rgb2=[0.02, 0.05, 0.15], width=64, height=64)  # fmt: skip
-    del sky  # the skybox is the background: the sea, lit from above
+    # No skybox: rasterising it in software cost twice the scene itself (10 of 16 ms a frame
+    # at 640 x 480 under OSMesa); the sea is laid behind the scene by the overlay instead.
     return spec.compile()
 
 
@@ -387,6 +389,12 @@ class _Overlay:
         span = max(float(self.t[-1] - self.t[0]), 1e-9)
         self.xs = px0 + (self.t - self.t[0]) / span * (px1 - px0)
         ys = py1 - drift / top * (py1 - py0)
+        top_c, bottom_c = np.array(SEA[0]), np.array(SEA[1])
+        rows = np.linspace(0.0, 1.0, h)[:, None]
+        sea = np.round(255 * ((1 - rows) * top_c + rows * bottom_c)).astype(np.uint8)
+        self.sea = Image.fromarray(
+            np.ascontiguousarray(np.broadcast_to(sea[:, None, :], (h, w, 3)))
+        )
         base = Image.new("RGB", (w, h))
         pen = ImageDraw.Draw(base)
         pen.rectangle(self.box, fill=(255, 255, 255), outline=(90, 90, 90))
@@ -404,7 +412,15 @@ class _Overlay:
         self.legend_mask = self.legend.any(axis=2, keepdims=True)
 
     def __call__(self, frame: FloatArray, r: int) -> FloatArray:
-        """``frame`` (the renderer's own copy) with the inset, its cursor and the time."""
+        """``frame`` (the renderer's own copy) on the sea, with the inset, its cursor and the time.
+
+        The scene is rendered on black (no skybox): its pixels left black are
+        the background, and get the sea's gradient (every colour of the scene is
+        lit, so none of its own pixels is black). Pillow composes it (a third
+        of numpy's time here).
+        """
+        img = self.Image.fromarray(frame)
+        frame = np.array(self.Image.composite(img, self.sea, img.convert("L").point(_LIT)))
         x0, y0, x1, y1 = self.box
         frame[y0 : y1 + 1, x0 : x1 + 1] = self.inset
         lh, lw = self.legend.shape[:2]
