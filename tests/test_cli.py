@@ -159,3 +159,37 @@ def test_warmup_compiles_every_shape(capsys) -> None:
     assert "warm: every kernel compiled" in captured.out
     for name in ("planar QP (3 + 3)", "planar QP with thrusters", "QP of the 4 + 5 robot"):
         assert name in captured.err
+
+
+WARMED = """
+import importlib, os, pkgutil
+import dualarm_alloc._fast as F
+from dualarm_alloc._fast.jit import OneShape
+from dualarm_alloc.cli import main
+assert main(["warmup"]) == 0
+cold = []
+for m in pkgutil.iter_modules(F.__path__):
+    mod = importlib.import_module("dualarm_alloc._fast." + m.name)
+    for name, k in vars(mod).items():
+        if isinstance(k, OneShape) and k.__module__ == mod.__name__:
+            if not os.path.exists(k._cache._cache_file._index_path):  # numba's cache index
+                cold.append(mod.__name__ + "." + name)
+print("cold:", cold)
+"""
+
+
+def test_warmup_reaches_every_kernel() -> None:
+    """After ``warmup`` (a fresh process), every kernel of ``_fast`` is in numba's disk cache.
+
+    A kernel it misses would be compiled at a user's first call, and announced
+    at every import until then (``root_fluid``, the UVMS simulation's, once was).
+    """
+    import subprocess
+    import sys
+
+    pytest.importorskip("numba")
+    pytest.importorskip("pinocchio")
+    pytest.importorskip("mujoco")
+    out = subprocess.run([sys.executable, "-c", WARMED], capture_output=True, text=True,
+                         timeout=900, check=True).stdout  # fmt: skip
+    assert "cold: []" in out, out

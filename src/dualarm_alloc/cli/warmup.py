@@ -4,8 +4,8 @@ numba caches what it compiles on disk, beside the package; the first call of
 each kernel on a machine compiles it (minutes on a slow machine, in all). This
 command makes those first calls now, one shape after another, and says how
 long each took: the planar closed forms and QP (3 + 3, with thrusters, 4 + 5),
-a batch, the UVMS (with Pinocchio), its dynamics, and a simulated step (with
-MuJoCo). A second run takes seconds.
+a batch, the UVMS (with Pinocchio), its dynamics, and a simulated step of each
+robot (with MuJoCo). A second run takes seconds.
 """
 
 from __future__ import annotations
@@ -28,7 +28,8 @@ def add(sub: Subparsers, fmt: type[argparse.HelpFormatter]) -> None:
         help="compile every kernel ahead (the first calls then do not wait)",
         description="Compile the library's numba kernels now, for every problem shape, and "
         "cache them on disk: the planar closed forms and QP, thrusters, the 4 + 5 robot, a "
-        "batch, the UVMS and its dynamics (with Pinocchio), a simulated step (with MuJoCo).",
+        "batch, the UVMS and its dynamics (with Pinocchio), a simulated step of each robot (with "
+        "MuJoCo).",
         formatter_class=fmt,
     )
     w.set_defaults(func=run)
@@ -81,6 +82,11 @@ def steps() -> list[tuple[str, Callable[[], Any]]]:
         from ..sim import simulate
 
         out.append(("a simulated control step", lambda: simulate(duration=0.01)))
+        if importlib.util.find_spec("pinocchio") is not None:  # the hull's fluid, compiled
+            from ..spatial import SpatialDualArm
+
+            out.append(("a simulated UVMS step", lambda: simulate(SpatialDualArm.uvms(),
+                                                                 duration=0.005)))  # fmt: skip
     return out
 
 
