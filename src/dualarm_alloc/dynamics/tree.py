@@ -137,7 +137,6 @@ class ClosedTree:
         self.point_b = np.asarray(point_b, dtype=float)
         self.iv = np.asarray(idx_v, dtype=np.int64)
         self.hyd = hydrodynamics
-        self.vehicle = vehicle
         self.world_axes = world_axes
         # The robot's weight in the water (None: neutral buoyancy, the default).
         self.gravity = None if gravity is None else np.asarray(gravity, dtype=float)
