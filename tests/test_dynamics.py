@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
+from typing import Any
 
 import numpy as np
 import pytest
@@ -469,23 +470,15 @@ def test_dynamic_qp_matches_a_cascade_on_the_referees_maps(name) -> None:
 # -- forward: the torque in, the motion out ------------------------------------
 
 
-def test_the_dynamic_torque_drives_the_planned_motion_forward() -> None:
-    """MuJoCo's closed chain, held at O and E, driven by the dynamic exact torque.
+def _forward(ref, tau, w_d):
+    """MuJoCo's closed chain at the referee's state, driven by ``tau``: ``(qacc, w_e)``.
 
     The forward problem with hard constraints on MuJoCo's mass matrix, bias forces
     and the two holds' Jacobians (and their time variation): the clamp at rest, the
-    tool on its planned acceleration. Its joint accelerations are the plan's, and the
-    hold at E carries f_e.
+    tool on its planned acceleration, the joints off the chains locked. The hull's
+    added mass joins MuJoCo's mass matrix; its velocity terms (``C_A``, the water's
+    rate in the body's axes) the bias.
     """
-    robot = _planar("3+3")
-    rng = np.random.default_rng(31)
-    q = random_configs(robot_33(), 1, seed=32)[0]
-    qd, qdd = _motion(robot, rng)
-    water = rng.normal(0, 0.4, 2)
-    f_e, w_d = rng.normal(0, 30, 3), rng.normal(0, 60, 3)
-    tau = allocate(robot, q, f_e, w_d, "exact", qd=qd, qdd=qdd, water=water).tau
-    ref = planar_dynamic_referee(robot, q)
-    ref.move(qd, qdd, water)
     import mujoco
 
     m, d = ref.m, ref.d
@@ -495,23 +488,60 @@ def test_the_dynamic_torque_drives_the_planned_motion_forward() -> None:
     iv = ref.vehicle_dof
     M[np.ix_(iv, iv)] += ref.added_mass_world()
     d.qacc[:] = 0.0
-    velocity_terms = d.qfrc_bias + ref.fluid_force(water)  # the fluid's, at zero acceleration
+    velocity_terms = d.qfrc_bias + ref.fluid_force(ref.water)  # the fluid's, at zero accel.
+    d.qacc[:] = plan
     JO, JE = ref.jac("O"), ref.jac("E")
-    Jc = np.vstack((JO, JE))
+    locked = np.setdiff1d(np.arange(m.nv), np.concatenate((iv, ref.joint_dof)))
+    JL = np.eye(m.nv)[locked]
+    Jc = np.vstack((JO, JE, JL))
     # J_O a = -Jdot_O v (the clamp at rest); J_E a = J_E a_plan (the tool on its plan).
-    rhs_c = np.concatenate((-ref.jac_dot("O") @ d.qvel, JE @ plan))
+    rhs_c = np.concatenate((-ref.jac_dot("O") @ d.qvel, JE @ plan, np.zeros(len(locked))))
     gen = -velocity_terms
     gen[ref.joint_dof] += tau
     gen += ref.jac("B").T @ w_d
     nc = Jc.shape[0]
     K = np.block([[M, -Jc.T], [Jc, np.zeros((nc, nc))]])
-    rhs = np.concatenate((gen, rhs_c))
-    sol = np.linalg.solve(K, rhs)
+    sol = np.linalg.lstsq(K, np.concatenate((gen, rhs_c)), rcond=None)[0]
     qacc, lam = sol[: m.nv], sol[m.nv :]
-    ij = ref.joint_dof
-    np.testing.assert_allclose(qacc[ij], plan[ij], rtol=1e-6, atol=1e-6 * np.abs(plan[ij]).max())
-    # The hold at E pushes the robot with -w_e: lam[3:] is that push.
-    np.testing.assert_allclose(-lam[3:], f_e, atol=1e-6 * np.abs(f_e).max())
+    k = JO.shape[0]
+    return qacc, -lam[k : 2 * k]  # the hold at E pushes the robot with -w_e
+
+
+@pytest.mark.parametrize("name", ["3+3", "uvms"])
+def test_the_dynamic_torque_drives_the_planned_motion_forward(name) -> None:
+    """The dynamic exact torque, applied open loop, moves the chain on its plan.
+
+    MuJoCo's closed chain, held at O and E (:func:`_forward`), from a moving state:
+    its joint and vehicle accelerations are the plan's, and the hold at E carries
+    f_e. The static torque of the same state misses both.
+    """
+    rng = np.random.default_rng(31)
+    if name == "uvms":
+        robot: Any = SpatialDualArm.uvms()
+        q = uvms_data.HOME + rng.normal(0, 0.2, 12)
+        qd, qdd = _motion(robot, rng, 0.5)
+        water, k = rng.normal(0, 0.4, 3), 6
+        ref = urdf_dynamic_referee(robot, q)
+    else:
+        robot = _planar(name)
+        q = random_configs(robot_33(), 1, seed=32)[0]
+        qd, qdd = _motion(robot, rng)
+        water, k = rng.normal(0, 0.4, 2), 3
+        ref = planar_dynamic_referee(robot, q)
+    f_e, w_d = rng.normal(0, 30, k), rng.normal(0, 60, k)
+    ref.move(qd, qdd, water)
+    ref.water = water
+    plan = ref.d.qacc.copy()
+    used = np.concatenate((ref.vehicle_dof, ref.joint_dof))
+    tau = allocate(robot, q, f_e, w_d, "exact", qd=qd, qdd=qdd, water=water).tau
+    qacc, w_e = _forward(ref, tau, w_d)
+    np.testing.assert_allclose(qacc[used], plan[used], rtol=1e-6,
+                               atol=1e-6 * np.abs(plan[used]).max())  # fmt: skip
+    np.testing.assert_allclose(w_e, f_e, atol=1e-6 * np.abs(f_e).max())
+    # The motion's loads matter: the static torque neither follows the plan nor delivers f_e.
+    qacc, w_e = _forward(ref, allocate(robot, q, f_e, w_d, "exact").tau, w_d)
+    assert np.abs(qacc[used] - plan[used]).max() > 1e-2 * np.abs(plan[used]).max()
+    assert np.abs(w_e - f_e).max() > 1e-2 * np.abs(f_e).max()
 
 
 # -- the robot's weight in the water -------------------------------------------
