@@ -10,7 +10,7 @@ from dualarm_alloc.exceptions import InputError
 from dualarm_alloc.limits import Limits
 from dualarm_alloc.plan import plan_motion
 from dualarm_alloc.plan.planar import Bounds
-from dualarm_alloc.plan.spatial import _SpatialProblem, position_limits
+from dualarm_alloc.plan.spatial import SPATIAL_KNOTS, _SpatialProblem, position_limits
 from dualarm_alloc.scenario import ScenarioConfig
 from dualarm_alloc.scenario.spatial import SpatialConfig, spatial_plan
 from dualarm_alloc.spatial import SpatialDualArm, uvms
@@ -108,9 +108,15 @@ def test_a_uvms_plan_lowers_the_peak_thrust_and_keeps_every_bound() -> None:
     assert p.thrust is not None and np.abs(p.thrust).max() == pytest.approx(p.value)
 
 
-def test_a_uvms_peak_torque_plan_is_judged_by_the_exact_allocation() -> None:
+@pytest.fixture(scope="module")
+def peak_plan():
+    """The peak-torque plan of :data:`CONFIG` (shared: it takes some seconds)."""
+    return plan_motion(CONFIG, objective="peak_torque", max_iter=60)
+
+
+def test_a_uvms_peak_torque_plan_is_judged_by_the_exact_allocation(peak_plan) -> None:
     """The exact torque's peak along the plan, recomputed with allocate(), never above the base."""
-    p = plan_motion(CONFIG, objective="peak_torque", max_iter=60)
+    p = peak_plan
     assert p.status in ("optimal", "improved")
     assert p.value <= 0.5 * p.baseline_value  # 238.6 -> 53.0 N·m here: the wrists unloaded
     robot = SpatialDualArm.uvms()
@@ -142,6 +148,78 @@ def test_uvms_plans_refuse_what_they_do_not_plan() -> None:
     with pytest.raises(InputError) as info:
         plan_motion(ScenarioConfig(steps=11), objective="thrust")
     assert info.value.field == "thrusters"
+
+
+def test_a_uvms_plan_runs_in_mujoco(peak_plan, monkeypatch) -> None:
+    """MuJoCo's vehicle moves on the planned path and the tool keeps its wrench.
+
+    The plan moves the vehicle (the minimum-change run holds it still); with the
+    dynamic feedforward the vehicle follows within 1 mm and the contact wrench
+    stays on f_e, while the static feedforward, blind to the moving vehicle's
+    inertia and added mass, drifts far more.
+    """
+    from dualarm_alloc.sim import simulate
+
+    robot = SpatialDualArm.uvms()
+    T = 2.0
+    r = simulate(robot, "exact", duration=T, seed=CONFIG.seed, motion=peak_plan)
+    static = simulate(robot, "exact", duration=T, seed=CONFIG.seed, motion=peak_plan,
+                      feedforward="static")  # fmt: skip
+    late = r.t >= 0.5
+    assert r.drift[late].max() <= 1e-3
+    assert static.drift[late].max() >= 5 * r.drift[late].max()
+    # The planned vehicle moves, and MuJoCo's goes with it (B by the kinematics of q).
+    k = np.searchsorted(peak_plan.t, T)
+    planned = robot.kinematics(peak_plan.q[k]).p_b
+    moved = float(np.linalg.norm(planned - robot.kinematics(peak_plan.q[0]).p_b))
+    assert moved > 0.01
+    assert np.linalg.norm(robot.kinematics(r.q[-1]).p_b - planned) <= 0.02 * moved
+    peak = (np.linalg.norm(r.f_e[:, :3], axis=1) + np.linalg.norm(r.w_d[:, :3], axis=1)).max()
+    assert np.linalg.norm((r.w_e - r.f_e)[late, :3], axis=1).max() <= 0.05 * peak
+    # Refused: a plan of another seed, of the other robot, a spatial robot's own planned run
+    # with a frictional contact; "planned" plans this run's circle (its objective by thrusters).
+    with pytest.raises(InputError, match="seed"):
+        simulate(robot, "exact", duration=0.1, seed=CONFIG.seed + 1, motion=peak_plan)
+    with pytest.raises(InputError, match="another robot"):
+        simulate(method="exact", duration=0.1, seed=CONFIG.seed, motion=peak_plan)
+    with pytest.raises(InputError, match="friction"):
+        simulate(robot, "exact", duration=0.1, contact="friction", motion="planned")
+    asked: list = []
+
+    def plan(config, **kw):
+        asked.append((config, kw))
+        return peak_plan
+
+    monkeypatch.setattr("dualarm_alloc.plan.plan_motion", plan)
+    limits = Limits.from_urdf(robot)
+    qp = {"limits": limits, "thrusters": uvms.thrusters()}
+    for kw, objective in (({}, "peak_torque"), (qp, "thrust")):
+        simulate(robot, "qp" if kw else "exact", duration=0.05, seed=CONFIG.seed,
+                 motion="planned", **kw)  # fmt: skip
+        config, given = asked[-1]
+        assert given["objective"] == objective
+        assert config.seed == CONFIG.seed and config.steps == SPATIAL_KNOTS
+
+
+def test_a_uvms_campaign_point_runs_its_plan(peak_plan, monkeypatch) -> None:
+    """A simulate point with ``motion = "planned"`` on the UVMS: planned, run, a whole row."""
+    from dualarm_alloc.campaign.evaluate import evaluate_point
+    from dualarm_alloc.campaign.grid import Grid
+
+    asked: list = []
+
+    def plan(config, **kw):
+        asked.append(kw["objective"])
+        return peak_plan
+
+    monkeypatch.setattr("dualarm_alloc.plan.plan_motion", plan)
+    fixed = {"robot": "uvms", "seed": CONFIG.seed, "duration": 1.0, "method": "exact"}
+    grid = Grid.product("simulate", fixed, motion=["planned", "min_change"])
+    planned, held = (evaluate_point("simulate", p) for p in grid.points)
+    assert asked == ["peak_torque"]
+    assert planned["status"] == held["status"] == "ok", (planned["error"], held["error"])
+    assert planned["motion"] == "planned" and 0.0 < planned["drift_peak"] <= 1e-3
+    assert planned["tau_peak"] != held["tau_peak"]  # another motion was run
 
 
 def test_plan_cli_uvms(tmp_path, capsys) -> None:

@@ -145,8 +145,9 @@ PARAMETERS: dict[str, Parameter] = {
         _p("tangential", float, 50.0, "N", "the task's tangential force", kinds=("scenario",)),
         _p("steps", int, 201, "", "time steps along the 10 s task", kinds=("scenario",), low=2),
         _p("motion", str, "min_change", "", "the closed chain's free motion: the paper's "
-           "minimum change, or planned for the least peak torque under the point's current "
-           "(the planar robot; a plan per point, some seconds each)",
+           "minimum change, or planned under the point's current for the least peak torque "
+           "(the UVMS with thrusters: the least peak thrust); a plan per point, some seconds "
+           "each for the planar robot, a minute or two for the UVMS",
            kinds=("scenario", "simulate"), choices=("min_change", "planned")),
         _p("compensation_tol", float, 1.0, "N, N·m", "a step is compensated when the platform "
            "wrench left (force and moment) is within this", kinds=("scenario",),
@@ -177,8 +178,9 @@ PARAMETERS: dict[str, Parameter] = {
 #: step of the planar robot and of the UVMS.
 COST_STATIC_STEP = 1.5e-3
 COST_SIM_STEP = {"paper": 4e-5, "uvms": 4e-4}
-#: A planned motion's planning [s] (``motion = "planned"``: 101 knots).
-COST_PLAN = 6.0
+#: A planned motion's planning [s] (``motion = "planned"``), by robot: the planar one on
+#: 101 knots, the UVMS on 51 (seed 0's peak torque: 104 s, 226 SLSQP iterations).
+COST_PLAN = {"paper": 6.0, "uvms": 100.0}
 #: A campaign estimated to take longer than this [s] of one worker's time needs ``--yes``.
 MAX_WORK = 86400.0
 
@@ -189,11 +191,12 @@ ESTIMATED = ("motion", "steps", "duration", "dt", "robot")
 
 def estimate_seconds(kind: str, point: Mapping[str, Any]) -> float:
     """A rough estimate of one point's work for one worker [s] (see :data:`COST_SIM_STEP`)."""
-    plan = COST_PLAN if point.get("motion") == "planned" else 0.0
+    robot = "paper" if kind == "scenario" else str(point["robot"])
+    plan = COST_PLAN.get(robot, COST_PLAN["uvms"]) if point.get("motion") == "planned" else 0.0
     if kind == "scenario":
         return float(point["steps"]) * COST_STATIC_STEP + plan
     steps = float(point["duration"]) / float(point["dt"])
-    return steps * COST_SIM_STEP.get(str(point["robot"]), COST_SIM_STEP["uvms"]) + 0.2 + plan
+    return steps * COST_SIM_STEP.get(robot, COST_SIM_STEP["uvms"]) + 0.2 + plan
 
 
 def parameters(kind: str) -> dict[str, Parameter]:

@@ -11,7 +11,7 @@ its :class:`~dualarm_alloc.sim.plant.Reference`, which
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import fields, is_dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -133,6 +133,9 @@ def _path(cfg: Any, motion: Any, contact: str) -> Any:
     if plan is None:  # planned on this run's own scenario, at its steps
         return plan_motion(cfg).as_motion()
     made = plan.config
+    if not isinstance(made, type(cfg)):
+        raise InputError("motion", f"the plan was made for another robot's scenario (a "
+                         f"{type(made).__name__}; this run: the paper robot's)")  # fmt: skip
     for name in ("seed", "current", "task", "peak_force", "current_scale", "size_factor", "q0",
                  "drag", "vehicle_offset", "park_vehicle"):  # fmt: skip
         mine, theirs = getattr(cfg, name), getattr(made, name)
@@ -202,6 +205,9 @@ def _interp_rows(t: FloatArray, ts: FloatArray, rows: FloatArray) -> FloatArray:
     return np.column_stack([np.interp(t, ts, rows[:, i]) for i in range(rows.shape[1])])
 
 
+#: The shipped UVMS's name (:meth:`~dualarm_alloc.spatial.SpatialDualArm.uvms`).
+UVMS_NAME = "uvms_rexrov_oberon7x2"
+
 #: The UVMS's start for a dynamic run: its home with the tool wrist bent further
 #: (pitch 1.0 rad instead of 0.5), away from the roll / wrist-rotate alignment the
 #: circle passes near from the home, where the tool arm's joints lose a direction.
@@ -222,14 +228,18 @@ def spatial_plan(
     thrusters: Any,
     dynamic: bool = False,
     task_duration: float | None = None,
+    motion: Any = "min_change",
 ) -> tuple[Plant, Reference]:
     """The spatial scenario's plate circle on a robot from a URDF: its plant and its reference.
 
     ``task_duration`` [s] is how long the circle takes (10 s by default);
     ``dynamic`` adds the planned motion's inertial load (the dynamic feedforward).
 
-    The plan holds the vehicle (and so the clamping arm) still and closes the
-    loop with the tool arm alone: a 2-tonne vehicle is not moved to follow a tool.
+    The minimum-change motion holds the vehicle (and so the clamping arm) still and
+    closes the loop with the tool arm alone, from :data:`SIM_HOME`: a 2-tonne
+    vehicle is not moved to follow a tool. A planned motion of the shipped UVMS
+    (:func:`_spatial_path`) moves every joint from the scenario's home, the
+    vehicle within the plan's speed and acceleration bounds.
     """
     from ..scenario.spatial import SpatialConfig
     from ..scenario.spatial import spatial_plan as plate_circle_plan
@@ -239,8 +249,12 @@ def spatial_plan(
     kw: dict[str, Any] = {} if current is None else {"current": current}
     cfg = SpatialConfig(duration=10.0 if task_duration is None else task_duration, steps=401,
                         seed=seed, **kw)  # fmt: skip
-    plan = plate_circle_plan(cfg, rob, SIM_HOME if rob.name == "uvms_rexrov_oberon7x2" else None,
-                        hold_vehicle=True)  # fmt: skip
+    path = _spatial_path(cfg, rob, motion, contact, thrusters)
+    if path is None:
+        home = SIM_HOME if rob.name == UVMS_NAME else None
+        plan = plate_circle_plan(cfg, rob, home, hold_vehicle=True)
+    else:
+        plan = plate_circle_plan(cfg, rob, path=path)
     if contact == "friction":
         plan = _static_plate(plan)
     t_path = plan.t
@@ -269,6 +283,68 @@ def spatial_plan(
     )  # fmt: skip
     plant.start(qd_path[0])
     return plant, ref
+
+
+def _spatial_path(cfg: Any, rob: Any, motion: Any, contact: str, thrusters: Any) -> Any:
+    """The joints along the plate circle of ``cfg``: None for the minimum change, or planned.
+
+    ``"planned"`` plans the shipped UVMS here (:func:`~dualarm_alloc.plan.plan_motion`
+    on :data:`~dualarm_alloc.plan.spatial.SPATIAL_KNOTS` knots of this run's
+    circle and current) for the least peak thrust when the run has thrusters,
+    the least peak torque otherwise; a :class:`~dualarm_alloc.plan.PlannedMotion`
+    made for this run's seed, current, task, damping and ``task_duration`` is
+    taken as it is. Either is put on the run's steps by
+    :func:`~dualarm_alloc.plan.spatial.resample_spatial`.
+    """
+    from .. import plan as planner
+    from ..plan import MOTIONS, PlannedMotion
+    from ..plan.spatial import SPATIAL_KNOTS, resample_spatial
+    from ..scenario.spatial import spatial_plan as plate_circle_plan
+
+    if isinstance(motion, str) and motion in MOTIONS:
+        if motion == "min_change":
+            return None
+        plan = None
+    elif isinstance(motion, PlannedMotion):
+        plan = motion
+    else:
+        raise InputError("motion", f"expected one of {MOTIONS} or a PlannedMotion, got "
+                         f"{motion!r}")  # fmt: skip
+    if rob.name != UVMS_NAME:
+        why = f"the planner plans the shipped UVMS (and the planar paper robot), not {rob.name!r}"
+        raise InputError("motion", f"{why}: it runs its minimum change")
+    if contact == "friction":
+        raise InputError("motion", "contact='friction' holds the tool still at the start: "
+                         "there is no motion to plan")  # fmt: skip
+    if plan is None:
+        objective = "thrust" if thrusters is not None else "peak_torque"
+        plan = planner.plan_motion(replace(cfg, steps=SPATIAL_KNOTS), objective=objective,
+                                   thrusters=thrusters)  # fmt: skip
+    made = plan.config
+    if not isinstance(made, type(cfg)):
+        raise InputError("motion", f"the plan was made for another robot's scenario (a "
+                         f"{type(made).__name__}; this run: the UVMS's plate circle)")  # fmt: skip
+    for name in ("seed", "current", "task", "damping", "duration"):
+        mine, theirs = getattr(cfg, name), getattr(made, name)
+        if not _same(mine, theirs):
+            what = "task_duration" if name == "duration" else name
+            raise InputError("motion", f"the plan was made for another {what} ({theirs!r}; "
+                             f"this run: {mine!r})")  # fmt: skip
+    if plan.q.shape[0] == cfg.steps:
+        return plan.q
+    fine = plate_circle_plan(cfg, rob)  # the task's poses at the run's steps
+    return resample_spatial(rob, plan.t, plan.q, fine.t, fine.X_e)
+
+
+def _same(a: Any, b: Any) -> bool:
+    """Whether two settings are equal, field by field, arrays by their entries."""
+    if a is b:
+        return True
+    if is_dataclass(a) and type(a) is type(b):
+        return all(_same(getattr(a, f.name), getattr(b, f.name)) for f in fields(a))
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return bool(np.array_equal(a, b))
+    return bool(a == b)
 
 
 def _static_plate(plan: Any) -> Any:

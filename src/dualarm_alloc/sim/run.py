@@ -371,11 +371,16 @@ def simulate(
         circle take 10 s; 1 s traverses them 10x faster. The run still lasts
         ``duration`` (the robot holds the path's end after it).
     motion : {"min_change", "planned"} or PlannedMotion
-        The closed chain's free motion along the planar robot's arc (the
-        spatial robot's is the minimum change): the paper's minimum change of
-        the joints, ``"planned"`` (:func:`dualarm_alloc.plan.plan_motion` for
-        the least peak torque under this run's current, planned here), or a
-        plan made already for this run's seed, current and calibration.
+        The closed chain's free motion along the task's path: the minimum
+        change of the joints (the paper's; a spatial robot's holds the vehicle
+        still and moves the tool arm alone), ``"planned"``
+        (:func:`dualarm_alloc.plan.plan_motion` under this run's current,
+        planned here: the planar robot for the least peak torque, the shipped
+        UVMS for the least peak thrust when the run has thrusters and the least
+        peak torque otherwise, its vehicle moving within the plan's bounds), or
+        a plan made already for this run's seed, current and calibration (the
+        UVMS: its seed, current, task, damping and ``task_duration``). A
+        spatial robot other than the shipped UVMS runs its minimum change.
     **allocation_options
         Options of ``method="qp"`` (``limits``, ``thrusters``, ...).
 
@@ -417,12 +422,9 @@ def simulate(
     if isinstance(rob, DualArm):
         plant, ref = planar_plan(rob, T, h, seed, current, contact, medium, calibrate, thrusters,
                                  dynamic, task_duration, motion)  # fmt: skip
-    elif isinstance(motion, str) and motion == "min_change":
-        plant, ref = spatial_plan(rob, T, h, seed, current, contact, medium, thrusters, dynamic,
-                                  task_duration)  # fmt: skip
     else:
-        raise InputError("motion", "a spatial robot runs its minimum-change motion (the "
-                         "planner plans the planar paper robot only)")  # fmt: skip
+        plant, ref = spatial_plan(rob, T, h, seed, current, contact, medium, thrusters, dynamic,
+                                  task_duration, motion)  # fmt: skip
     _check_servos(plant, h)
     return run_loop(
         plant,

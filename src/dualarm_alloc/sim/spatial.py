@@ -218,8 +218,20 @@ class SpatialSim:
     # -- the Plant protocol (see .plant) -------------------------------------
 
     def start(self, qd0: FloatArray) -> None:
-        """Start on the plan, moving with it (the plan holds the vehicle still)."""
-        self.data.qvel[self.joint_dof] = qd0
+        """Start on the plan, moving with it: joint rates ``qd0`` and the vehicle's twist.
+
+        The twist is the closed chain's at the start (``J_B q̇``, the clamp at
+        rest), in the free joint's coordinates: the origin's world velocity and
+        the body-axes angular velocity.
+        """
+        d, fv = self.data, self.free_dof
+        d.qvel[self.joint_dof] = qd0
+        p_o, R, _, _ = self.vehicle_state()
+        twist = self.robot.kinematics(d.qpos[self.joint_qpos]).J_B @ qd0  # at B, world axes
+        v_b, w = twist[:3], twist[3:]
+        d.qvel[fv : fv + 3] = v_b + cross(w, p_o - (p_o + R @ self.robot.point_b))
+        d.qvel[fv + 3 : fv + 6] = R.T @ w
+        self.mj.mj_forward(self.model, d)
 
     def joints(self) -> tuple[FloatArray, FloatArray]:
         """The chain joints and their rates, in ``robot.joint_names`` order [rad, m, 1/s]."""
