@@ -184,6 +184,12 @@ def test_a_uvms_plan_runs_in_mujoco(peak_plan, monkeypatch) -> None:
         simulate(method="exact", duration=0.1, seed=CONFIG.seed, motion=peak_plan)
     with pytest.raises(InputError, match="friction"):
         simulate(robot, "exact", duration=0.1, contact="friction", motion="planned")
+    other = SpatialDualArm.from_urdf(
+        robot.urdf.replace('name="uvms_rexrov_oberon7x2"', 'name="other"'), vehicle=robot.vehicle,
+        clamp=robot.clamp, tool=robot.tool, point_b=robot.point_b,
+    )  # fmt: skip
+    with pytest.raises(InputError, match="'other': it runs its minimum change"):
+        simulate(other, "exact", duration=0.1, seed=CONFIG.seed, motion=peak_plan)
     asked: list = []
 
     def plan(config, **kw):
