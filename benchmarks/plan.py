@@ -18,7 +18,8 @@ current's forecast) and with hindsight. It writes ``plan.md`` and ``plan.json``:
   the start kept) for the peak thrust of its eight thrusters, judged by the QP
   within the URDF's effort limits on every step, on ``--uvms-seeds`` current
   seeds (goal: at least 30 % lower than on the minimum-change motion, on every
-  seed).
+  seed); planned and judged with the statics, and again with the robot in
+  motion (``feedforward="dynamic"``: the vehicle's inertia and added mass).
 """
 
 from __future__ import annotations
@@ -40,17 +41,19 @@ def plan_goals(seeds: int = 10, uvms_seeds: int = 3) -> dict[str, Any]:
 
     uvms = []
     for seed in range(uvms_seeds):
-        u = plan_motion(SpatialConfig(seed=seed), objective="thrust")
-        pb = np.array([u.robot.kinematics(q).p_b for q in u.q])  # B on the judged steps
-        dt = float(u.t[1] - u.t[0])
-        uvms.append({"seed": seed, "base": u.baseline_value, "plan": u.value,
-                     "reduction": u.improvement, "s": u.elapsed, "status": u.status,
-                     "iterations": u.iterations,
-                     "speed": float(np.linalg.norm(np.diff(pb, axis=0), axis=1).max() / dt),
-                     "accel": float(np.linalg.norm(np.diff(pb, 2, axis=0), axis=1).max() / dt**2),
-                     "travel": float(np.linalg.norm(pb[-1] - pb[0]))})  # fmt: skip
-        print(f"uvms seed {seed}: peak thrust {u.baseline_value:.1f} -> {u.value:.1f} N "
-              f"({u.status}, {u.elapsed:.0f} s)", file=sys.stderr)  # fmt: skip
+        for ff in ("static", "dynamic"):
+            u = plan_motion(SpatialConfig(seed=seed), objective="thrust", feedforward=ff)
+            pb = np.array([u.robot.kinematics(q).p_b for q in u.q])  # B on the judged steps
+            dt = float(u.t[1] - u.t[0])
+            uvms.append({"seed": seed, "feedforward": ff, "base": u.baseline_value,
+                         "plan": u.value, "reduction": u.improvement, "s": u.elapsed,
+                         "status": u.status, "iterations": u.iterations,
+                         "speed": float(np.linalg.norm(np.diff(pb, axis=0), axis=1).max() / dt),
+                         "accel": float(np.linalg.norm(np.diff(pb, 2, axis=0), axis=1).max()
+                                        / dt**2),
+                         "travel": float(np.linalg.norm(pb[-1] - pb[0]))})  # fmt: skip
+            print(f"uvms seed {seed} ({ff}): peak thrust {u.baseline_value:.1f} -> "
+                  f"{u.value:.1f} N ({u.status}, {u.elapsed:.0f} s)", file=sys.stderr)  # fmt: skip
 
     rows = []
     for seed in range(seeds):
@@ -84,12 +87,18 @@ def report(r: dict[str, Any]) -> str:
     ratio = np.array([x["rh_ratio"] for x in rows])
     n = len(rows)
     uv = r.get("uvms", [])
-    ured = np.array([x["reduction"] for x in uv]) if uv else np.zeros(1)
-    uvms_goal = [
-        f"| UVMS plate circle: peak thrust (eight thrusters, the QP on 201 steps) | >= 30 % "
-        f"lower, every seed | {100 * ured.min():.1f} % lowest, {100 * np.median(ured):.1f} % "
-        f"median over {len(uv)} seeds | {'met' if ured.min() >= 0.3 else 'missed'} |"
-    ][: len(uv) and 1]
+    uvms_goal = []
+    for ff, how in (("static", "the statics"), ("dynamic", "the robot in motion")):
+        of = [x for x in uv if x.get("feedforward", "static") == ff]
+        if not of:
+            continue
+        ured = np.array([x["reduction"] for x in of])
+        uvms_goal.append(
+            f"| UVMS plate circle: peak thrust (eight thrusters, the QP on 201 steps), {how} | "
+            f">= 30 % lower, every seed | {100 * ured.min():.1f} % lowest, "
+            f"{100 * np.median(ured):.1f} % median over {len(of)} seeds | "
+            f"{'met' if ured.min() >= 0.3 else 'missed'} |"
+        )
     lines = [
         "# Planner benchmark: the self-motion against the minimum-change motion",
         "",
@@ -128,18 +137,22 @@ def report(r: dict[str, Any]) -> str:
             f"({x['rh_status']}) | {x['rh_s']:.0f} |"
         )
     if uv:
-        head = "| UVMS seed | peak thrust min-change [N] | planned [N] | reduction | status | "
+        head = ("| UVMS seed | allocation | peak thrust min-change [N] | planned [N] | "
+                "reduction | status | ")  # fmt: skip
         lines += ["", head + "SLSQP iterations | time [s] | B's largest speed on the 201 "
                   "steps [m/s] | acceleration [m/s²] | start to end [m] |",
-                  "|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
-        lines += [f"| {x['seed']} | {x['base']:.1f} | {x['plan']:.1f} | "
+                  "|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+        lines += [f"| {x['seed']} | {x.get('feedforward', 'static')} | {x['base']:.1f} | "
+                  f"{x['plan']:.1f} | "
                   f"{100 * x['reduction']:.1f} % | {x['status']} | {x['iterations']} | "
                   f"{x['s']:.0f} | {x['speed']:.3f} | {x['accel']:.3f} | "
                   f"{x['travel']:.2f} |" for x in uv]  # fmt: skip
         lines += [
             "",
             "The vehicle is bounded on the 51 knots (0.1 m/s, 0.05 m/s²); the spline "
-            "between them, closed at every step, is what the speeds above measure.",
+            "between them, closed at every step, is what the speeds above measure. 'dynamic': "
+            "planned and judged with every step's inertial load (the vehicle's inertia and "
+            "added mass), against the minimum-change motion judged the same way.",
         ]
     return "\n".join([*lines, ""])
 

@@ -1,13 +1,14 @@
-"""The UVMS's thrust plan in MuJoCo: what the planned motion asks of the thrusters in motion.
+"""The UVMS's thrust plans in MuJoCo: what a planned motion asks of the thrusters in motion.
 
 ``python -m benchmarks.plan_sim [--out DIR] [--seeds 1]`` plans the plate circle
-of the shipped UVMS for the least peak thrust (``plan_motion(SpatialConfig(steps=51,
-seed=s), objective="thrust")``, the planner's statics: the drag of the current and
-of the vehicle's own twist, no inertia), then simulates 10 s of it in MuJoCo with
-the QP and the eight thrusters within the URDF's effort limits, beside the
-simulation's own minimum-change run (the vehicle held still, the tool arm alone
-moving), each with the dynamic and the static feedforward. It writes
-``plan_sim.md`` and ``plan_sim.json``.
+of the shipped UVMS for the least peak thrust twice
+(``plan_motion(SpatialConfig(steps=201, seed=s), objective="thrust", feedforward=...)``,
+51 knots judged on 201 steps): with the statics (the drag of the current and of
+the vehicle's own twist) and with the dynamic allocation (the vehicle's inertia
+and added mass too). Each is simulated for 10 s in MuJoCo with the QP and the
+eight thrusters within the URDF's effort limits, beside the simulation's own
+minimum-change run (the vehicle held still, the tool arm alone moving), with the
+dynamic and the static feedforward. It writes ``plan_sim.md`` and ``plan_sim.json``.
 
 Measured over the window from 0.5 s to 0.2 s before the path's end (the run
 starts on the plan and the path stops dead at its end): the vehicle's largest
@@ -27,6 +28,8 @@ __all__ = ["main", "plan_sim_goals"]
 
 #: The simulated time [s] (the plate circle's 10 s).
 DURATION = 10.0
+#: The allocations a plan is made with.
+PLANS = ("static", "dynamic")
 
 
 def _run(motion: Any, feedforward: str, seed: int) -> dict[str, Any]:
@@ -56,10 +59,17 @@ def plan_sim_goals(seeds: int = 1) -> dict[str, Any]:
 
     out = []
     for seed in range(seeds):
-        p = plan_motion(SpatialConfig(steps=51, seed=seed), objective="thrust")
-        row: dict[str, Any] = {"seed": seed, "plan": p.value, "base": p.baseline_value,
-                               "status": p.status, "plan_s": p.elapsed}  # fmt: skip
-        for name, motion in (("planned", p), ("held", "min_change")):
+        row: dict[str, Any] = {"seed": seed}
+        motions: list[tuple[str, Any]] = []
+        for planned in PLANS:
+            p = plan_motion(SpatialConfig(steps=201, seed=seed), objective="thrust",
+                            feedforward=planned)  # fmt: skip
+            row[planned] = {"plan": p.value, "base": p.baseline_value, "status": p.status,
+                            "plan_s": p.elapsed, "iterations": p.iterations}  # fmt: skip
+            print(f"seed {seed} planned with the {planned} allocation: {row[planned]}",
+                  file=sys.stderr)  # fmt: skip
+            motions.append((planned, p))
+        for name, motion in (*motions, ("held", "min_change")):
             for ff in ("dynamic", "static"):
                 row[f"{name}_{ff}"] = _run(motion, ff, seed)
                 print(f"seed {seed} {name} {ff}: {row[f'{name}_{ff}']}", file=sys.stderr)
@@ -68,35 +78,46 @@ def plan_sim_goals(seeds: int = 1) -> dict[str, Any]:
 
 
 def report(r: dict[str, Any]) -> str:
-    """The table (Markdown)."""
+    """The tables (Markdown)."""
     lines = [
-        "# The UVMS's thrust plan in MuJoCo",
+        "# The UVMS's thrust plans in MuJoCo",
         "",
         f"Generated {time.strftime('%Y-%m-%d %H:%M')} by `python -m benchmarks.plan_sim`: the "
-        f"plate circle planned for the least peak thrust on 51 knots (the planner's statics), "
+        "plate circle planned for the least peak thrust on 51 knots (judged on 201 steps), with "
+        "the statics and with the dynamic allocation, then "
         f"{DURATION:g} s in MuJoCo with the QP and the eight thrusters within the URDF's effort "
         "limits, against the simulation's minimum-change run (the vehicle held still). Window: "
         "0.5 s to 0.2 s before the end.",
         "",
-        "| seed | plan's peak thrust (statics) [N] | its minimum change (all joints) [N] | run | "
-        "feedforward | drift [mm] | peak thrust [N] | f_e error median | largest | "
-        "peak torque [N·m] |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| seed | planned with | peak thrust, plan [N] | its minimum change (all joints) [N] | "
+        "status | SLSQP iterations | planning [s] |",
+        "|---|---|---|---|---|---|---|",
     ]
     for x in r["rows"]:
-        for name in ("planned", "held"):
+        for planned in PLANS:
+            p = x[planned]
+            lines.append(f"| {x['seed']} | {planned} | {p['plan']:.1f} | {p['base']:.1f} | "
+                         f"{p['status']} | {p['iterations']} | {p['plan_s']:.0f} |")  # fmt: skip
+    lines += [
+        "",
+        "| seed | run | feedforward | drift [mm] | peak thrust [N] | f_e error median | "
+        "largest | peak torque [N·m] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for x in r["rows"]:
+        for name in (*PLANS, "held"):
+            run = "vehicle held (minimum change)" if name == "held" else f"plan ({name})"
             for ff in ("dynamic", "static"):
                 m = x[f"{name}_{ff}"]
                 lines.append(
-                    f"| {x['seed']} | {x['plan']:.1f} | {x['base']:.1f} | {name} | {ff} | "
-                    f"{m['drift_mm']:.3f} | {m['thrust']:.1f} | {100 * m['err_median']:.2f} % | "
-                    f"{100 * m['err_max']:.2f} % | {m['tau_peak']:.1f} |"
+                    f"| {x['seed']} | {run} | {ff} | {m['drift_mm']:.3f} | {m['thrust']:.1f} | "
+                    f"{100 * m['err_median']:.2f} % | {100 * m['err_max']:.2f} % | "
+                    f"{m['tau_peak']:.1f} |"
                 )
     lines += [
         "",
-        "The planner's value is the thrust of the statics along the plan; in MuJoCo the "
-        "dynamic feedforward also carries the moving vehicle's inertia and added mass, which "
-        "the planner does not yet weigh.",
+        "Errors of f_e are relative to the run's largest |f_e| + |w_d| (force rows). A static "
+        "feedforward's low thrust is bought with drift: the vehicle is pushed off its plan.",
     ]
     return "\n".join([*lines, ""])
 

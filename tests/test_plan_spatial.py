@@ -21,21 +21,28 @@ CONFIG = SpatialConfig(steps=11, seed=4)
 BOUNDS = Bounds(0.1, 0.05, 0.1, 0.05)
 
 
-def _problem(objective: str = "thrust") -> _SpatialProblem:
+def _problem(objective: str = "thrust", dynamic: bool = False) -> _SpatialProblem:
     robot = SpatialDualArm.uvms()
     c = spatial_plan(CONFIG, robot)
     return _SpatialProblem(robot, c.t, c.X_e, c.f_e, c.water, CONFIG.damping, c.q, BOUNDS,
-                           objective, uvms.thrusters(CONFIG.thrust_max))  # fmt: skip
+                           objective, uvms.thrusters(CONFIG.thrust_max), dynamic)  # fmt: skip
 
 
-def test_uvms_jacobians_against_differences_of_the_re_closed_loop() -> None:
-    """The thrust's own and neighbour derivatives, B's twist along u and every row's Jacobian."""
-    P = _problem()
+@pytest.mark.parametrize("dynamic", [False, True], ids=["static", "dynamic"])
+def test_uvms_jacobians_against_differences_of_the_re_closed_loop(dynamic) -> None:
+    """The thrust's own and neighbour derivatives, B's twist along u and every row's Jacobian.
+
+    With the dynamic allocation a knot's thrust moves with the knots two either way
+    (the accelerations' differences); without, with its next neighbours (the twist's).
+    """
+    P = _problem(dynamic=dynamic)
     rng = np.random.default_rng(2)
     u = P.u0() + rng.uniform(-0.03, 0.03, P.u0().size)
     e = P.evaluate(u)
     assert not e["bad"]
-    prev, nxt = e["dload_side"]
+    side = e["dload_side"]
+    band = 2 if dynamic else 1
+    assert sorted(side) == [o for o in range(-band, band + 1) if o]
     h = 1e-5
     Jv, Jr = P.vehicle(e)[1], P.reach(u)[1]
     for knot, joint in ((0, 0), (4, 2), (7, 5), (10, 3)):
@@ -43,18 +50,19 @@ def test_uvms_jacobians_against_differences_of_the_re_closed_loop() -> None:
         up, um = u.copy(), u.copy()
         up[i] += h
         um[i] -= h
-        fresh = _problem()  # closures from the minimum-change motion, not from u's
+        fresh = _problem(dynamic=dynamic)  # closures from the minimum-change motion, not u's
         ep, em = fresh.evaluate(up), fresh.evaluate(um)
         d = (ep["load"] - em["load"]) / (2 * h)  # every knot's thrust: the loop re-closed
         # the closures' 1e-10 over the step: differences good to about 1e-5 of the largest
         tol = {"rtol": 1e-5, "atol": 1e-5 * np.abs(d).max()}
         np.testing.assert_allclose(e["dload"][knot][:, joint], d[knot], **tol)
-        if knot + 1 < P.N:
-            np.testing.assert_allclose(prev[knot + 1][:, joint], d[knot + 1], **tol)
-        if knot > 0:
-            np.testing.assert_allclose(nxt[knot - 1][:, joint], d[knot - 1], **tol)
-        far = [k for k in range(P.N) if abs(k - knot) > 1]
+        for o, D in side.items():  # D[k] = d load_k / d u_{k+o}: knot k = knot - o
+            if 0 <= knot - o < P.N:
+                np.testing.assert_allclose(D[knot - o][:, joint], d[knot - o], **tol)
+        far = [k for k in range(P.N) if abs(k - knot) > band]
         assert np.abs(d[far]).max() <= tol["atol"]  # nothing else moves
+        if dynamic and 0 < knot < P.N - 2:  # the motion's load reaches two knots ahead
+            assert np.abs(d[knot + 2]).max() > 100 * tol["atol"]
         pb = (ep["kins"][knot].p_b - em["kins"][knot].p_b) / (2 * h)
         np.testing.assert_allclose(e["JB"][knot][:3, joint], pb, rtol=1e-6, atol=1e-8)
         gp, gm = fresh.vehicle(ep)[0], fresh.vehicle(em)[0]
@@ -126,6 +134,31 @@ def test_a_uvms_peak_torque_plan_is_judged_by_the_exact_allocation(peak_plan) ->
     assert p.thrust is not None  # the thrust is reported beside it, of the same run
 
 
+def test_a_dynamic_uvms_plan_is_judged_by_the_dynamic_allocation(peak_plan) -> None:
+    """Planned with the robot in motion: the value recomputed by allocate(qd=, qdd=, water=).
+
+    The plan's own peak is the dynamic exact torque's along it, its rates and
+    accelerations the differences of its steps; the static plan of the same
+    scenario, judged the same way, needs more.
+    """
+    p = plan_motion(CONFIG, objective="peak_torque", feedforward="dynamic", max_iter=60)
+    assert p.feedforward == "dynamic" and p.status in ("optimal", "improved")
+    assert p.value < p.baseline_value
+    robot = SpatialDualArm.uvms()
+    c = spatial_plan(CONFIG, robot)
+
+    def dynamic_peak(q):
+        qd = np.gradient(q, c.t, axis=0)
+        qdd = np.gradient(qd, c.t, axis=0)
+        return max(float(np.abs(allocate(robot, q[k], c.f_e[k], w, "exact", qd=qd[k],
+                                         qdd=qdd[k], water=c.water[k]).tau).max())
+                   for k, w in enumerate(p.w_d))  # fmt: skip
+
+    assert dynamic_peak(p.q) == pytest.approx(p.value, rel=1e-9)
+    assert peak_plan.feedforward == "static"
+    assert dynamic_peak(peak_plan.q) > p.value  # the plan for the statics needs more in motion
+
+
 def test_a_uvms_plan_that_finds_nothing_within_the_bounds_says_so() -> None:
     """One iteration: the minimum-change motion (which breaks the bounds) comes back, named."""
     p = plan_motion(CONFIG, objective="thrust", max_iter=1)
@@ -141,6 +174,7 @@ def test_uvms_plans_refuse_what_they_do_not_plan() -> None:
         ({"objective": "peak_torque", "thrusters": uvms.thrusters()}, "thrusters"),
         ({"vehicle_speed": 0.0}, "vehicle_speed"),
         ({"objective": "thrust", "thrusters": "eight"}, "thrusters"),
+        ({"feedforward": "inertial"}, "feedforward"),
     ):
         with pytest.raises(InputError) as info:
             plan_motion(CONFIG, **kwargs)
@@ -148,6 +182,9 @@ def test_uvms_plans_refuse_what_they_do_not_plan() -> None:
     with pytest.raises(InputError) as info:
         plan_motion(ScenarioConfig(steps=11), objective="thrust")
     assert info.value.field == "thrusters"
+    with pytest.raises(InputError, match="statics only") as info:
+        plan_motion(ScenarioConfig(steps=11), feedforward="dynamic")
+    assert info.value.field == "feedforward"
 
 
 def test_a_uvms_plan_runs_in_mujoco(peak_plan, monkeypatch) -> None:
@@ -199,11 +236,11 @@ def test_a_uvms_plan_runs_in_mujoco(peak_plan, monkeypatch) -> None:
     monkeypatch.setattr("dualarm_alloc.plan.plan_motion", plan)
     limits = Limits.from_urdf(robot)
     qp = {"limits": limits, "thrusters": uvms.thrusters()}
-    for kw, objective in (({}, "peak_torque"), (qp, "thrust")):
+    for kw, objective, ff in (({}, "peak_torque", "dynamic"), (qp, "thrust", "static")):
         simulate(robot, "qp" if kw else "exact", duration=0.05, seed=CONFIG.seed,
-                 motion="planned", **kw)  # fmt: skip
+                 motion="planned", feedforward=ff, **kw)  # fmt: skip
         config, given = asked[-1]
-        assert given["objective"] == objective
+        assert given["objective"] == objective and given["feedforward"] == ff
         assert config.seed == CONFIG.seed and config.steps == SPATIAL_KNOTS
 
 
@@ -240,8 +277,14 @@ def test_plan_cli_uvms(tmp_path, capsys) -> None:
     assert {p.name for p in out.glob("*.png")} == {"plan_path.png", "plan_thrust.png",
                                                     "plan_convergence.png"}  # fmt: skip
     report = (out / "report.md").read_text()
-    assert "least thrust" in report and "UVMS" in report
+    assert "least thrust" in report and "UVMS" in report and "static allocation" in report
     capsys.readouterr()
+    argv[-2:] = ["--feedforward", "dynamic", "--max-iter", "2", "--out", str(out / "dyn")]
+    assert main(argv) == 0
+    report = (out / "dyn" / "report.md").read_text()
+    assert "dynamic allocation" in report and "inertial load" in report
+    assert main(["plan", "--feedforward", "dynamic", "--out", str(out / "x")]) == 2
+    assert "--feedforward dynamic is the UVMS's" in capsys.readouterr().err
     assert main(["plan", "--robot", "paper", "--objective", "thrust", "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert "--robot uvms" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1

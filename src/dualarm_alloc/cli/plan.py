@@ -51,6 +51,10 @@ def add(sub: Subparsers, fmt: type[argparse.HelpFormatter]) -> None:
                    "forecast (and compare with the plan made with hindsight)")  # fmt: skip
     p.add_argument("--replan-every", type=number(float, positive=True), default=None,
                    help="replan this often [s] (default a quarter of --horizon)")  # fmt: skip
+    p.add_argument("--feedforward", choices=("static", "dynamic"), default="static",
+                   help="the allocation planned with: the robot at rest at every knot, or "
+                   "(the UVMS) in motion, the vehicle's inertia and added mass "
+                   "included")  # fmt: skip
     add_out(p, "out_plan")
     add_no_figures(p)
     p.set_defaults(func=run)
@@ -70,6 +74,9 @@ def run(args: argparse.Namespace) -> int:
     if not uvms and args.objective == "thrust":
         raise UsageError("--objective thrust is the UVMS's (--robot uvms): the paper robot's "
                          "plans have no thrusters")  # fmt: skip
+    if not uvms and args.feedforward == "dynamic":
+        raise UsageError("--feedforward dynamic is the UVMS's (--robot uvms): the paper "
+                         "robot's planner plans the statics")  # fmt: skip
     if uvms and args.horizon is not None:
         raise UsageError("--horizon is the paper robot's: the UVMS is planned with the whole "
                          "current known")  # fmt: skip
@@ -95,7 +102,8 @@ def run(args: argparse.Namespace) -> int:
               ScenarioConfig(steps=steps, seed=int(args.seed)))  # fmt: skip
     opts = {"objective": args.objective, "limits": args.tau_max, "start": args.start,
             "vehicle_speed": args.vehicle_speed, "vehicle_accel": args.vehicle_accel,
-            "max_iter": total, "knots": args.knots}  # fmt: skip
+            "max_iter": total, "knots": args.knots,
+            "feedforward": args.feedforward}  # fmt: skip
     runs: list[tuple[str, dict[str, Any]]] = [("plan", {})]
     if args.horizon is not None:  # hindsight first, then the receding horizon beside it
         runs.append(("receding", {"horizon": args.horizon, "replan_every": args.replan_every}))
@@ -116,7 +124,8 @@ def run(args: argparse.Namespace) -> int:
     settings = (
         f"{scenario} (seed {args.seed}, {steps} steps, planned on {knots} knots), objective "
         f"{args.objective}, start {args.start}, B within {args.vehicle_speed:g} m/s and "
-        f"{args.vehicle_accel:g} m/s². Command: `dualarm-alloc " + " ".join(args.argv) + "`."
+        f"{args.vehicle_accel:g} m/s², the {args.feedforward} allocation. Command: "
+        "`dualarm-alloc " + " ".join(args.argv) + "`."
     )
     if args.horizon is not None:
         settings += (f" Receding horizon {args.horizon:g} s, replanned every "

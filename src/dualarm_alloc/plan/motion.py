@@ -37,6 +37,7 @@ def plan_motion(
     max_iter: int | None = None,
     tol: float = 1e-6,
     progress: Callable[[int, float], None] | None = None,
+    feedforward: str = "static",
 ) -> PlannedMotion:
     """Plan the self-motion of a scenario that needs the least (see the module).
 
@@ -90,6 +91,13 @@ def plan_motion(
     progress : callable, optional
         ``progress(iteration, objective)`` after each iteration (of the first
         window, for a receding horizon).
+    feedforward : {"static", "dynamic"}
+        The allocation the objective is of: the robot at rest at every knot (the
+        default), or, for the UVMS, in motion (``"dynamic"``: every knot's
+        allocation carries the motion's inertial load, its rates and
+        accelerations the knots' differences: the vehicle's inertia and added
+        mass, which a moving plan must push; see :mod:`.spatial`). The planar
+        robot's planner plans the statics only.
 
     Raises
     ------
@@ -122,6 +130,11 @@ def plan_motion(
     if knots is not None:
         _integer("knots", knots, 5)
     bounds = Bounds(vehicle_speed, vehicle_accel, yaw_rate, yaw_accel)
+    if feedforward not in ("static", "dynamic"):
+        raise InputError("feedforward", f"expected 'static' or 'dynamic', got {feedforward!r}")
+    if feedforward == "dynamic" and not spatial:
+        raise InputError("feedforward", "the planar robot's planner plans the statics only "
+                         "(the UVMS's plans the dynamic allocation)")  # fmt: skip
     if spatial:
         if objective not in SPATIAL_OBJECTIVES:
             raise InputError("objective", f"the UVMS plans one of {SPATIAL_OBJECTIVES}, got "
@@ -143,7 +156,7 @@ def plan_motion(
         return plan_uvms(config, objective=objective, bounds=bounds, start=start,
                          max_joint_change=max_joint_change, knots=knots, controls=controls,
                          max_iter=max_iter, tol=tol, thrusters=thrusters,
-                         progress=progress)  # fmt: skip
+                         progress=progress, dynamic=feedforward == "dynamic")  # fmt: skip
     if objective == "thrust":
         raise InputError("thrusters", "objective 'thrust' plans the UVMS's thrusters (a "
                          "SpatialConfig); the planar paper robot's plans have none")  # fmt: skip

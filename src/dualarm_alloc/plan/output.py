@@ -208,7 +208,10 @@ def write_plan_report(p: PlannedMotion, path: Path, figures: Sequence[Path], set
            "arm off its singularities. The thrust is the QP's with the eight thrusters within "
            "the URDF's effort limits, under the hull's Fossen damping (the current and the "
            "vehicle's own motion) at every step of the scenario: the same run as "
-           "`run_spatial` on the minimum-change motion."] if _spatial(p) else [
+           "`run_spatial` on the minimum-change motion"
+           + (", every step's allocation carrying the motion's inertial load (the arms, the "
+              "vehicle and its added mass: `run_spatial(dynamic=True)`)."
+              if p.feedforward == "dynamic" else ".")] if _spatial(p) else [
            "Every knot of the plan is closed (the tool on its path, the clamp at O), B's "
            "speed and acceleration and the yaw's are within their bounds, and each arm stays "
            "within its reach; the torques are the exact allocation under the current's drag "

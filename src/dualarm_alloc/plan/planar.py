@@ -149,6 +149,10 @@ class PlannedMotion:
     thrust, baseline_thrust : (N, m) ndarray or None
         The UVMS's thrust along both motions (the QP with its eight thrusters
         within the URDF's effort limits) [N]; None for the planar robot.
+    feedforward : {"static", "dynamic"}
+        The allocation planned with and judged by: the robot at rest at every
+        knot, or in motion (the motion's inertial load; ``tau``, ``thrust`` and
+        the values are then the dynamic allocation's).
     """
 
     t: FloatArray
@@ -178,6 +182,7 @@ class PlannedMotion:
     windows: int = 1
     thrust: FloatArray | None = None
     baseline_thrust: FloatArray | None = None
+    feedforward: str = "static"
 
     @property
     def improvement(self) -> float:
@@ -673,14 +678,18 @@ def _optimise(
         """The loads' Jacobian over the coefficients (N L, K m).
 
         From each knot's own joints, and its neighbours' where the load moves
-        with them too (``dload_side``: the UVMS's drag, through the twist).
+        with them too (``dload_side``: the UVMS's drag through the twist, and its
+        inertial load through the rates and accelerations).
         """
         J = np.einsum("kij,kl->kilj", ahead_of(e["dload"]), np.tile(B[ahead:], (P.S, 1)))
-        if "dload_side" in e:  # one current: d load_k / d u_{k-1}, d u_{k+1}
-            zero = np.zeros((1, K))
-            shifted = (np.vstack((zero, B[:-1])), np.vstack((B[1:], zero)))
-            for d, Bs in zip(e["dload_side"], shifted, strict=True):
-                J += np.einsum("kij,kl->kilj", d[ahead:], Bs[ahead:])
+        # One current: {o: d load_k / d u_{k+o}}, through the basis's row k + o.
+        for o, d in e.get("dload_side", {}).items():
+            Bs = np.zeros_like(B)
+            if o > 0:
+                Bs[:-o] = B[o:]
+            else:
+                Bs[-o:] = B[:o]
+            J += np.einsum("kij,kl->kilj", d[ahead:], Bs[ahead:])
         out: FloatArray = J.reshape(-1, nc)
         return out
 

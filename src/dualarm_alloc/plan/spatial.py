@@ -28,6 +28,14 @@ has them):
 - ``"peak_torque"``: the exact allocation's :math:`\max|\tau^*|` [N·m];
 - ``"effort"``: :math:`\sum_k |\tau^*_k|^2 \Delta t`.
 
+With ``feedforward="dynamic"`` each is of the robot in motion: every knot's
+allocation carries the motion's inertial load
+(:meth:`~dualarm_alloc.spatial.SpatialDualArm.inertial_load`: the arms, the
+vehicle and its added mass, ``C_A`` in the current), its joint rates and
+accelerations ``np.gradient``'s of the knots, and the plan is judged by
+``run_spatial(dynamic=True)``. A plan that moves the vehicle must push its 1.9 t
+and its added mass; the statics do not see that.
+
 **Constraints.** B's speed and acceleration (central differences of its
 position), the vehicle's angular rate and acceleration (the rotation vectors
 :math:`\log(R_{k+1} R_k^T)` between knots and their differences), every joint
@@ -40,9 +48,10 @@ of the clamping arm) is refused, so the line search steps back.
 :math:`\Gamma = (I; -J_{e,dep}^{-1} J_{e,ind})`; B along :math:`J_B \Gamma`; the
 rotation vector between knots by the inverse left Jacobian of SO(3). The
 load (thrust or torque) at a knot depends on its own configuration and, through
-the vehicle's twist, on its neighbours': it is differenced along each column of
-Γ on every third knot at once (three colourings), which gives each knot's
-derivative by its own joints and by its neighbours' exactly.
+the vehicle's twist, on its neighbours' (with the dynamics, through the
+accelerations, on the knots two either way): it is differenced along each column
+of Γ on every third (fifth) knot at once, which gives each knot's derivative by
+its own joints and by its neighbours' exactly.
 """
 
 from __future__ import annotations
@@ -116,7 +125,7 @@ class _SpatialProblem:
 
     def __init__(self, robot: Any, t: FloatArray, poses: FloatArray, f_e: FloatArray,
                  water: FloatArray, damping: Any, q_base: FloatArray, bounds: Any,
-                 objective: str, thrusters: Any) -> None:  # fmt: skip
+                 objective: str, thrusters: Any, dynamic: bool = False) -> None:  # fmt: skip
         self.robot, self.t, self.poses, self.f_e, self.water = robot, t, poses, f_e, water
         self.damping, self.q_base, self.objective, self.thrusters = (
             damping,
@@ -125,6 +134,10 @@ class _SpatialProblem:
             thrusters,
         )
         self.N, self.n = q_base.shape
+        # The dynamic allocation: each knot's inertial load, its rates and accelerations
+        # np.gradient's of the knots (as the scenario's), which reach two knots either way.
+        self.dynamic = dynamic
+        self.band = 2 if dynamic else 1
         self.ind, self.dep = list(robot.independent), list(robot.dependent)
         self.m = len(self.ind)
         self.width = thrusters.m if objective == "thrust" else self.n
@@ -189,12 +202,26 @@ class _SpatialProblem:
         out: FloatArray = self.damping.wrenches_at_b(R, self.robot.point_b, self.water, twist)
         return out
 
-    def loads(self, kins: list[Any], w_d: FloatArray, knots: Any = None) -> FloatArray:
+    def inertia(self, Q: FloatArray, knots: Any = None) -> FloatArray:
+        """The motion's inertial torque ``t_in`` at the knots (all by default), (R, n).
+
+        :meth:`SpatialDualArm.inertial_load` of each knot's configuration, its rates
+        and accelerations np.gradient's of the knots ``Q``, in the scenario's water.
+        """
+        qd = np.gradient(Q, self.t, axis=0)
+        qdd = np.gradient(qd, self.t, axis=0)
+        rows = range(self.N) if knots is None else knots
+        return np.array([self.robot.inertial_load(Q[k], qd[k], qdd[k], self.water[k]).tau
+                         for k in rows]).reshape(-1, self.n)  # fmt: skip
+
+    def loads(self, kins: list[Any], w_d: FloatArray, knots: Any = None,
+              t_in: FloatArray | None = None) -> FloatArray:  # fmt: skip
         """The objective's load at the knots (all by default): thrust (m,) or torque (n,).
 
         The library's unconstrained allocation (:func:`~dualarm_alloc.allocators.cascade.
-        unconstrained`), on the knots' stack: the exact torque, and with the
-        thrusters its split (:func:`~dualarm_alloc.allocators.cascade.thrust_split`).
+        unconstrained`), on the knots' stack: the exact torque (with the motion's
+        inertial torque ``t_in`` (N, n) where given), and with the thrusters its
+        split (:func:`~dualarm_alloc.allocators.cascade.thrust_split`).
         """
         from ..allocators.cascade import thrust_split
         from ..allocators.closed_form import exact_torque
@@ -207,7 +234,8 @@ class _SpatialProblem:
         tau0 = np.column_stack(exact_torque(
             [[JeT[:, i, c] for c in range(6)] for i in range(n)],
             [[JBT[:, i, c] for c in range(6)] for i in range(n)],
-            list(self.f_e[rows].T), list(w_d[rows].T)))  # fmt: skip
+            list(self.f_e[rows].T), list(w_d[rows].T),
+            None if t_in is None else list(t_in[rows].T)))  # fmt: skip
         if self.objective != "thrust":
             return tau0
         th = self.thrusters
@@ -244,25 +272,35 @@ class _SpatialProblem:
     def _derivatives(self, Q: FloatArray, kins: list[Any], G: FloatArray) -> tuple[Any, ...]:
         """The drag and loads at the knots, and the derivatives the solver needs.
 
-        The loads' by each knot's own joints and by the knots before and after;
-        the clamping arm's :meth:`sigma`'s by its own (N, m). Every third knot is
+        The loads' by each knot's own joints and by the knots up to :attr:`band`
+        before and after (``side``: {offset: d load_k / d u_{k+offset}}); the clamping
+        arm's :meth:`sigma`'s by its own (N, m). Every ``2 band + 1``-th knot is
         stepped along one column of Γ at once: a knot's load moves only with itself
-        and its two neighbours (the twist's central differences), so each
-        difference belongs to one stepped knot.
+        and the knots within the band (the twist's central differences, and with
+        the dynamics the accelerations'), so each difference belongs to one stepped
+        knot.
         """
-        N, m = self.N, self.m
+        N, m, band = self.N, self.m, self.band
         dsigma = np.zeros((N, m))
         own = np.zeros((N, self.width, m))
-        prev = np.zeros((N, self.width, m))  # d load_k / d u_{k-1}
-        nxt = np.zeros((N, self.width, m))  # d load_k / d u_{k+1}
-        # A knot whose own configuration is not stepped sees its drag change alone, and its
-        # load is affine in the drag: load + L (w - w_d), L by unit differences (exact).
+        side = {o: np.zeros((N, self.width, m)) for o in range(-band, band + 1) if o}
+        # A knot whose own configuration is not stepped sees its drag (and its motion's
+        # inertial torque) change alone, and its load is affine in both: load + L (w - w_d)
+        # + Lt (t - t_in), L and Lt by unit differences (exact).
         w_d = self.drag(Q, kins)
-        load = self.loads(kins, w_d)
-        L = np.stack([self.loads(kins, w_d + np.eye(6)[c]) - load for c in range(6)], axis=2)
+        t_in = self.inertia(Q) if self.dynamic else None
+        load = self.loads(kins, w_d, None, t_in)
+        L = np.stack([self.loads(kins, w_d + np.eye(6)[c], None, t_in) - load
+                      for c in range(6)], axis=2)  # fmt: skip
+        if t_in is not None:
+            eye = np.eye(self.n)
+            Lt = np.stack([self.loads(kins, w_d, None, t_in + eye[j]) - load
+                           for j in range(self.n)], axis=2)  # fmt: skip
         knots = np.arange(N)
-        for colour in range(3):
-            stepped = knots[colour::3]
+        every = 2 * band + 1
+        for colour in range(every):
+            stepped = knots[colour::every]
+            near = np.unique(np.clip(stepped[:, None] + np.arange(-band, band + 1), 0, N - 1))
             for i in range(m):
                 pair, sig = [], []
                 for sign in (1.0, -1.0):
@@ -273,17 +311,22 @@ class _SpatialProblem:
                         ks[k] = self.robot.kinematics(Qs[k])
                     ws = self.drag(Qs, ks)
                     ls = load + np.einsum("kac,kc->ka", L, ws - w_d)
-                    ls[stepped] = self.loads(ks, ws, stepped)
+                    ts = None
+                    if t_in is not None:
+                        ts = t_in.copy()
+                        ts[near] = self.inertia(Qs, near)
+                        ls += np.einsum("kaj,kj->ka", Lt, ts - t_in)
+                    ls[stepped] = self.loads(ks, ws, stepped, ts)
                     pair.append(ls)
                     sig.append(self.sigma([ks[k] for k in stepped]))
                 dsigma[stepped, i] = (sig[0] - sig[1]) / (2 * FD_STEP)
                 d = (pair[0] - pair[1]) / (2 * FD_STEP)
                 own[stepped, :, i] = d[stepped]
-                after = stepped[stepped + 1 < N] + 1  # the knots whose previous one stepped
-                prev[after, :, i] = d[after]
-                before = stepped[stepped > 0] - 1  # the knots whose next one stepped
-                nxt[before, :, i] = d[before]
-        return w_d, load, own, (prev, nxt), dsigma
+                for o, D in side.items():  # the knots k = s - o whose knot k + o stepped
+                    k = stepped - o
+                    k = k[(k >= 0) & (k < N)]
+                    D[k, :, i] = d[k]
+        return w_d, load, own, side, dsigma
 
     # --- constraints ------------------------------------------------------------
     def reach(self, u: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -410,15 +453,16 @@ def resample_spatial(robot: Any, t_knots: FloatArray, q_knots: FloatArray, t: Fl
 
 
 def judge(config: Any, robot: Any, q: FloatArray | None, objective: str,
-          thrusters: Any = None) -> tuple[float, Any]:  # fmt: skip
+          thrusters: Any = None, dynamic: bool = False) -> tuple[float, Any]:  # fmt: skip
     """The objective of a motion, by the scenario's own run (public allocator and audit).
 
     ``"thrust"``: the peak thrust of the QP with the eight thrusters within the
-    URDF's effort limits (``qp_thrusters``); otherwise of the exact allocation.
+    URDF's effort limits (``qp_thrusters``); otherwise of the exact allocation;
+    ``dynamic``: of the robot in motion (``run_spatial(dynamic=True)``).
     """
     from ..scenario.spatial import run_spatial
 
-    run = run_spatial(config, robot, path=q, thrusters=thrusters)
+    run = run_spatial(config, robot, path=q, thrusters=thrusters, dynamic=dynamic)
     if objective == "thrust":
         u = run.u["qp_thrusters"]
         assert u is not None
@@ -431,7 +475,7 @@ def judge(config: Any, robot: Any, q: FloatArray | None, objective: str,
 
 def plan_uvms(config: Any, *, objective: str, bounds: Any, start: str, max_joint_change: float,
               knots: int | None, controls: int, max_iter: int, tol: float,
-              thrusters: Any, progress: Any) -> PlannedMotion:  # fmt: skip
+              thrusters: Any, progress: Any, dynamic: bool = False) -> PlannedMotion:  # fmt: skip
     """Plan the UVMS's plate circle (see the module); :func:`plan_motion` checks the input."""
     from dataclasses import replace
 
@@ -449,7 +493,7 @@ def plan_uvms(config: Any, *, objective: str, bounds: Any, start: str, max_joint
 
     thrusters = uvms.thrusters(config.thrust_max) if thrusters is None else thrusters
     P = _SpatialProblem(robot, coarse.t, coarse.X_e, coarse.f_e, coarse.water, config.damping,
-                        coarse.q, bounds, objective, thrusters)  # fmt: skip
+                        coarse.q, bounds, objective, thrusters, dynamic)  # fmt: skip
     sol = _optimise(P, basis(coarse.t, controls, fixed_start=start == "fixed"),
                     objective="effort" if objective == "effort" else "peak_torque",
                     max_joint_change=max_joint_change, max_iter=max_iter, tol=tol,
@@ -457,8 +501,8 @@ def plan_uvms(config: Any, *, objective: str, bounds: Any, start: str, max_joint
     fine = spatial_plan(config, robot)
     moved = not np.array_equal(sol.Q, coarse.q)
     q = resample_spatial(robot, coarse.t, sol.Q, fine.t, fine.X_e) if moved else fine.q
-    value, run = judge(config, robot, q, objective, thrusters)
-    base_value, base = judge(config, robot, None, objective, thrusters)
+    value, run = judge(config, robot, q, objective, thrusters, dynamic)
+    base_value, base = judge(config, robot, None, objective, thrusters, dynamic)
     message = sol.message
     if moved and value <= base_value:
         status = "optimal" if sol.success else "improved"
@@ -477,4 +521,5 @@ def plan_uvms(config: Any, *, objective: str, bounds: Any, start: str, max_joint
         iterations=sol.nit, robot=robot, history=sol.history, elapsed=perf_counter() - t0,
         message=message, config=config, knot_t=coarse.t, knot_q=sol.Q,
         thrust=run.u["qp_thrusters"], baseline_thrust=base.u["qp_thrusters"],
+        feedforward="dynamic" if dynamic else "static",
     )  # fmt: skip

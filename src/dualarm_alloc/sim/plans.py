@@ -249,7 +249,7 @@ def spatial_plan(
     kw: dict[str, Any] = {} if current is None else {"current": current}
     cfg = SpatialConfig(duration=10.0 if task_duration is None else task_duration, steps=401,
                         seed=seed, **kw)  # fmt: skip
-    path = _spatial_path(cfg, rob, motion, contact, thrusters)
+    path = _spatial_path(cfg, rob, motion, contact, thrusters, dynamic)
     if path is None:
         home = SIM_HOME if rob.name == UVMS_NAME else None
         plan = plate_circle_plan(cfg, rob, home, hold_vehicle=True)
@@ -285,13 +285,15 @@ def spatial_plan(
     return plant, ref
 
 
-def _spatial_path(cfg: Any, rob: Any, motion: Any, contact: str, thrusters: Any) -> Any:
+def _spatial_path(cfg: Any, rob: Any, motion: Any, contact: str, thrusters: Any,
+                  dynamic: bool) -> Any:  # fmt: skip
     """The joints along the plate circle of ``cfg``: None for the minimum change, or planned.
 
     ``"planned"`` plans the shipped UVMS here (:func:`~dualarm_alloc.plan.plan_motion`
     on :data:`~dualarm_alloc.plan.spatial.SPATIAL_KNOTS` knots of this run's
     circle and current) for the least peak thrust when the run has thrusters,
-    the least peak torque otherwise; a :class:`~dualarm_alloc.plan.PlannedMotion`
+    the least peak torque otherwise, with the run's feedforward (``dynamic``: the
+    allocation of the robot in motion); a :class:`~dualarm_alloc.plan.PlannedMotion`
     made for this run's seed, current, task, damping and ``task_duration`` is
     taken as it is. Either is put on the run's steps by
     :func:`~dualarm_alloc.plan.spatial.resample_spatial`.
@@ -319,7 +321,8 @@ def _spatial_path(cfg: Any, rob: Any, motion: Any, contact: str, thrusters: Any)
     if plan is None:
         objective = "thrust" if thrusters is not None else "peak_torque"
         plan = planner.plan_motion(replace(cfg, steps=SPATIAL_KNOTS), objective=objective,
-                                   thrusters=thrusters)  # fmt: skip
+                                   thrusters=thrusters,
+                                   feedforward="dynamic" if dynamic else "static")  # fmt: skip
     made = plan.config
     if not isinstance(made, type(cfg)):
         raise InputError("motion", f"the plan was made for another robot's scenario (a "

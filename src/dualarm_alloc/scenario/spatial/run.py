@@ -158,6 +158,7 @@ def run_spatial(
     path: Any = None,
     thrusters: Thrusters | None = None,
     progress: Callable[[int, int], None] | None = None,
+    dynamic: bool = False,
 ) -> SpatialResult:
     """Run the spatial scenario: close the loop on the path, allocate and audit every method.
 
@@ -178,6 +179,11 @@ def run_spatial(
         ``config.thrust_max``.
     progress : callable, optional
         Called as ``progress(done, total)`` after each step.
+    dynamic : bool
+        Allocate the robot in motion: every method carries the motion's inertial
+        load (the rigid bodies, the hull's added mass and ``C_A`` in the water),
+        its joint rates and accelerations ``np.gradient``'s of the path over the
+        task's ``duration``. Default: the robot at rest at every step.
 
     Raises
     ------
@@ -209,6 +215,10 @@ def run_spatial(
             for k, kin in enumerate(kins)
         ]
     )
+    motion: list[dict[str, FloatArray]] = [{} for _ in range(N)]
+    if dynamic:
+        qddot = np.gradient(qdot, t, axis=0)
+        motion = [{"qd": qdot[k], "qdd": qddot[k], "water": water[k]} for k in range(N)]
     tau: dict[str, FloatArray] = {m: np.empty((N, n)) for m in SPATIAL_METHODS}
     w_e = {m: np.empty((N, 6)) for m in SPATIAL_METHODS}
     s = {m: np.empty((N, 6)) for m in SPATIAL_METHODS}
@@ -220,11 +230,11 @@ def run_spatial(
     for k, kin in enumerate(kins):
         for m in SPATIAL_METHODS:
             if m in ("none", "paper", "exact"):
-                res = allocate(rob, kin, f_e[k], w_d[k], method=m)
+                res = allocate(rob, kin, f_e[k], w_d[k], method=m, **motion[k])
             else:
                 res = allocate(
                     rob, kin, f_e[k], w_d[k], method="qp", limits=limits, backend=cfg.backend,
-                    thrusters=thrusters if m == "qp_thrusters" else None,
+                    thrusters=thrusters if m == "qp_thrusters" else None, **motion[k],
                 )  # fmt: skip
             a = res.audit
             tau[m][k], w_e[m][k], s[m][k] = res.tau, a.w_e, a.s
