@@ -614,14 +614,18 @@ def test_the_points_are_the_product_of_the_lists_made_when_asked() -> None:
     # The work estimate over the lists' combinations, against the sum point by point.
     mixed = Grid.product("simulate", {"duration": 0.5}, robot=["paper", "uvms"],
                          dt=[1e-3, 2e-3], method=["qp", "exact", "none"],
-                         motion=["min_change", "planned"])  # fmt: skip
+                         motion=["min_change", "planned"],
+                         feedforward=["static", "dynamic"])  # fmt: skip
     by_point = sum(estimate_seconds("simulate", p) for p in mixed.points)
     assert mixed.work() == pytest.approx(by_point)
-    # A planned point pays its robot's planning: the UVMS's plan costs far more.
-    cost = {(p["robot"], p["motion"]): estimate_seconds("simulate", p) for p in mixed.points
-            if p["dt"] == 1e-3 and p["method"] == "qp"}  # fmt: skip
-    plan = {r: cost[r, "planned"] - cost[r, "min_change"] for r in ("paper", "uvms")}
-    assert plan["uvms"] > 10 * plan["paper"] > 0
+    # A planned point pays its robot's planning (with its feedforward): the UVMS's plan costs
+    # far more, and a plan of the robot in motion more than one of the statics.
+    cost = {(p["robot"], p["motion"], p["feedforward"]): estimate_seconds("simulate", p)
+            for p in mixed.points if p["dt"] == 1e-3 and p["method"] == "qp"}  # fmt: skip
+    plan = {(r, f): cost[r, "planned", f] - cost[r, "min_change", f]
+            for r in ("paper", "uvms") for f in ("static", "dynamic")}  # fmt: skip
+    assert plan["uvms", "static"] > 10 * plan["paper", "static"] > 0
+    assert all(plan[r, "dynamic"] > plan[r, "static"] for r in ("paper", "uvms"))
     sampled = Grid.from_dict({"kind": "simulate", "samples": 7, "grid": {
         "duration": {"low": 0.1, "high": 1.0}, "robot": ["paper", "uvms"]}})  # fmt: skip
     assert sampled.work() == pytest.approx(

@@ -13,15 +13,90 @@ from dualarm_alloc.plan import plan_motion
 from dualarm_alloc.plan.planar import BRANCH_MARGIN, REACH_MARGIN, Bounds, _Problem, _window_bases
 from dualarm_alloc.scenario import ScenarioConfig
 from dualarm_alloc.scenario.run import disturbance_along, motion
+from dualarm_alloc.scenario.task import ArcTask
 
 CONFIG = ScenarioConfig(steps=21, seed=3)
 
 
-def _problem(config: ScenarioConfig = CONFIG) -> _Problem:
+def _problem(config: ScenarioConfig = CONFIG, dynamic: bool = False) -> _Problem:
     path = motion(config)
     current, _, _ = disturbance_along(config, path, config.seed, config.current_scale)
     return _Problem(path.robot, path.t, path.poses, path.f_e, current, config.drag, path.q,
-                    Bounds(0.1, 0.05, 0.1, 0.05))  # fmt: skip
+                    Bounds(0.1, 0.05, 0.1, 0.05), dynamic=dynamic)  # fmt: skip
+
+
+def _dynamic_torques(config: ScenarioConfig, q: np.ndarray, t: np.ndarray, f_e, w_d):
+    """The dynamic exact torque along the knots ``q`` by allocate(), rates by np.gradient."""
+    path = motion(config)
+    c, _, _ = disturbance_along(config, path, config.seed, config.current_scale)
+    qd = np.gradient(q, t, axis=0)
+    qdd = np.gradient(qd, t, axis=0)
+    water = c.speed[:, None] * np.column_stack((np.cos(c.angle), np.sin(c.angle)))
+    robot = DualArm.paper()
+    return np.array([allocate(robot, q[k], f_e[k], w_d[k], "exact", qd=qd[k], qdd=qdd[k],
+                              water=water[k]).tau for k in range(len(t))])  # fmt: skip
+
+
+def test_dynamic_jacobians_reach_two_knots_either_way() -> None:
+    """With the robot in motion, a knot's torque moves with the knots two either way."""
+    fast = ScenarioConfig(steps=21, seed=3, task=ArcTask(duration=3.0))
+    P = _problem(fast, dynamic=True)
+    rng = np.random.default_rng(4)
+    u = P.u0() + rng.uniform(-0.05, 0.05, P.u0().size)
+    e = P.evaluate(u)
+    assert not e["bad"] and sorted(e["dload_side"]) == [-2, -1, 1, 2]
+    # The load is the dynamic exact torque, by allocate() with np.gradient's rates.
+    np.testing.assert_allclose(e["load"], _dynamic_torques(fast, e["Q"], P.t, P.f_e, e["w_d"]),
+                               atol=1e-8)  # fmt: skip
+    h = 1e-5
+    for knot, joint in ((0, 0), (7, 1), (20, 2)):
+        i = knot * P.m + joint
+        up, um = u.copy(), u.copy()
+        up[i] += h
+        um[i] -= h
+        fresh = _problem(fast, dynamic=True)
+        d = (fresh.evaluate(up)["load"] - fresh.evaluate(um)["load"]) / (2 * h)
+        tol = {"rtol": 1e-5, "atol": 1e-5 * np.abs(d).max()}
+        np.testing.assert_allclose(e["dload"][knot][:, joint], d[knot], **tol)
+        for o, D in e["dload_side"].items():  # D[k] = d tau_k / d u_{k+o}
+            if 0 <= knot - o < P.N:
+                np.testing.assert_allclose(D[knot - o][:, joint], d[knot - o], **tol)
+        far = [k for k in range(P.N) if abs(k - knot) > 2]
+        assert np.abs(d[far]).max() <= tol["atol"]
+        near = [k for k in (knot - 2, knot + 2) if 0 <= k < P.N]
+        assert np.abs(d[near]).max() > 100 * tol["atol"]  # the accelerations' reach
+
+
+def test_a_plan_with_the_dynamic_allocation_is_judged_by_it() -> None:
+    """feedforward='dynamic': the plan's and the baseline's values are the dynamic exact
+    torque's along them (allocate with qd, qdd, water), and the plan is no worse."""
+    fast = ScenarioConfig(steps=21, seed=3, task=ArcTask(duration=5.0))
+    p = plan_motion(fast, feedforward="dynamic", start="free", vehicle_speed=0.2,
+                    vehicle_accel=0.2)  # fmt: skip
+    assert p.feedforward == "dynamic" and p.status in ("optimal", "improved")
+    tau = _dynamic_torques(fast, p.q, p.t, p.f_e, p.w_d)
+    np.testing.assert_allclose(p.tau, tau, atol=1e-8)
+    assert p.value == pytest.approx(np.abs(tau).max())
+    base = _dynamic_torques(fast, p.baseline_q, p.t, p.f_e, p.baseline_w_d)
+    assert p.baseline_value == pytest.approx(np.abs(base).max())
+    assert p.value < p.baseline_value
+    with pytest.raises(InputError, match="receding") as info:
+        plan_motion(fast, feedforward="dynamic", horizon=2.0)
+    assert info.value.field == "feedforward"
+    # The capability of the robot in motion: the QP's platform wrench left, in motion too.
+    from dualarm_alloc import Limits
+    from dualarm_alloc.batch import allocate_batch
+
+    c = plan_motion(fast, objective="capability", limits=40.0, feedforward="dynamic",
+                    max_iter=3, vehicle_speed=0.2, vehicle_accel=0.2)  # fmt: skip
+    path = motion(fast)
+    cur, _, _ = disturbance_along(fast, path, fast.seed, fast.current_scale)
+    qd = np.gradient(c.baseline_q, c.t, axis=0)
+    water = cur.speed[:, None] * np.column_stack((np.cos(cur.angle), np.sin(cur.angle)))
+    s = allocate_batch(DualArm.paper(), c.baseline_q, c.f_e, c.baseline_w_d, "qp",
+                       limits=Limits(40.0), qd=qd, qdd=np.gradient(qd, c.t, axis=0),
+                       water=water).s  # fmt: skip
+    assert c.baseline_value == pytest.approx(np.linalg.norm(s, axis=1).max(), abs=1e-9)
 
 
 def test_jacobians_against_finite_differences_of_the_closed_loop() -> None:

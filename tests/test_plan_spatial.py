@@ -182,9 +182,6 @@ def test_uvms_plans_refuse_what_they_do_not_plan() -> None:
     with pytest.raises(InputError) as info:
         plan_motion(ScenarioConfig(steps=11), objective="thrust")
     assert info.value.field == "thrusters"
-    with pytest.raises(InputError, match="statics only") as info:
-        plan_motion(ScenarioConfig(steps=11), feedforward="dynamic")
-    assert info.value.field == "feedforward"
 
 
 def test_a_uvms_plan_runs_in_mujoco(peak_plan, monkeypatch) -> None:
@@ -283,8 +280,9 @@ def test_plan_cli_uvms(tmp_path, capsys) -> None:
     assert main(argv) == 0
     report = (out / "dyn" / "report.md").read_text()
     assert "dynamic allocation" in report and "inertial load" in report
-    assert main(["plan", "--feedforward", "dynamic", "--out", str(out / "x")]) == 2
-    assert "--feedforward dynamic is the UVMS's" in capsys.readouterr().err
+    assert main(["plan", "--feedforward", "dynamic", "--horizon", "2", "--out",
+                 str(out / "x")]) == 2  # fmt: skip
+    assert "no --horizon" in capsys.readouterr().err
     assert main(["plan", "--robot", "paper", "--objective", "thrust", "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert "--robot uvms" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1

@@ -181,18 +181,24 @@ COST_SIM_STEP = {"paper": 4e-5, "uvms": 4e-4}
 #: A planned motion's planning [s] (``motion = "planned"``), by robot: the planar one on
 #: 101 knots, the UVMS on 51 (seed 0's peak torque: 104 s, 226 SLSQP iterations).
 COST_PLAN = {"paper": 6.0, "uvms": 100.0}
+#: A simulation plans with its feedforward: the dynamic allocation's plan costs this many
+#: times the static one's (the planar seed 0: 34.6 s against 7.0 s; the UVMS's thrust on
+#: seed 0: 129 s against about 100 s).
+COST_PLAN_DYNAMIC = {"paper": 5.0, "uvms": 1.3}
 #: A campaign estimated to take longer than this [s] of one worker's time needs ``--yes``.
 MAX_WORK = 86400.0
 
 
 #: The parameters :func:`estimate_seconds` reads.
-ESTIMATED = ("motion", "steps", "duration", "dt", "robot")
+ESTIMATED = ("motion", "steps", "duration", "dt", "robot", "feedforward")
 
 
 def estimate_seconds(kind: str, point: Mapping[str, Any]) -> float:
     """A rough estimate of one point's work for one worker [s] (see :data:`COST_SIM_STEP`)."""
     robot = "paper" if kind == "scenario" else str(point["robot"])
     plan = COST_PLAN.get(robot, COST_PLAN["uvms"]) if point.get("motion") == "planned" else 0.0
+    if kind == "simulate" and point.get("feedforward") == "dynamic":
+        plan *= COST_PLAN_DYNAMIC.get(robot, COST_PLAN_DYNAMIC["uvms"])
     if kind == "scenario":
         return float(point["steps"]) * COST_STATIC_STEP + plan
     steps = float(point["duration"]) / float(point["dt"])

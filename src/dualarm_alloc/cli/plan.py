@@ -53,8 +53,8 @@ def add(sub: Subparsers, fmt: type[argparse.HelpFormatter]) -> None:
                    help="replan this often [s] (default a quarter of --horizon)")  # fmt: skip
     p.add_argument("--feedforward", choices=("static", "dynamic"), default="static",
                    help="the allocation planned with: the robot at rest at every knot, or "
-                   "(the UVMS) in motion, the vehicle's inertia and added mass "
-                   "included")  # fmt: skip
+                   "in motion (the arms', the vehicle's and its added mass's inertial "
+                   "loads)")  # fmt: skip
     add_out(p, "out_plan")
     add_no_figures(p)
     p.set_defaults(func=run)
@@ -74,9 +74,9 @@ def run(args: argparse.Namespace) -> int:
     if not uvms and args.objective == "thrust":
         raise UsageError("--objective thrust is the UVMS's (--robot uvms): the paper robot's "
                          "plans have no thrusters")  # fmt: skip
-    if not uvms and args.feedforward == "dynamic":
-        raise UsageError("--feedforward dynamic is the UVMS's (--robot uvms): the paper "
-                         "robot's planner plans the statics")  # fmt: skip
+    if args.feedforward == "dynamic" and args.horizon is not None:
+        raise UsageError("--feedforward dynamic plans with the whole current known: no "
+                         "--horizon")  # fmt: skip
     if uvms and args.horizon is not None:
         raise UsageError("--horizon is the paper robot's: the UVMS is planned with the whole "
                          "current known")  # fmt: skip

@@ -93,11 +93,11 @@ def plan_motion(
         window, for a receding horizon).
     feedforward : {"static", "dynamic"}
         The allocation the objective is of: the robot at rest at every knot (the
-        default), or, for the UVMS, in motion (``"dynamic"``: every knot's
-        allocation carries the motion's inertial load, its rates and
-        accelerations the knots' differences: the vehicle's inertia and added
-        mass, which a moving plan must push; see :mod:`.spatial`). The planar
-        robot's planner plans the statics only.
+        default), or in motion (``"dynamic"``: every knot's allocation carries
+        the motion's inertial load, its rates and accelerations ``np.gradient``'s
+        of the knots, in the current's water: the vehicle's inertia and added
+        mass, which a moving plan must push). With the whole current known only
+        (no ``horizon``).
 
     Raises
     ------
@@ -132,9 +132,6 @@ def plan_motion(
     bounds = Bounds(vehicle_speed, vehicle_accel, yaw_rate, yaw_accel)
     if feedforward not in ("static", "dynamic"):
         raise InputError("feedforward", f"expected 'static' or 'dynamic', got {feedforward!r}")
-    if feedforward == "dynamic" and not spatial:
-        raise InputError("feedforward", "the planar robot's planner plans the statics only "
-                         "(the UVMS's plans the dynamic allocation)")  # fmt: skip
     if spatial:
         if objective not in SPATIAL_OBJECTIVES:
             raise InputError("objective", f"the UVMS plans one of {SPATIAL_OBJECTIVES}, got "
@@ -165,4 +162,5 @@ def plan_motion(
     return plan_planar(config, objective=objective, bounds=bounds, start=start,
                        max_joint_change=max_joint_change, limits=limits, knots=knots,
                        controls=controls, horizon=horizon, replan_every=replan_every,
-                       robust=robust, max_iter=max_iter, tol=tol, progress=progress)  # fmt: skip
+                       robust=robust, max_iter=max_iter, tol=tol, progress=progress,
+                       dynamic=feedforward == "dynamic")  # fmt: skip

@@ -215,7 +215,9 @@ def write_plan_report(p: PlannedMotion, path: Path, figures: Sequence[Path], set
            "Every knot of the plan is closed (the tool on its path, the clamp at O), B's "
            "speed and acceleration and the yaw's are within their bounds, and each arm stays "
            "within its reach; the torques are the exact allocation under the current's drag "
-           "at the planned pose of the hull."]),
+           "at the planned pose of the hull"
+           + (", each carrying the motion's inertial load (the arms, the vehicle and its "
+              "added mass)." if p.feedforward == "dynamic" else ".")]),
         "",
     ]  # fmt: skip
     for f in figures:

@@ -222,13 +222,19 @@ class _Problem:
 
     def __init__(self, robot: Any, t: FloatArray, poses: FloatArray, f_e: FloatArray,
                  current: Any, drag: Any, q_base: FloatArray, bounds: Bounds,
-                 history: FloatArray | None = None) -> None:  # fmt: skip
+                 history: FloatArray | None = None, dynamic: bool = False) -> None:  # fmt: skip
         """One scenario's problem on the knots ``t``.
 
         ``current``: a CurrentSeries at ``t``, or a list of them (scenarios: the
         torques are those of each, stacked); ``history``: B's poses (h, 3) at the
-        knots before ``t[0]``, fixed (a seam).
+        knots before ``t[0]``, fixed (a seam); ``dynamic``: the torques of the
+        robot in motion (one current, no seam), the rates and accelerations
+        ``np.gradient``'s of the knots, in the current's water.
         """
+        if dynamic and (history is not None or isinstance(current, list | tuple)):
+            raise InputError("feedforward", "the dynamic allocation is planned with the whole "
+                             "current known (no receding horizon) for now")  # fmt: skip
+        self.dynamic = dynamic
         self.robot, self.t, self.poses, self.f_e = robot, t, poses, f_e
         self.currents = list(current) if isinstance(current, list | tuple) else [current]
         self.S = len(self.currents)
@@ -350,6 +356,20 @@ class _Problem:
         result: FloatArray = out.reshape(*lead, self.S * self.N, 3)
         return result
 
+    def motion(self, Q: FloatArray) -> dict[str, FloatArray]:
+        """The robot in motion along the knots ``Q`` (..., N, n), under the one current.
+
+        Stacked rows of ``qd`` and ``qdd`` (``np.gradient``'s over the knots) and
+        the current's ``water``, as :func:`~dualarm_alloc.batch.allocate_batch` takes them.
+        """
+        c = self.currents[0]
+        qd = np.gradient(Q, self.t, axis=-2)
+        water = c.speed[:, None] * np.column_stack((np.cos(c.angle), np.sin(c.angle)))
+        sets = int(np.prod(Q.shape[:-2], dtype=int))
+        return {"qd": qd.reshape(-1, self.n),
+                "qdd": np.gradient(qd, self.t, axis=-2).reshape(-1, self.n),
+                "water": np.tile(water, (sets, 1))}  # fmt: skip
+
     def torques(
         self, Q: FloatArray, x_b: FloatArray | None = None
     ) -> tuple[FloatArray, FloatArray]:
@@ -367,8 +387,10 @@ class _Problem:
         sets = (int(np.prod(lead, dtype=int)), self.S, self.N)
         QS = np.broadcast_to(Q.reshape(sets[0], 1, self.N, n), (*sets, n))
         f_e = np.broadcast_to(self.f_e, (*sets, 3))
+        mo = self.motion(QS.reshape(-1, self.N, n)) if self.dynamic else {}
         tau = allocate_batch(self.robot, QS.reshape(-1, n), f_e.reshape(-1, 3),
-                             w_d.reshape(-1, 3), "exact").tau  # fmt: skip
+                             w_d.reshape(-1, 3), "exact", qd=mo.get("qd"), qdd=mo.get("qdd"),
+                             water=mo.get("water")).tau  # fmt: skip
         out: FloatArray = tau.reshape(*lead, self.S * self.N, n)
         return out, w_d
 
@@ -385,17 +407,48 @@ class _Problem:
             tau, w_d = self.torques(Q, kin["x_b"])
             G = kin["Gamma"]  # (N, n, m): dq/du (dtau: S N, n, m)
             step = FD_STEP * np.moveaxis(G, 2, 0)  # (m, N, n): a step along each column
-            t = self.torques(np.concatenate((Q + step, Q - step)))[0]  # (2 m, S N, n)
-            dtau = np.moveaxis((t[: self.m] - t[self.m :]) / (2 * FD_STEP), 0, 2)
+            side: dict[int, FloatArray] = {}
+            if not self.dynamic:  # a knot's torque moves with its own joints alone
+                t = self.torques(np.concatenate((Q + step, Q - step)))[0]  # (2 m, S N, n)
+                dtau = np.moveaxis((t[: self.m] - t[self.m :]) / (2 * FD_STEP), 0, 2)
+            else:
+                dtau, side = self._banded(Q, step)
         except (LoopClosureError, SingularConfigurationError):  # past reach, or singular
             return {"bad": True}
         JB = kin["J_B"] @ G  # (N, 3, m): B's (x, y, yaw) along u
         out = {"Q": Q, "load": tau, "w_d": w_d, "x_b": kin["x_b"], "dload": dtau, "JB": JB,
                "bad": False}  # fmt: skip
+        if side:
+            out["dload_side"] = side
         if len(self._cache) > 8:
             self._cache.clear()
         self._cache[key] = out
         return out
+
+    def _banded(self, Q: FloatArray, step: FloatArray) -> tuple[FloatArray, dict[int, Any]]:
+        """The dynamic torques' derivatives by each knot's joints and its neighbours'.
+
+        The neighbours up to two knots either way move a knot's torque through
+        its rates' and accelerations' differences. Every fifth knot is stepped
+        along each column of Γ at once (five colourings, all in one batch), so
+        each difference belongs to one stepped knot.
+        """
+        N, m, band = self.N, self.m, 2
+        every = 2 * band + 1
+        colour = np.arange(N) % every
+        steps = np.concatenate([step * (colour == c)[None, :, None] for c in range(every)])
+        t = self.torques(np.concatenate((Q + steps, Q - steps)))[0]  # (2 5 m, N, n)
+        half = every * m
+        d = ((t[:half] - t[half:]) / (2 * FD_STEP)).reshape(every, m, N, self.n)
+        k = np.arange(N)
+        own = np.moveaxis(d[colour, :, k], 1, 2)  # (N, n, m): knot k stepped with its colour
+        side = {}
+        for o in (-2, -1, 1, 2):  # d tau_k / d u_{k+o}: the colour of knot k + o stepped
+            D = np.zeros_like(own)
+            ok = (k + o >= 0) & (k + o < N)
+            D[ok] = np.moveaxis(d[colour[k[ok] + o], :, k[ok]], 1, 2)
+            side[o] = D
+        return own, side
 
     # --- the vehicle's constraints ------------------------------------------------
     def vehicle(self, e: dict[str, Any]) -> tuple[FloatArray, FloatArray]:
@@ -457,6 +510,7 @@ def plan_planar(
     max_iter: int,
     tol: float,
     progress: Callable[[int, float], None] | None,
+    dynamic: bool = False,
 ) -> PlannedMotion:
     """Plan the paper robot's scenario (see the module).
 
@@ -492,6 +546,9 @@ def plan_planar(
                              f"{replan_every:g} s")  # fmt: skip
     elif replan_every is not None:
         raise InputError("replan_every", "is the receding horizon's: give the horizon too")
+    if dynamic and horizon is not None:
+        raise InputError("feedforward", "the dynamic allocation is planned with the whole "
+                         "current known: no receding horizon for now")  # fmt: skip
     if isinstance(robust, bool) or not isinstance(robust, int | float) or not 0 <= robust < 10:
         raise InputError("robust", f"expected a number in [0, 10) [standard deviations], got "
                          f"{robust!r}")  # fmt: skip
@@ -505,7 +562,7 @@ def plan_planar(
     # The problem on the knots under the real current: the hindsight plan's, and the judge of
     # whatever is planned (its vehicle bounds).
     P0 = _Problem(coarse.robot, coarse.t, coarse.poses, coarse.f_e, real, config.drag, coarse.q,
-                  bounds)  # fmt: skip
+                  bounds, dynamic=dynamic)  # fmt: skip
     if horizon is None:
         sol = _optimise(P0, basis(coarse.t, controls, fixed_start=start == "fixed"),
                         progress=progress, **opts)  # fmt: skip
@@ -519,12 +576,14 @@ def plan_planar(
         )  # fmt: skip
     q = knot_q if K == config.steps else resample(coarse.robot, coarse.t, knot_q, fine.t,
                                                    fine.poses)  # fmt: skip
-    Pf = _Problem(fine.robot, fine.t, fine.poses, fine.f_e, series, config.drag, fine.q, bounds)
+    Pf = _Problem(fine.robot, fine.t, fine.poses, fine.f_e, series, config.drag, fine.q, bounds,
+                  dynamic=dynamic)  # fmt: skip
     tau, w_d = Pf.torques(q)
     tau0, w_d0 = Pf.torques(fine.q)
     if objective == "capability":  # judged by the QP itself, on both motions
-        planned = _left(fine.robot, q, fine.f_e, w_d, limits)
-        base_value = _left(fine.robot, fine.q, fine.f_e, w_d0, limits)
+        planned = _left(fine.robot, q, fine.f_e, w_d, limits, Pf.motion(q) if dynamic else None)
+        base_value = _left(fine.robot, fine.q, fine.f_e, w_d0, limits,
+                           Pf.motion(fine.q) if dynamic else None)  # fmt: skip
     else:
         planned, base_value = _value(objective, tau, Pf.dt), _value(objective, tau0, Pf.dt)
     moved = not np.array_equal(knot_q, coarse.q)
@@ -551,6 +610,7 @@ def plan_planar(
         robot=fine.robot, history=history, elapsed=perf_counter() - t0, message=message,
         config=config, current_scale=scale, knot_t=coarse.t, knot_q=knot_q, horizon=horizon,
         replan_every=replan_every, windows=windows,
+        feedforward="dynamic" if dynamic else "static",
     )  # fmt: skip
 
 
@@ -946,11 +1006,17 @@ def resample(
     return close_loop_batch(robot, guess, poses)
 
 
-def _left(robot: Any, Q: FloatArray, f_e: FloatArray, w_d: FloatArray, limits: Any) -> float:
-    """The largest platform wrench the QP within ``limits`` leaves along a motion [N, N·m]."""
+def _left(robot: Any, Q: FloatArray, f_e: FloatArray, w_d: FloatArray, limits: Any,
+          motion: dict[str, FloatArray] | None = None) -> float:  # fmt: skip
+    """The largest platform wrench the QP within ``limits`` leaves along a motion [N, N·m].
+
+    ``motion``: the robot in motion (``qd``, ``qdd``, ``water`` of every step).
+    """
     from ..batch import allocate_batch
 
-    s = allocate_batch(robot, Q, f_e, w_d, "qp", limits=limits).s
+    mo = motion or {}
+    s = allocate_batch(robot, Q, f_e, w_d, "qp", limits=limits, qd=mo.get("qd"),
+                       qdd=mo.get("qdd"), water=mo.get("water")).s  # fmt: skip
     return float(np.linalg.norm(s, axis=1).max())
 
 

@@ -79,7 +79,7 @@ def planar_plan(
             "simulate runs the paper's scenario on the paper's robot (its masses, "
             "hydrodynamics and gravity may differ) for now",
         )
-    path = _path(cfg, motion, contact)
+    path = _path(cfg, motion, contact, dynamic)
     if contact == "friction":
         path = _static_press(path, rob)
     water_series, _, _ = disturbance_along(cfg, path, seed)
@@ -112,8 +112,12 @@ def planar_plan(
     return plant, ref
 
 
-def _path(cfg: Any, motion: Any, contact: str) -> Any:
-    """The joint motion along the arc of ``cfg``: the minimum change, or planned."""
+def _path(cfg: Any, motion: Any, contact: str, dynamic: bool = False) -> Any:
+    """The joint motion along the arc of ``cfg``: the minimum change, or planned.
+
+    ``"planned"`` plans for the least peak torque with the run's feedforward
+    (``dynamic``: the allocation of the robot in motion).
+    """
     from ..plan import MOTIONS, PlannedMotion, plan_motion, resample
     from ..scenario.run import Motion
     from ..scenario.run import motion as min_change
@@ -131,7 +135,7 @@ def _path(cfg: Any, motion: Any, contact: str) -> Any:
         raise InputError("motion", "contact='friction' holds the tool still at the start: "
                          "there is no motion to plan")  # fmt: skip
     if plan is None:  # planned on this run's own scenario, at its steps
-        return plan_motion(cfg).as_motion()
+        return plan_motion(cfg, feedforward="dynamic" if dynamic else "static").as_motion()
     made = plan.config
     if not isinstance(made, type(cfg)):
         raise InputError("motion", f"the plan was made for another robot's scenario (a "
