@@ -190,7 +190,9 @@ def test_the_uvms_plate_circle_at_five_times_its_speed() -> None:
     dyn_drift, dyn_err = _errors(runs["dynamic"], a)
     sta_drift, sta_err = _errors(runs["static"], a)
     assert dyn_drift <= 1e-3
-    assert dyn_err <= 0.05  # the 6-D weld gauge reads the UVMS's wrench within 5 % at rest too
+    # f_e within 2 % of |f_e| + |w_d|, as the planar robot at 10x speed (4.5 % while the plant
+    # followed the plan's samples piecewise linearly and lagged the hull's added mass a step)
+    assert dyn_err <= 0.02
     assert sta_drift >= 5.0 * dyn_drift
     assert sta_err > dyn_err
 

@@ -85,22 +85,21 @@ def planar_plan(
     water_series, _, _ = disturbance_along(cfg, path, seed)
     t_path = path.t
     tc, moving = _grid(T, h, t_path)
-    qd_path = np.gradient(path.q, t_path, axis=0)
-    qdd_path = np.gradient(qd_path, t_path, axis=0)
+    q, qd, qdd = _smooth(tc, t_path, path.q, 2)
     b_path = np.array([rob.kinematics(qk).x_b for qk in path.q])
     speed = np.interp(tc, water_series.t, water_series.speed)
     angle = np.interp(tc, water_series.t, water_series.angle)
     water = speed[:, None] * np.column_stack((np.cos(angle), np.sin(angle)))
     ref = Reference(
-        q=_interp_rows(tc, t_path, path.q),
-        qd=_interp_rows(tc, t_path, qd_path) * moving,
+        q=q,
+        qd=qd * moving,
         f_e=_interp_rows(tc, t_path, path.f_e),
         water=water,
-        target=_interp_rows(np.minimum(tc + WELD_LEAD, t_path[-1]), t_path, path.poses),
-        b=_interp_rows(tc, t_path, b_path),
+        target=_smooth(np.minimum(tc + WELD_LEAD, t_path[-1]), t_path, path.poses)[0],
+        b=_smooth(tc, t_path, b_path)[0],
         b_rotation=None,
         dt=h,
-        qdd=_interp_rows(tc, t_path, qdd_path) * moving,
+        qdd=qdd * moving,
     )
     if dynamic or rob.gravity is not None:  # the static feedforward still knows the weight
         ref = planned_loads(rob, ref, at_rest=not dynamic)
@@ -108,7 +107,7 @@ def planar_plan(
         rob, path.q[0], KP, KD, contact=contact, mu=FRICTION_MU, medium=medium,
         reference=ref, drag=cfg.drag, thrusters=thrusters,
     )  # fmt: skip
-    plant.start(qd_path[0])
+    plant.start(qd[0])
     return plant, ref
 
 
@@ -204,6 +203,22 @@ def _static_press(path: Any, robot: DualArm) -> Any:
     )
 
 
+def _smooth(t: FloatArray, ts: FloatArray, rows: FloatArray, order: int = 0) -> list[FloatArray]:
+    """The path's samples ``rows`` (at ``ts``) at the times ``t``, cubic, and ``order`` rates.
+
+    A cubic spline through the samples, and its first ``order`` derivatives. The motion
+    the plant follows (the joints, the tool's target, B): twice continuously
+    differentiable, so that its accelerations are the ones the dynamic feedforward
+    carries. A piecewise-linear path between the plan's samples (5 ms apart for the
+    UVMS's circle at 5x speed) jerks the tool at every sample, which the weld then
+    carries as forces no feedforward knows of.
+    """
+    from scipy.interpolate import CubicSpline
+
+    spline = CubicSpline(ts, rows, axis=0)
+    return [spline(t)] + [spline(t, nu) for nu in range(1, order + 1)]
+
+
 def _interp_rows(t: FloatArray, ts: FloatArray, rows: FloatArray) -> FloatArray:
     """Each column of ``rows`` (sampled at ``ts``) interpolated at the times ``t``."""
     return np.column_stack([np.interp(t, ts, rows[:, i]) for i in range(rows.shape[1])])
@@ -263,20 +278,20 @@ def spatial_plan(
         plan = _static_plate(plan)
     t_path = plan.t
     tc, moving = _grid(T, h, t_path)
-    qd_path = np.gradient(plan.q, t_path, axis=0)
-    qdd_path = np.gradient(qd_path, t_path, axis=0)
+    q, qd, qdd = _smooth(tc, t_path, plan.q, 2)
     nearest = np.minimum(np.round(tc / (t_path[1] - t_path[0])).astype(int), len(plan.kins) - 1)
     R_plan = np.array([k.R_b for k in plan.kins])
+    lead = np.minimum(tc + WELD_LEAD, t_path[-1])
     ref = Reference(
-        q=_interp_rows(tc, t_path, plan.q),
-        qd=_interp_rows(tc, t_path, qd_path) * moving,
+        q=q,
+        qd=qd * moving,
         f_e=_interp_rows(tc, t_path, plan.f_e),
         water=_interp_rows(tc, t_path, plan.water),
-        target=_interp_rows(np.minimum(tc + WELD_LEAD, t_path[-1]), t_path, plan.X_e[:, :3, 3]),
-        b=_interp_rows(tc, t_path, np.array([k.p_b for k in plan.kins])),
+        target=_smooth(lead, t_path, plan.X_e[:, :3, 3])[0],
+        b=_smooth(tc, t_path, np.array([k.p_b for k in plan.kins]))[0],
         b_rotation=R_plan[nearest],
         dt=h,
-        qdd=_interp_rows(tc, t_path, qdd_path) * moving,
+        qdd=qdd * moving,
     )
     if dynamic or rob.gravity is not None:  # the static feedforward still knows the weight
         ref = planned_loads(rob, ref, at_rest=not dynamic)
@@ -285,7 +300,7 @@ def spatial_plan(
         hull=_uvms.HULL if medium else None, reference=ref, damping=cfg.damping,
         thrusters=thrusters,
     )  # fmt: skip
-    plant.start(qd_path[0])
+    plant.start(qd[0])
     return plant, ref
 
 

@@ -210,6 +210,7 @@ class SpatialSim:
         self._target = X0.copy()
         self._b = np.zeros(3)
         self._R = np.eye(3)
+        self._hull_share = np.zeros(6)
 
     def scene(self) -> Scene:
         """The model and the library's frames on it, to pose the robot again (:mod:`.scene`)."""
@@ -270,7 +271,8 @@ class SpatialSim:
         known: FloatArray = qfrc.copy()
         push = np.zeros(6) if self.medium else w_d.copy()  # the medium acts by itself
         fv = self.free_dof
-        qfrc[fv : fv + 6] += self.hull_inertia(ref.water[k])
+        self._hull_share = self.hull_inertia(ref.water[k])  # the last step's acceleration
+        qfrc[fv : fv + 6] += self._hull_share
         if self._buoyancy is not None:  # the vehicle's buoyancy at its centre of buoyancy
             B, cob = self._buoyancy
             p_o, R_v, _, _ = self.vehicle_state()
@@ -288,6 +290,16 @@ class SpatialSim:
         d.qfrc_applied[:] = qfrc
         self._target[:3, 3] = ref.target[k]
         self.set_target(self._target)
+        if self._added_mass is not None:
+            # The hull's added mass beyond its armature at this step's acceleration: one
+            # fixed-point pass (MuJoCo's forward dynamics with the last step's share, then the
+            # share again). With the last step's alone, its lag jerked the UVMS's weld by 1 %
+            # of the task wrench at 5x speed.
+            last = self._hull_share
+            self.mj.mj_forward(self.model, d)
+            self._hull_share = self.hull_inertia(ref.water[k])
+            d.qfrc_applied[fv : fv + 6] += self._hull_share - last
+            known[fv : fv + 6] += self._hull_share - last
         return known
 
     def _weigh(self, robot: SpatialDualArm) -> tuple[float, FloatArray] | None:
@@ -323,8 +335,9 @@ class SpatialSim:
 
         :math:`-\tau_A` (:func:`~dualarm_alloc.hydrodynamics.fluid_wrench` on the
         velocity relative to ``water``, world axes [m/s]) in the free joint's
-        ``(v_world, w_body)`` coordinates, plus the armature's share back; the
-        acceleration is the last step's, so a steady motion gets the full form.
+        ``(v_world, w_body)`` coordinates, plus the armature's share back, at the
+        acceleration in ``data.qacc`` (:meth:`command` evaluates it at the last
+        step's, runs MuJoCo's forward dynamics with it, and evaluates it again).
         """
         M_A = self._added_mass
         if M_A is None:
