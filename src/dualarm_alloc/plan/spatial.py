@@ -64,6 +64,7 @@ import numpy as np
 
 from .._validate import FloatArray
 from ..exceptions import InputError, LoopClosureError, SingularConfigurationError
+from ..scenario.spatial.run import drag_along
 
 if TYPE_CHECKING:
     from .planar import PlannedMotion
@@ -195,12 +196,8 @@ class _SpatialProblem:
         return G
 
     def drag(self, Q: FloatArray, kins: list[Any]) -> FloatArray:
-        """The hull's damping at B along the knots (N, 6); the vehicle's twist by np.gradient."""
-        qdot = np.gradient(Q, self.t, axis=0)
-        R = np.array([kin.R_b for kin in kins])
-        twist = np.einsum("kij,kj->ki", np.array([kin.J_B for kin in kins]), qdot)
-        out: FloatArray = self.damping.wrenches_at_b(R, self.robot.point_b, self.water, twist)
-        return out
+        """The hull's damping at B along the knots (N, 6), as the scenario has it."""
+        return drag_along(self.damping, self.robot, self.t, Q, kins, self.water)
 
     def inertia(self, Q: FloatArray, knots: Any = None) -> FloatArray:
         """The motion's inertial torque ``t_in`` at the knots (all by default), (R, n).

@@ -150,6 +150,20 @@ def _peak(u: FloatArray | None) -> float:
     return 0.0 if u is None else float(np.abs(u).max())
 
 
+def drag_along(damping: FossenDamping, robot: SpatialDualArm, t: FloatArray, Q: FloatArray,
+               kins: list[SpatialKinematics], water: FloatArray) -> FloatArray:  # fmt: skip
+    """The hull's damping at B along a motion ``Q`` (N, 6): the current and the vehicle's twist.
+
+    The twist is ``J_B q̇``, ``q̇`` the motion's ``np.gradient`` over ``t``; ``water``
+    (N, 3) the current's velocity [m/s] (world axes).
+    """
+    qdot = np.gradient(Q, t, axis=0)
+    twist = np.einsum("kij,kj->ki", np.array([kin.J_B for kin in kins]), qdot)
+    out: FloatArray = damping.wrenches_at_b(np.array([kin.R_b for kin in kins]), robot.point_b,
+                                            water, twist)  # fmt: skip
+    return out
+
+
 def run_spatial(
     config: SpatialConfig | None = None,
     robot: SpatialDualArm | None = None,
@@ -209,12 +223,7 @@ def run_spatial(
     limits = Limits.from_urdf(rob)
     thrusters = uvms.thrusters(cfg.thrust_max) if thrusters is None else thrusters
     qdot = np.gradient(Q, t, axis=0)
-    w_d = np.array(
-        [
-            cfg.damping.wrench_at_b(kin.R_b, rob.point_b, water[k], kin.J_B @ qdot[k])
-            for k, kin in enumerate(kins)
-        ]
-    )
+    w_d = drag_along(cfg.damping, rob, t, Q, kins, water)
     motion: list[dict[str, FloatArray]] = [{} for _ in range(N)]
     if dynamic:
         qddot = np.gradient(qdot, t, axis=0)
