@@ -159,6 +159,54 @@ def test_a_dynamic_uvms_plan_is_judged_by_the_dynamic_allocation(peak_plan) -> N
     assert dynamic_peak(peak_plan.q) > p.value  # the plan for the statics needs more in motion
 
 
+def test_the_3d_current_forecast_is_each_process_conditional_mean() -> None:
+    """Current3D.forecast: the measured water now, each process's mean far ahead."""
+    from dualarm_alloc.scenario.spatial import Current3D
+
+    c = Current3D()
+    R_G = SpatialDualArm.uvms().kinematics(uvms.HOME).R_b
+    now = (0.45, 1.1, 0.1)
+    w = c.forecast(2.0, now, np.array([2.0, 3.0, 1e3]), R_G)
+    V, h, e = now
+    local = np.array([np.cos(e) * np.cos(h), np.cos(e) * np.sin(h), np.sin(e)])
+    np.testing.assert_allclose(w[0], V * R_G @ local, atol=1e-12)
+    m = (c.speed.mean, c.heading.mean, c.elevation.mean)
+    far = m[0] * R_G @ np.array([np.cos(m[2]) * np.cos(m[1]), np.cos(m[2]) * np.sin(m[1]),
+                                 np.sin(m[2])])  # fmt: skip
+    np.testing.assert_allclose(w[2], far, atol=1e-9)
+    lag = 1.0  # in between: each process's own conditional mean, m + (v - m) e^(-mu s)
+    procs = (c.speed, c.heading, c.elevation)
+    Vs, hs, es = (p.mean + (v - p.mean) * np.exp(-p.mu * lag)
+                  for p, v in zip(procs, now, strict=True))  # fmt: skip
+    mid = Vs * R_G @ np.array([np.cos(es) * np.cos(hs), np.cos(es) * np.sin(hs), np.sin(es)])
+    np.testing.assert_allclose(w[1], mid, atol=1e-12)
+
+
+def test_a_uvms_receding_horizon_keeps_its_bounds_and_reports_what_it_realised() -> None:
+    """Windows of 5 s every 5 s on the forecast: closed, within the bounds, the start kept,
+    and the value the one realised under the real current (``"worse"`` where it is)."""
+    loose = {"vehicle_speed": 0.2, "vehicle_accel": 0.2, "yaw_rate": 0.2, "yaw_accel": 0.2}
+    p = plan_motion(CONFIG, objective="thrust", horizon=5.0, replan_every=5.0, max_iter=40,
+                    **loose)  # fmt: skip
+    assert p.horizon == 5.0 and p.replan_every == 5.0 and p.windows == 2
+    assert p.status in ("optimal", "improved", "worse")
+    assert (p.status == "worse") == (p.value > p.baseline_value)
+    np.testing.assert_array_equal(p.q[0], p.baseline_q[0])  # the robot starts where it is
+    robot = SpatialDualArm.uvms()
+    for q, X in zip(p.q, p.poses, strict=True):
+        assert np.abs(robot.kinematics(q).X_e - X).max() <= 1e-8
+    assert p.knot_q is not None and p.knot_t is not None
+    pb = np.array([robot.kinematics(q).p_b for q in p.knot_q])
+    dt = float(p.knot_t[1] - p.knot_t[0])
+    slack = 1 + 1e-5
+    assert np.linalg.norm(np.diff(pb, axis=0), axis=1).max() <= 0.2 * dt * slack
+    assert np.linalg.norm(np.diff(pb, 2, axis=0), axis=1).max() <= 0.2 * dt**2 * slack
+    assert p.thrust is not None and np.abs(p.thrust).max() == pytest.approx(p.value)
+    with pytest.raises(InputError) as info:
+        plan_motion(CONFIG, objective="thrust", horizon=4.0, replan_every=5.0)
+    assert info.value.field == "replan_every"
+
+
 def test_a_uvms_plan_that_finds_nothing_within_the_bounds_says_so() -> None:
     """One iteration: the minimum-change motion (which breaks the bounds) comes back, named."""
     p = plan_motion(CONFIG, objective="thrust", max_iter=1)
@@ -170,7 +218,6 @@ def test_a_uvms_plan_that_finds_nothing_within_the_bounds_says_so() -> None:
 def test_uvms_plans_refuse_what_they_do_not_plan() -> None:
     for kwargs, name in (
         ({"objective": "capability", "limits": 40.0}, "objective"),
-        ({"horizon": 2.0}, "horizon"),
         ({"objective": "peak_torque", "thrusters": uvms.thrusters()}, "thrusters"),
         ({"vehicle_speed": 0.0}, "vehicle_speed"),
         ({"objective": "thrust", "thrusters": "eight"}, "thrusters"),

@@ -77,9 +77,6 @@ def run(args: argparse.Namespace) -> int:
     if args.feedforward == "dynamic" and args.horizon is not None:
         raise UsageError("--feedforward dynamic plans with the whole current known: no "
                          "--horizon")  # fmt: skip
-    if uvms and args.horizon is not None:
-        raise UsageError("--horizon is the paper robot's: the UVMS is planned with the whole "
-                         "current known")  # fmt: skip
     if args.objective == "capability" and args.tau_max is None:
         raise UsageError("--objective capability needs --tau-max (the QP's limit)")
     if args.objective != "capability" and args.tau_max is not None:

@@ -12,7 +12,7 @@ from typing import Any
 
 from ..exceptions import InputError
 from .planar import OBJECTIVES, Bounds, PlannedMotion, _integer, _positive, plan_planar
-from .spatial import SPATIAL_OBJECTIVES, plan_uvms
+from .spatial import SPATIAL_KNOTS, SPATIAL_OBJECTIVES, plan_uvms
 
 __all__ = ["plan_motion"]
 
@@ -81,10 +81,12 @@ def plan_motion(
         forecast, every ``replan_every`` (default a quarter of the horizon);
         both at least one knot's step, ``replan_every <= horizon``. None
         (the default): one plan with the whole current known (hindsight).
+        The UVMS's windows plan on the forecast of its 3-D current
+        (:meth:`~dualarm_alloc.scenario.spatial.Current3D.forecast`) alone.
     robust : float
-        A receding window plans the peak over the forecast and the four
-        currents ``robust`` conditional standard deviations from it in speed
-        and in angle (:meth:`GaussMarkov.spread`); 0: the forecast alone.
+        The paper robot's receding window plans the peak over the forecast and
+        the four currents ``robust`` conditional standard deviations from it in
+        speed and in angle (:meth:`GaussMarkov.spread`); 0: the forecast alone.
     max_iter, tol : int, float
         SLSQP's iteration limit and tolerance (per window); the limit by default
         200 for the paper robot, 400 for the UVMS (seed 0's plate circle takes 203).
@@ -136,12 +138,9 @@ def plan_motion(
         if objective not in SPATIAL_OBJECTIVES:
             raise InputError("objective", f"the UVMS plans one of {SPATIAL_OBJECTIVES}, got "
                              f"{objective!r}")  # fmt: skip
-        for name, given in (("limits", limits), ("horizon", horizon),
-                            ("replan_every", replan_every)):  # fmt: skip
-            if given is not None:
-                raise InputError(name, "is not planned for the UVMS (its objectives are judged "
-                                 "within the URDF's effort limits, with the whole current "
-                                 "known)")  # fmt: skip
+        if limits is not None:
+            raise InputError("limits", "is not planned for the UVMS (its objectives are judged "
+                             "within the URDF's effort limits)")  # fmt: skip
         if thrusters is not None and objective != "thrust":
             raise InputError("thrusters", f"are the objective 'thrust''s, not {objective!r}'s")
         if thrusters is not None:
@@ -150,10 +149,16 @@ def plan_motion(
             if not isinstance(thrusters, Thrusters) or thrusters.B_u.shape[0] != 6:
                 raise InputError("thrusters", f"expected the UVMS's spatial Thrusters (6 rows), "
                                  f"got {thrusters!r}")  # fmt: skip
+        if horizon is not None or replan_every is not None:
+            from .planar import check_horizon
+
+            K = min(config.steps, SPATIAL_KNOTS) if knots is None else knots
+            replan_every = check_horizon(horizon, replan_every, config.duration / (K - 1))
         return plan_uvms(config, objective=objective, bounds=bounds, start=start,
                          max_joint_change=max_joint_change, knots=knots, controls=controls,
                          max_iter=max_iter, tol=tol, thrusters=thrusters,
-                         progress=progress, dynamic=feedforward == "dynamic")  # fmt: skip
+                         progress=progress, dynamic=feedforward == "dynamic",
+                         horizon=horizon, replan_every=replan_every)  # fmt: skip
     if objective == "thrust":
         raise InputError("thrusters", "objective 'thrust' plans the UVMS's thrusters (a "
                          "SpatialConfig); the planar paper robot's plans have none")  # fmt: skip

@@ -533,19 +533,7 @@ def plan_planar(
     K = min(config.steps, KNOTS) if knots is None else knots
     if K > config.steps:
         raise InputError("knots", f"at most the scenario's {config.steps} steps, got {K}")
-    dt = config.task.duration / (K - 1)
-    if horizon is not None:
-        _positive("horizon", horizon)
-        replan_every = horizon / 4 if replan_every is None else replan_every
-        _positive("replan_every", replan_every)
-        if replan_every > horizon:
-            raise InputError("replan_every", f"at most the horizon {horizon:g} s, got "
-                             f"{replan_every:g} s")  # fmt: skip
-        if replan_every < dt * (1 - 1e-9):
-            raise InputError("replan_every", f"at least one knot's step ({dt:.3g} s), got "
-                             f"{replan_every:g} s")  # fmt: skip
-    elif replan_every is not None:
-        raise InputError("replan_every", "is the receding horizon's: give the horizon too")
+    replan_every = check_horizon(horizon, replan_every, config.task.duration / (K - 1))
     if dynamic and horizon is not None:
         raise InputError("feedforward", "the dynamic allocation is planned with the whole "
                          "current known: no receding horizon for now")  # fmt: skip
@@ -612,6 +600,28 @@ def plan_planar(
         replan_every=replan_every, windows=windows,
         feedforward="dynamic" if dynamic else "static",
     )  # fmt: skip
+
+
+def check_horizon(horizon: float | None, replan_every: float | None, dt: float) -> float | None:
+    """A receding horizon's settings checked, on knots ``dt`` [s] apart: ``replan_every``.
+
+    Both at least one knot's step, ``replan_every <= horizon`` (default a quarter
+    of it); ``replan_every`` alone is refused.
+    """
+    if horizon is None:
+        if replan_every is not None:
+            raise InputError("replan_every", "is the receding horizon's: give the horizon too")
+        return None
+    _positive("horizon", horizon)
+    replan_every = horizon / 4 if replan_every is None else replan_every
+    _positive("replan_every", replan_every)
+    if replan_every > horizon:
+        raise InputError("replan_every", f"at most the horizon {horizon:g} s, got "
+                         f"{replan_every:g} s")  # fmt: skip
+    if replan_every < dt * (1 - 1e-9):
+        raise InputError("replan_every", f"at least one knot's step ({dt:.3g} s), got "
+                         f"{replan_every:g} s")  # fmt: skip
+    return replan_every
 
 
 def _keeps(P: _Problem, Q: FloatArray) -> bool:

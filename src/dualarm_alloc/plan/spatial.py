@@ -44,6 +44,16 @@ within the URDF's position limits, each independent joint within
 joints jump more than :data:`JUMP` from their last closure (the other branch
 of the clamping arm) is refused, so the line search steps back.
 
+**Receding horizon** (``horizon``, ``replan_every``): every ``replan_every`` the
+next ``horizon`` is planned from where the robot is, under the forecast of the 3-D
+current from the one measured then (each Gauss–Markov process's conditional
+mean), and followed to the next replanning (:func:`_receding`). A window starts one
+knot back with that knot and the present held, so that the vehicle's rows run
+across the seam; the extrapolated-end rows stay at the task's real ends only, and a
+window that ends before the task ends flat (its offsets' slope and curvature zero).
+The value reported is the one realised under the real current (status ``"worse"``
+where that is worse than the minimum-change motion).
+
 **Derivatives.** A knot moves with its independent joints along
 :math:`\Gamma = (I; -J_{e,dep}^{-1} J_{e,ind})`; B along :math:`J_B \Gamma`; the
 rotation vector between knots by the inverse left Jacobian of SO(3). The
@@ -126,7 +136,8 @@ class _SpatialProblem:
 
     def __init__(self, robot: Any, t: FloatArray, poses: FloatArray, f_e: FloatArray,
                  water: FloatArray, damping: Any, q_base: FloatArray, bounds: Any,
-                 objective: str, thrusters: Any, dynamic: bool = False) -> None:  # fmt: skip
+                 objective: str, thrusters: Any, dynamic: bool = False,
+                 ends: tuple[bool, bool] = (True, True)) -> None:  # fmt: skip
         self.robot, self.t, self.poses, self.f_e, self.water = robot, t, poses, f_e, water
         self.damping, self.q_base, self.objective, self.thrusters = (
             damping,
@@ -139,6 +150,9 @@ class _SpatialProblem:
         # np.gradient's of the knots (as the scenario's), which reach two knots either way.
         self.dynamic = dynamic
         self.band = 2 if dynamic else 1
+        # The accelerations extrapolated to the task's ends are rows at a real end only (a
+        # receding window's seam continues the motion, its end hands it on).
+        self.ends = ends
         self.ind, self.dep = list(robot.independent), list(robot.dependent)
         self.m = len(self.ind)
         self.width = thrusters.m if objective == "thrust" else self.n
@@ -338,6 +352,12 @@ class _SpatialProblem:
         onto another branch.
         """
         e = self.evaluate(u)
+        if e["bad"]:  # closed once (the cache has moved on): again from the base's branch
+            self._Q = self.q_base.copy()
+            self._cache.pop(u.tobytes(), None)
+            e = self.evaluate(u)
+        if e["bad"]:
+            raise LoopClosureError("a motion that closed no longer closes from its base")
         if "reach" not in e:
             if not hasattr(self, "_sigma0"):
                 self._sigma0 = self.evaluate(self.u0())["sigma"]
@@ -405,7 +425,9 @@ class _SpatialProblem:
         # (free, they let B's acceleration on the scenario's steps reach twice its bound).
         head, tail, M = slice(0, 4), slice(N - 4, N), N - 1  # the first and last four knots
         w = np.array([-1.0, 4.0, -5.0, 2.0])  # 2 (last difference) - (the one before)
-        for knots, wk in ((head, w[::-1]), (tail, w)):
+        for knots, wk, real in ((head, w[::-1], self.ends[0]), (tail, w, self.ends[1])):
+            if not real:
+                continue
             d = np.einsum("k,ka->a", wk, P[knots])[None]
             add(d, [(o, wk[o] * Jv[knots][o][None]) for o in range(4)], self.bounds_v[1],
                 knots.start)  # fmt: skip
@@ -416,8 +438,10 @@ class _SpatialProblem:
                (2, -3 * d_next[M - 2] + 2 * d_this[M - 1]), (3, 2 * d_next[M - 1])]  # fmt: skip
         first_end = -2 * phi[0] + 3 * phi[1] - phi[2]
         last_end = 2 * phi[M - 1] - 3 * phi[M - 2] + phi[M - 3]
-        for first, terms, d in ((0, start, first_end), (N - 4, end, last_end)):
-            add(d[None], [(o, D[None]) for o, D in terms], self.bounds_w[1], first)
+        for first, terms, d, real in ((0, start, first_end, self.ends[0]),
+                                      (N - 4, end, last_end, self.ends[1])):  # fmt: skip
+            if real:
+                add(d[None], [(o, D[None]) for o, D in terms], self.bounds_w[1], first)
         return np.concatenate(rows), np.vstack(jac)
 
 
@@ -472,7 +496,9 @@ def judge(config: Any, robot: Any, q: FloatArray | None, objective: str,
 
 def plan_uvms(config: Any, *, objective: str, bounds: Any, start: str, max_joint_change: float,
               knots: int | None, controls: int, max_iter: int, tol: float,
-              thrusters: Any, progress: Any, dynamic: bool = False) -> PlannedMotion:  # fmt: skip
+              thrusters: Any, progress: Any, dynamic: bool = False,
+              horizon: float | None = None,
+              replan_every: float | None = None) -> PlannedMotion:  # fmt: skip
     """Plan the UVMS's plate circle (see the module); :func:`plan_motion` checks the input."""
     from dataclasses import replace
 
@@ -489,23 +515,49 @@ def plan_uvms(config: Any, *, objective: str, bounds: Any, start: str, max_joint
     from ..spatial import uvms
 
     thrusters = uvms.thrusters(config.thrust_max) if thrusters is None else thrusters
-    P = _SpatialProblem(robot, coarse.t, coarse.X_e, coarse.f_e, coarse.water, config.damping,
-                        coarse.q, bounds, objective, thrusters, dynamic)  # fmt: skip
-    sol = _optimise(P, basis(coarse.t, controls, fixed_start=start == "fixed"),
-                    objective="effort" if objective == "effort" else "peak_torque",
-                    max_joint_change=max_joint_change, max_iter=max_iter, tol=tol,
-                    progress=progress)  # fmt: skip
+    opts: dict[str, Any] = {"objective": "effort" if objective == "effort" else "peak_torque",
+                            "max_joint_change": max_joint_change, "max_iter": max_iter,
+                            "tol": tol}  # fmt: skip
+    if horizon is None:
+        P = _SpatialProblem(robot, coarse.t, coarse.X_e, coarse.f_e, coarse.water,
+                            config.damping, coarse.q, bounds, objective, thrusters,
+                            dynamic)  # fmt: skip
+        sol = _optimise(P, basis(coarse.t, controls, fixed_start=start == "fixed"),
+                        progress=progress, **opts)  # fmt: skip
+        knot_q, nit, message, success = sol.Q, sol.nit, sol.message, sol.success
+        history, windows, feasible = sol.history, 1, sol.feasible
+    else:
+        assert replan_every is not None
+        knot_q, nit, message, success, history, windows = _receding(
+            robot, coarse, config, bounds, horizon, replan_every, controls, start == "fixed",
+            objective, thrusters, dynamic, progress, opts,
+        )  # fmt: skip
+        feasible = True
     fine = spatial_plan(config, robot)
-    moved = not np.array_equal(sol.Q, coarse.q)
-    q = resample_spatial(robot, coarse.t, sol.Q, fine.t, fine.X_e) if moved else fine.q
+    moved = not np.array_equal(knot_q, coarse.q)
+    q = resample_spatial(robot, coarse.t, knot_q, fine.t, fine.X_e) if moved else fine.q
     value, run = judge(config, robot, q, objective, thrusters, dynamic)
     base_value, base = judge(config, robot, None, objective, thrusters, dynamic)
-    message = sol.message
-    if moved and value <= base_value:
-        status = "optimal" if sol.success else "improved"
+    keeps, base_keeps = moved, feasible
+    if horizon is not None:  # the realised knots, judged by the bounds of the whole task
+        from .planar import _keeps
+
+        P0 = _SpatialProblem(robot, coarse.t, coarse.X_e, coarse.f_e, coarse.water,
+                             config.damping, coarse.q, bounds, objective, thrusters,
+                             dynamic)  # fmt: skip
+        keeps = moved and _keeps(P0, knot_q)  # type: ignore[arg-type]
+        base_keeps = _keeps(P0, coarse.q)  # type: ignore[arg-type]
+    if horizon is not None and keeps and value > base_value:
+        # A receding horizon cannot fall back in hindsight: what it realised is its answer.
+        status = "worse"
+        message = (f"the receding horizon realised {value:.4g}, more than the minimum-change "
+                   f"motion's {base_value:.4g}: its forecasts missed what the current did; "
+                   f"{message}")  # fmt: skip
+    elif keeps and value <= base_value:
+        status = "optimal" if success else "improved"
     else:
-        status = "baseline" if sol.feasible else "infeasible"
-        q, run, value = fine.q, base, base_value
+        status = "baseline" if base_keeps else "infeasible"
+        q, run, value, knot_q = fine.q, base, base_value, coarse.q
         if status == "infeasible":
             message = (f"no motion within the vehicle's bounds was found ({bounds.speed:g} m/s, "
                        f"{bounds.accel:g} m/s²), and the minimum-change motion breaks them too: "
@@ -515,8 +567,104 @@ def plan_uvms(config: Any, *, objective: str, bounds: Any, start: str, max_joint
         t=fine.t, q=q, poses=fine.X_e, f_e=fine.f_e, w_d=run.w_d, tau=run.tau["exact"],
         baseline_q=fine.q, baseline_w_d=base.w_d, baseline_tau=base.tau["exact"],
         objective=objective, value=value, baseline_value=base_value, status=status,
-        iterations=sol.nit, robot=robot, history=sol.history, elapsed=perf_counter() - t0,
-        message=message, config=config, knot_t=coarse.t, knot_q=sol.Q,
+        iterations=nit, robot=robot, history=history, elapsed=perf_counter() - t0,
+        message=message, config=config, knot_t=coarse.t, knot_q=knot_q,
         thrust=run.u["qp_thrusters"], baseline_thrust=base.u["qp_thrusters"],
-        feedforward="dynamic" if dynamic else "static",
+        feedforward="dynamic" if dynamic else "static", horizon=horizon,
+        replan_every=replan_every, windows=windows,
     )  # fmt: skip
+
+
+def _receding(robot: Any, coarse: Any, config: Any, bounds: Any, horizon: float,
+              replan_every: float, controls: int, fixed_start: bool, objective: str,
+              thrusters: Any, dynamic: bool, progress: Any,
+              opts: dict[str, Any]) -> tuple[Any, ...]:  # fmt: skip
+    """The UVMS's receding horizon on the knots of ``coarse`` (see :func:`plan_uvms`).
+
+    Every ``replan_every`` the next ``horizon`` is planned from the configuration
+    reached, under the current's forecast from the one measured then
+    (:meth:`~dualarm_alloc.scenario.spatial.Current3D.forecast`: each process's
+    conditional mean), and the motion follows it to the next replanning. A window
+    starts one knot back, that knot and the present held, so that B's speed and
+    acceleration rows run across the seam; its extrapolated-end rows are kept only
+    at the task's real ends. Beyond the last plan's end a window's base is the
+    minimum change with the plan's offset of the independent joints held, the
+    clamping arm closed on it. One that finds nothing feasible keeps to the last
+    plan while it lasts.
+    """
+    from .planar import _optimise, basis
+
+    t, X, f_e = coarse.t, coarse.X_e, coarse.f_e
+    N, n = coarse.q.shape
+    dt = float(t[1] - t[0])
+    H = max(4, round(horizon / dt))
+    S = max(1, min(H, round(replan_every / dt)))
+    ind, dep = list(robot.independent), list(robot.dependent)
+    real = config.current.sample(t, config.seed)  # what the current does: measured as it goes
+    R_G = robot.kinematics(coarse.q[0]).R_b  # the scenario's geographic axes (its start's)
+    Q = np.empty((N, n))
+    Q[0] = coarse.q[0]
+    r, nit, windows, success = 0, 0, 0, True
+    history: list[float] = []
+    message = ""
+    last: tuple[int, FloatArray] | None = None  # the last plan: its first knot and its knots
+    while r < N - 1:
+        end = min(N - 1, r + H)
+        take = min(S, end - r)
+        if last is not None and end - r < 4 and last[0] + len(last[1]) - 1 >= N - 1:
+            Q[r + 1 :] = last[1][r + 1 - last[0] :]  # too few knots left to replan: keep to it
+            break
+        lo = max(0, min(r - 1, end - 4))  # one knot back at least, five knots in all
+        w = slice(lo, end + 1)
+        ahead = config.current.forecast(float(t[r]), tuple(float(c[r]) for c in real),
+                                        t[r : end + 1], R_G)  # fmt: skip
+        water = np.vstack((coarse.water[lo:r], ahead))  # the past knot's current is known
+        base = _window_base(robot, coarse.q, Q, last, lo, r, end, X, ind, dep)
+        P = _SpatialProblem(robot, t[w], X[w], f_e[w], water, config.damping, base, bounds,
+                            objective, thrusters, dynamic,
+                            ends=(r == 0, end == N - 1))  # fmt: skip
+        k = max(4, min(controls, math.ceil(controls * (end - lo) / (N - 1)) + 3))
+        free = r == 0 and not fixed_start
+        B = basis(t[w], k, fixed_start=not free, flat_end=end < N - 1)
+        held = r - lo + 1 if not free else 0  # the history and the present: realised
+        B[:held] = 0.0
+        sol = _optimise(P, B, ahead=held, progress=progress if r == 0 else None, **opts)
+        nit += sol.nit
+        windows += 1
+        if r == 0:
+            history, message = sol.history, sol.message
+        if sol.feasible or last is None or last[0] + len(last[1]) - 1 < r + take:
+            Qw, last = sol.Q, (lo, sol.Q)
+            success &= sol.success
+        else:  # keep to the last plan, which reaches past the next replanning
+            Qw = last[1][lo - last[0] :]
+        if r == 0:
+            Q[0] = Qw[0]
+        Q[r + 1 : r + take + 1] = Qw[r - lo + 1 : r - lo + take + 1]
+        r += take
+    return Q, nit, message, success, history, windows
+
+
+def _window_base(robot: Any, q_min: FloatArray, Q: FloatArray, last: Any, lo: int, r: int,
+                 end: int, X: FloatArray, ind: list[int],
+                 dep: list[int]) -> FloatArray:  # fmt: skip
+    """A window's start: the realised knots to ``r``, the last plan, then its offset held."""
+    base: FloatArray = q_min[lo : end + 1].copy()
+    base[: r - lo + 1] = Q[lo : r + 1]
+    if last is None:
+        return base
+    first, plan = last
+    stop = min(end, first + len(plan) - 1)  # the last plan covers the knots to here
+    base[r - lo + 1 : stop - lo + 1] = plan[r + 1 - first : stop + 1 - first]
+    offset = plan[-1][ind] - q_min[first + len(plan) - 1][ind]
+    q = base[stop - lo].copy()
+    for k in range(stop + 1, end + 1):  # the plan's offset held, the clamping arm closed on it
+        guess = q.copy()
+        guess[ind] = q_min[k][ind] + offset
+        try:
+            q = robot.close_loop(guess, X[k], joints=dep)
+        except (LoopClosureError, SingularConfigurationError):
+            base[k - lo :] = q_min[k : end + 1]  # past reach: the minimum change from here
+            break
+        base[k - lo] = q
+    return base

@@ -75,7 +75,25 @@ class Current3D:
 
     def velocity(self, t: Any, seed: int, R_G: FloatArray) -> FloatArray:
         """The water velocity (N, 3) in world axes [m/s]; ``R_G`` is G's axes in the world."""
-        V, h, e = self.sample(t, seed)
-        local = np.column_stack((np.cos(e) * np.cos(h), np.cos(e) * np.sin(h), np.sin(e)))
-        out: FloatArray = (V[:, None] * local) @ np.asarray(R_G).T
-        return out
+        return _water(*self.sample(t, seed), R_G)
+
+    def forecast(self, t_now: float, now: tuple[float, float, float], t: Any,
+                 R_G: FloatArray) -> FloatArray:  # fmt: skip
+        """The water velocity (N, 3) forecast at the times ``t`` from the present.
+
+        ``now`` is the speed [m/s], heading and elevation [rad] measured at
+        ``t_now`` [s]; each is its process's conditional mean
+        (:meth:`GaussMarkov.forecast`) ``t - t_now`` later. World axes, as
+        :meth:`velocity`.
+        """
+        lag = np.asarray(t, dtype=float) - float(t_now)
+        V, h, e = (p.forecast(v, lag) for p, v in
+                   zip((self.speed, self.heading, self.elevation), now, strict=True))  # fmt: skip
+        return _water(V, h, e, R_G)
+
+
+def _water(V: FloatArray, h: FloatArray, e: FloatArray, R_G: FloatArray) -> FloatArray:
+    """Speed, heading and elevation (N,) as the water's velocity (N, 3) in world axes."""
+    local = np.column_stack((np.cos(e) * np.cos(h), np.cos(e) * np.sin(h), np.sin(e)))
+    out: FloatArray = (V[:, None] * local) @ np.asarray(R_G).T
+    return out
