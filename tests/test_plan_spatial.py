@@ -222,6 +222,7 @@ def test_uvms_plans_refuse_what_they_do_not_plan() -> None:
         ({"vehicle_speed": 0.0}, "vehicle_speed"),
         ({"objective": "thrust", "thrusters": "eight"}, "thrusters"),
         ({"feedforward": "inertial"}, "feedforward"),
+        ({"feedforward": "dynamic", "horizon": 4.0}, "feedforward"),
     ):
         with pytest.raises(InputError) as info:
             plan_motion(CONFIG, **kwargs)

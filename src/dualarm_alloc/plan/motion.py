@@ -134,6 +134,9 @@ def plan_motion(
     bounds = Bounds(vehicle_speed, vehicle_accel, yaw_rate, yaw_accel)
     if feedforward not in ("static", "dynamic"):
         raise InputError("feedforward", f"expected 'static' or 'dynamic', got {feedforward!r}")
+    if feedforward == "dynamic" and (horizon is not None or replan_every is not None):
+        raise InputError("feedforward", "the dynamic allocation is planned with the whole "
+                         "current known: no receding horizon for now")  # fmt: skip
     if spatial:
         if objective not in SPATIAL_OBJECTIVES:
             raise InputError("objective", f"the UVMS plans one of {SPATIAL_OBJECTIVES}, got "
