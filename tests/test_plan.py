@@ -25,13 +25,17 @@ def _problem(config: ScenarioConfig = CONFIG, dynamic: bool = False) -> _Problem
                     Bounds(0.1, 0.05, 0.1, 0.05), dynamic=dynamic)  # fmt: skip
 
 
+def _water(config: ScenarioConfig) -> np.ndarray:
+    """The scenario's water velocity at its steps, ``speed (cos angle, sin angle)``."""
+    c, _, _ = disturbance_along(config, motion(config), config.seed, config.current_scale)
+    return c.speed[:, None] * np.column_stack((np.cos(c.angle), np.sin(c.angle)))
+
+
 def _dynamic_torques(config: ScenarioConfig, q: np.ndarray, t: np.ndarray, f_e, w_d):
     """The dynamic exact torque along the knots ``q`` by allocate(), rates by np.gradient."""
-    path = motion(config)
-    c, _, _ = disturbance_along(config, path, config.seed, config.current_scale)
     qd = np.gradient(q, t, axis=0)
     qdd = np.gradient(qd, t, axis=0)
-    water = c.speed[:, None] * np.column_stack((np.cos(c.angle), np.sin(c.angle)))
+    water = _water(config)
     robot = DualArm.paper()
     return np.array([allocate(robot, q[k], f_e[k], w_d[k], "exact", qd=qd[k], qdd=qdd[k],
                               water=water[k]).tau for k in range(len(t))])  # fmt: skip
@@ -89,13 +93,10 @@ def test_a_plan_with_the_dynamic_allocation_is_judged_by_it() -> None:
 
     c = plan_motion(fast, objective="capability", limits=40.0, feedforward="dynamic",
                     max_iter=3, vehicle_speed=0.2, vehicle_accel=0.2)  # fmt: skip
-    path = motion(fast)
-    cur, _, _ = disturbance_along(fast, path, fast.seed, fast.current_scale)
     qd = np.gradient(c.baseline_q, c.t, axis=0)
-    water = cur.speed[:, None] * np.column_stack((np.cos(cur.angle), np.sin(cur.angle)))
     s = allocate_batch(DualArm.paper(), c.baseline_q, c.f_e, c.baseline_w_d, "qp",
                        limits=Limits(40.0), qd=qd, qdd=np.gradient(qd, c.t, axis=0),
-                       water=water).s  # fmt: skip
+                       water=_water(fast)).s  # fmt: skip
     assert c.baseline_value == pytest.approx(np.linalg.norm(s, axis=1).max(), abs=1e-9)
 
 

@@ -362,9 +362,8 @@ class _Problem:
         Stacked rows of ``qd`` and ``qdd`` (``np.gradient``'s over the knots) and
         the current's ``water``, as :func:`~dualarm_alloc.batch.allocate_batch` takes them.
         """
-        c = self.currents[0]
         qd = np.gradient(Q, self.t, axis=-2)
-        water = c.speed[:, None] * np.column_stack((np.cos(c.angle), np.sin(c.angle)))
+        water = self.currents[0].water()
         sets = int(np.prod(Q.shape[:-2], dtype=int))
         return {"qd": qd.reshape(-1, self.n),
                 "qdd": np.gradient(qd, self.t, axis=-2).reshape(-1, self.n),
@@ -889,22 +888,9 @@ def _receding(
     from ..batch import batch_kinematics
 
     robot, t, poses, f_e = path.robot, path.t, path.poses, path.f_e
-    N, n = path.q.shape
-    dt = float(t[1] - t[0])
-    H = max(4, round(horizon / dt))
-    S = max(1, min(H, round(replan_every / dt)))
-    Q = np.empty((N, n))
-    Q[0] = path.q[0]
-    r, nit, windows, success = 0, 0, 0, True
-    history: list[float] = []
-    message = ""
-    last: tuple[int, FloatArray] | None = None  # the last plan: its first knot and its knots
-    while r < N - 1:
-        end = min(N - 1, r + H)
-        take = min(S, end - r)
-        if last is not None and end - r < 4 and last[0] + len(last[1]) - 1 >= N - 1:
-            Q[r + 1 :] = last[1][r + 1 - last[0] :]  # too few knots left to replan: keep to it
-            break
+    N = len(t)
+
+    def window(r: int, end: int, last: Any, Q: FloatArray) -> tuple[int, _Solution]:
         w = slice(r, end + 1)
         forecast = _scenarios(model, float(t[r]), float(real.speed[r]), float(real.angle[r]),
                               t[w], robust)  # fmt: skip
@@ -919,20 +905,56 @@ def _receding(
         k = max(4, min(controls, math.ceil(controls * (end - r) / (N - 1)) + 3))
         free = r == 0 and not fixed_start
         Bw = basis(t[w], k, fixed_start=not free, flat_end=end < N - 1)
-        sol = _optimise(P, Bw, ahead=0 if free else 1,
-                        progress=progress if r == 0 else None, **opts)  # fmt: skip
+        return r, _optimise(P, Bw, ahead=0 if free else 1,
+                            progress=progress if r == 0 else None, **opts)  # fmt: skip
+
+    return recede(path.q[0], t, horizon, replan_every, window)
+
+
+def recede(q0: FloatArray, t: FloatArray, horizon: float, replan_every: float,
+           window: Callable[[int, int, Any, FloatArray], tuple[int, _Solution]]
+           ) -> tuple[FloatArray, int, str, bool, list[float], int]:  # fmt: skip
+    """A receding horizon's walk over the knots ``t``, both robots' (``window`` plans one).
+
+    From the start ``q0``, every ``replan_every`` [s] ``window(r, end, last, Q)``
+    plans the knots from ``r`` (the present) to ``end`` (``horizon`` ahead) and
+    answers the window's first knot and its :class:`_Solution`; ``last`` is the
+    last plan, ``(its first knot, its knots)``, and ``Q`` the knots realised so far.
+    The motion follows the new plan to the next replanning; one that found nothing
+    feasible is dropped for the last plan while that lasts, and with too few knots
+    left to replan the last plan is kept to the end. Answers the realised knots,
+    SLSQP's iterations, the first window's message, whether every plan taken
+    converged, the first window's history, and the windows planned.
+    """
+    N = len(t)
+    dt = float(t[1] - t[0])
+    H = max(4, round(horizon / dt))
+    S = max(1, min(H, round(replan_every / dt)))
+    Q = np.empty((N, len(q0)))
+    Q[0] = q0
+    r, nit, windows, success = 0, 0, 0, True
+    history: list[float] = []
+    message = ""
+    last: tuple[int, FloatArray] | None = None  # the last plan: its first knot and its knots
+    while r < N - 1:
+        end = min(N - 1, r + H)
+        take = min(S, end - r)
+        if last is not None and end - r < 4 and last[0] + len(last[1]) - 1 >= N - 1:
+            Q[r + 1 :] = last[1][r + 1 - last[0] :]  # too few knots left to replan: keep to it
+            break
+        lo, sol = window(r, end, last, Q)
         nit += sol.nit
         windows += 1
         if r == 0:
             history, message = sol.history, sol.message
         if sol.feasible or last is None or last[0] + len(last[1]) - 1 < r + take:
-            Qw, last = sol.Q, (r, sol.Q)
+            Qw, last = sol.Q, (lo, sol.Q)
             success &= sol.success
         else:  # keep to the last plan, which reaches past the next replanning
-            Qw = last[1][r - last[0] :]
+            Qw = last[1][lo - last[0] :]
         if r == 0:
             Q[0] = Qw[0]
-        Q[r + 1 : r + take + 1] = Qw[1 : take + 1]
+        Q[r + 1 : r + take + 1] = Qw[r - lo + 1 : r - lo + take + 1]
         r += take
     return Q, nit, message, success, history, windows
 

@@ -592,28 +592,15 @@ def _receding(robot: Any, coarse: Any, config: Any, bounds: Any, horizon: float,
     clamping arm closed on it. One that finds nothing feasible keeps to the last
     plan while it lasts.
     """
-    from .planar import _optimise, basis
+    from .planar import _optimise, basis, recede
 
     t, X, f_e = coarse.t, coarse.X_e, coarse.f_e
-    N, n = coarse.q.shape
-    dt = float(t[1] - t[0])
-    H = max(4, round(horizon / dt))
-    S = max(1, min(H, round(replan_every / dt)))
+    N = len(t)
     ind, dep = list(robot.independent), list(robot.dependent)
     real = config.current.sample(t, config.seed)  # what the current does: measured as it goes
     R_G = robot.kinematics(coarse.q[0]).R_b  # the scenario's geographic axes (its start's)
-    Q = np.empty((N, n))
-    Q[0] = coarse.q[0]
-    r, nit, windows, success = 0, 0, 0, True
-    history: list[float] = []
-    message = ""
-    last: tuple[int, FloatArray] | None = None  # the last plan: its first knot and its knots
-    while r < N - 1:
-        end = min(N - 1, r + H)
-        take = min(S, end - r)
-        if last is not None and end - r < 4 and last[0] + len(last[1]) - 1 >= N - 1:
-            Q[r + 1 :] = last[1][r + 1 - last[0] :]  # too few knots left to replan: keep to it
-            break
+
+    def window(r: int, end: int, last: Any, Q: FloatArray) -> tuple[int, Any]:
         lo = max(0, min(r - 1, end - 4))  # one knot back at least, five knots in all
         w = slice(lo, end + 1)
         ahead = config.current.forecast(float(t[r]), tuple(float(c[r]) for c in real),
@@ -628,21 +615,9 @@ def _receding(robot: Any, coarse: Any, config: Any, bounds: Any, horizon: float,
         B = basis(t[w], k, fixed_start=not free, flat_end=end < N - 1)
         held = r - lo + 1 if not free else 0  # the history and the present: realised
         B[:held] = 0.0
-        sol = _optimise(P, B, ahead=held, progress=progress if r == 0 else None, **opts)
-        nit += sol.nit
-        windows += 1
-        if r == 0:
-            history, message = sol.history, sol.message
-        if sol.feasible or last is None or last[0] + len(last[1]) - 1 < r + take:
-            Qw, last = sol.Q, (lo, sol.Q)
-            success &= sol.success
-        else:  # keep to the last plan, which reaches past the next replanning
-            Qw = last[1][lo - last[0] :]
-        if r == 0:
-            Q[0] = Qw[0]
-        Q[r + 1 : r + take + 1] = Qw[r - lo + 1 : r - lo + take + 1]
-        r += take
-    return Q, nit, message, success, history, windows
+        return lo, _optimise(P, B, ahead=held, progress=progress if r == 0 else None, **opts)
+
+    return recede(coarse.q[0], t, horizon, replan_every, window)
 
 
 def _window_base(robot: Any, q_min: FloatArray, Q: FloatArray, last: Any, lo: int, r: int,

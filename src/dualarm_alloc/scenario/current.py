@@ -148,6 +148,12 @@ class CurrentSeries:
     speed: FloatArray
     angle: FloatArray
 
+    def water(self) -> FloatArray:
+        """The water's velocity (N, 2) in world axes [m/s]: ``speed (cos angle, sin angle)``."""
+        out: FloatArray = self.speed[:, None] * np.column_stack((np.cos(self.angle),
+                                                                np.sin(self.angle)))  # fmt: skip
+        return out
+
 
 @dataclass(frozen=True)
 class CurrentModel:

@@ -461,9 +461,7 @@ def path_motion(path: Motion, current: CurrentSeries) -> tuple[FloatArray, Float
     """
     qd = np.gradient(path.q, path.t, axis=0)
     qdd = np.gradient(qd, path.t, axis=0)
-    water = current.speed[:, None] * np.column_stack((np.cos(current.angle),
-                                                        np.sin(current.angle)))  # fmt: skip
-    return qd, qdd, water
+    return qd, qdd, current.water()
 
 
 def size_sweep(

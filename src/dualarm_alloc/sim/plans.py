@@ -87,9 +87,10 @@ def planar_plan(
     tc, moving = _grid(T, h, t_path)
     q, qd, qdd = _smooth(tc, t_path, path.q, 2)
     b_path = np.array([rob.kinematics(qk).x_b for qk in path.q])
-    speed = np.interp(tc, water_series.t, water_series.speed)
-    angle = np.interp(tc, water_series.t, water_series.angle)
-    water = speed[:, None] * np.column_stack((np.cos(angle), np.sin(angle)))
+    from ..scenario.current import CurrentSeries
+
+    water = CurrentSeries(tc, np.interp(tc, water_series.t, water_series.speed),
+                          np.interp(tc, water_series.t, water_series.angle)).water()  # fmt: skip
     ref = Reference(
         q=q,
         qd=qd * moving,
@@ -117,34 +118,19 @@ def _path(cfg: Any, motion: Any, contact: str, dynamic: bool = False) -> Any:
     ``"planned"`` plans for the least peak torque with the run's feedforward
     (``dynamic``: the allocation of the robot in motion).
     """
-    from ..plan import MOTIONS, PlannedMotion, plan_motion, resample
+    from ..plan import plan_motion, resample
     from ..scenario.run import Motion
     from ..scenario.run import motion as min_change
 
-    if isinstance(motion, str) and motion in MOTIONS:
-        if motion == "min_change":
-            return min_change(cfg)
-        plan = None
-    elif isinstance(motion, PlannedMotion):
-        plan = motion
-    else:
-        raise InputError("motion", f"expected one of {MOTIONS} or a PlannedMotion, got "
-                         f"{motion!r}")  # fmt: skip
-    if contact == "friction":
-        raise InputError("motion", "contact='friction' holds the tool still at the start: "
-                         "there is no motion to plan")  # fmt: skip
-    if plan is None:  # planned on this run's own scenario, at its steps
+    plan = _requested(motion)
+    if plan is None:
+        return min_change(cfg)
+    _plannable(contact)
+    if isinstance(plan, str):  # planned on this run's own scenario, at its steps
         return plan_motion(cfg, feedforward="dynamic" if dynamic else "static").as_motion()
-    made = plan.config
-    if not isinstance(made, type(cfg)):
-        raise InputError("motion", f"the plan was made for another robot's scenario (a "
-                         f"{type(made).__name__}; this run: the paper robot's)")  # fmt: skip
-    for name in ("seed", "current", "task", "peak_force", "current_scale", "size_factor", "q0",
-                 "drag", "vehicle_offset", "park_vehicle"):  # fmt: skip
-        mine, theirs = getattr(cfg, name), getattr(made, name)
-        if mine != theirs:
-            raise InputError("motion", f"the plan was made for another {name} ({theirs!r}; "
-                             f"this run: {mine!r})")  # fmt: skip
+    _made_for(plan, cfg, "the paper robot's", ("seed", "current", "task", "peak_force",
+              "current_scale", "size_factor", "q0", "drag", "vehicle_offset",
+              "park_vehicle"))  # fmt: skip
     base = min_change(cfg)
     q = plan.q
     if q.shape[0] != base.q.shape[0]:
@@ -318,44 +304,63 @@ def _spatial_path(cfg: Any, rob: Any, motion: Any, contact: str, thrusters: Any,
     :func:`~dualarm_alloc.plan.spatial.resample_spatial`.
     """
     from .. import plan as planner
-    from ..plan import MOTIONS, PlannedMotion
     from ..plan.spatial import SPATIAL_KNOTS, resample_spatial
     from ..scenario.spatial import spatial_plan as plate_circle_plan
 
-    if isinstance(motion, str) and motion in MOTIONS:
-        if motion == "min_change":
-            return None
-        plan = None
-    elif isinstance(motion, PlannedMotion):
-        plan = motion
-    else:
-        raise InputError("motion", f"expected one of {MOTIONS} or a PlannedMotion, got "
-                         f"{motion!r}")  # fmt: skip
+    plan = _requested(motion)
+    if plan is None:
+        return None
     if rob.name != UVMS_NAME:
         why = f"the planner plans the shipped UVMS (and the planar paper robot), not {rob.name!r}"
         raise InputError("motion", f"{why}: it runs its minimum change")
-    if contact == "friction":
-        raise InputError("motion", "contact='friction' holds the tool still at the start: "
-                         "there is no motion to plan")  # fmt: skip
-    if plan is None:
+    _plannable(contact)
+    if isinstance(plan, str):
         objective = "thrust" if thrusters is not None else "peak_torque"
         plan = planner.plan_motion(replace(cfg, steps=SPATIAL_KNOTS), objective=objective,
                                    thrusters=thrusters,
                                    feedforward="dynamic" if dynamic else "static")  # fmt: skip
+    _made_for(plan, cfg, "the UVMS's plate circle", ("seed", "current", "task", "damping",
+                                                     "duration"))  # fmt: skip
+    if plan.q.shape[0] == cfg.steps:
+        return plan.q
+    fine = plate_circle_plan(cfg, rob)  # the task's poses at the run's steps
+    return resample_spatial(rob, plan.t, plan.q, fine.t, fine.X_e)
+
+
+def _requested(motion: Any) -> Any:
+    """The motion a run asks for: None (the minimum change), ``"planned"``, or the plan given."""
+    from ..plan import MOTIONS, PlannedMotion
+
+    if isinstance(motion, str) and motion in MOTIONS:
+        return None if motion == "min_change" else motion
+    if isinstance(motion, PlannedMotion):
+        return motion
+    raise InputError("motion", f"expected one of {MOTIONS} or a PlannedMotion, got {motion!r}")
+
+
+def _plannable(contact: str) -> None:
+    """Refuse a plan where the tool holds still."""
+    if contact == "friction":
+        raise InputError("motion", "contact='friction' holds the tool still at the start: "
+                         "there is no motion to plan")  # fmt: skip
+
+
+def _made_for(plan: Any, cfg: Any, run: str, names: tuple[str, ...]) -> None:
+    """Refuse a plan made for another scenario: another robot's, or other ``names`` of ``cfg``.
+
+    ``run`` names this run's scenario in the message; a plan's ``duration`` is the
+    run's ``task_duration``.
+    """
     made = plan.config
     if not isinstance(made, type(cfg)):
         raise InputError("motion", f"the plan was made for another robot's scenario (a "
-                         f"{type(made).__name__}; this run: the UVMS's plate circle)")  # fmt: skip
-    for name in ("seed", "current", "task", "damping", "duration"):
+                         f"{type(made).__name__}; this run: {run})")  # fmt: skip
+    for name in names:
         mine, theirs = getattr(cfg, name), getattr(made, name)
         if not _same(mine, theirs):
             what = "task_duration" if name == "duration" else name
             raise InputError("motion", f"the plan was made for another {what} ({theirs!r}; "
                              f"this run: {mine!r})")  # fmt: skip
-    if plan.q.shape[0] == cfg.steps:
-        return plan.q
-    fine = plate_circle_plan(cfg, rob)  # the task's poses at the run's steps
-    return resample_spatial(rob, plan.t, plan.q, fine.t, fine.X_e)
 
 
 def _same(a: Any, b: Any) -> bool:

@@ -227,10 +227,10 @@ class SpatialSim:
         """
         d, fv = self.data, self.free_dof
         d.qvel[self.joint_dof] = qd0
-        p_o, R, _, _ = self.vehicle_state()
+        _, R, _, _ = self.vehicle_state()
         twist = self.robot.kinematics(d.qpos[self.joint_qpos]).J_B @ qd0  # at B, world axes
         v_b, w = twist[:3], twist[3:]
-        d.qvel[fv : fv + 3] = v_b + cross(w, p_o - (p_o + R @ self.robot.point_b))
+        d.qvel[fv : fv + 3] = v_b - cross(w, R @ self.robot.point_b)  # at the origin
         d.qvel[fv + 3 : fv + 6] = R.T @ w
         self.mj.mj_forward(self.model, d)
 
