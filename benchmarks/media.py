@@ -6,7 +6,7 @@ in the same run.
 
 - Rendering: a 10 s planar simulation at 1 kHz, then its video at 25 fps,
   640 x 480 (MuJoCo offscreen, H.264 by imageio-ffmpeg); the render's wall time
-  over the simulation's own (goal <= 3x).
+  over the simulation's own (goal <= 3x), each the best of three, interleaved.
 - Bags: that run written as a rosbag2 (MCAP), read back by rosbags and by
   mcap; every message's stamp and values against the SimResult (goal: equal).
 - Replay: a 60 s, 100 Hz joint-state bag of the UVMS (written by rosbags'
@@ -34,16 +34,23 @@ def _render(quick: bool, tmp: Path) -> dict[str, Any]:
     from dualarm_alloc.sim import simulate
 
     duration = 2.0 if quick else 10.0
+    repeats = 1 if quick else 3
     simulate(duration=0.05)  # warm: MuJoCo's model, the compiled step
-    t0 = time.perf_counter()
-    run = simulate(duration=duration)
-    sim_wall = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    path = run.render(tmp / "run.mp4", fps=25, size=(640, 480), progress=False)
-    render_wall = time.perf_counter() - t0
+    sims, renders = [], []
+    for _ in range(repeats):  # interleaved; the best of each (the machine's speed varies)
+        t0 = time.perf_counter()
+        run = simulate(duration=duration)
+        sims.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        path = run.render(tmp / "run.mp4", fps=25, size=(640, 480), progress=False)
+        renders.append(time.perf_counter() - t0)
+    sim_wall, render_wall = min(sims), min(renders)
     frames = int(duration * 25) + 1
     return {
         "duration_s": duration,
+        "repeats": repeats,
+        "sim_walls_s": sims,
+        "render_walls_s": renders,
         "sim_wall_s": sim_wall,
         "render_wall_s": render_wall,
         "frames": frames,
@@ -172,7 +179,8 @@ def report(m: dict[str, Any]) -> str:
         "",
         "| goal | target | measured | peer (same run) | verdict |",
         "|---|---|---|---|---|",
-        f"| render a {r['duration_s']:g} s planar run at 25 fps, 640x480 | <= 3x the "
+        f"| render a {r['duration_s']:g} s planar run at 25 fps, 640x480 (best of "
+        f"{r.get('repeats', 1)}, interleaved with the simulation) | <= 3x the "
         f"simulation's wall time | {r['render_wall_s']:.2f} s ({r['ms_per_frame']:.1f} ms a "
         f"frame, {r['frames']} frames) | simulation {r['sim_wall_s']:.2f} s: "
         f"{r['render_over_sim']:.2f}x | {ok} |",

@@ -142,3 +142,63 @@ def test_the_background_is_the_sea_and_the_scene_is_kept(run, tmp_path) -> None:
     frame = np.asarray(PIL.open(path).convert("RGB"))
     assert not (frame.max(axis=2) == 0).any()
     assert _green(frame) > 20
+
+
+def test_compose_is_mujocos_pose_product() -> None:
+    """The batched pose product against MuJoCo's own quaternion functions, row by row."""
+    import mujoco
+
+    from dualarm_alloc.sim.scene import compose
+
+    rng = np.random.default_rng(3)
+    pose = rng.normal(size=(20, 7))
+    pose[:, 3:] /= np.linalg.norm(pose[:, 3:], axis=1, keepdims=True)
+    offset = rng.normal(size=7)
+    offset[3:] /= np.linalg.norm(offset[3:])
+    got = compose(pose, offset)
+    for row, g in zip(pose, got, strict=True):
+        R, q = np.empty(9), np.empty(4)
+        mujoco.mju_quat2Mat(R, row[3:])
+        mujoco.mju_mulQuat(q, row[3:], offset[3:])
+        np.testing.assert_allclose(g[:3], row[:3] + R.reshape(3, 3) @ offset[:3], atol=1e-12)
+        np.testing.assert_allclose(g[3:], q, atol=1e-12)
+    np.testing.assert_allclose(compose(pose[0], offset), got[0], atol=0)  # one pose: (7,)
+
+
+def test_the_path_tube_is_closed_and_faces_out() -> None:
+    """Each prism of the tube is closed (every edge in two faces, opposite ways) and its
+    faces point away from its centre (a prism is convex), as OpenGL's back-face culling
+    needs."""
+    from dualarm_alloc.sim.video import _tube
+
+    t = np.linspace(0, 1.5, 9)
+    pts = np.column_stack((np.cos(t), np.sin(t), 0.2 * t))
+    vert, face = _tube(pts, 0.01)
+    assert vert.shape == (6 * 8, 3) and face.shape == (8 * 8, 3)
+    edges = [(int(f[i]), int(f[(i + 1) % 3])) for f in face for i in range(3)]
+    assert sorted(edges) == sorted((b, a) for a, b in edges)  # closed, consistently wound
+    for k, f in enumerate(face):
+        mid = (pts[k // 8] + pts[k // 8 + 1]) / 2
+        p = vert[f]
+        n = np.cross(p[1] - p[0], p[2] - p[0])
+        assert np.dot(n, p.mean(axis=0) - mid) > 1e-9 * np.linalg.norm(n)
+
+
+@needs_gl
+def test_an_error_while_encoding_reaches_the_caller(run, tmp_path, monkeypatch) -> None:
+    """The overlay and the encoder run on their own thread: an error there is raised by
+    render (not lost, not a hang), and the renderer and ffmpeg are closed."""
+    from dualarm_alloc.sim import video
+
+    calls = []
+
+    def broken(self, frame, r):
+        calls.append(r)
+        if len(calls) == 3:
+            raise ZeroDivisionError("in the overlay")
+        return frame
+
+    monkeypatch.setattr(video._Overlay, "__call__", broken)
+    with pytest.raises(ZeroDivisionError, match="in the overlay"):
+        run.render(tmp_path / "run.mp4", fps=25, size=(64, 48), progress=False)
+    assert len(calls) == 3  # nothing composed after the error

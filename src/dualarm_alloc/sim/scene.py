@@ -88,28 +88,37 @@ class Scene:
         d = mj.MjData(m)
         vb, tb = m.body(self.vehicle).id, m.body(self.tool).id
         N = qpos.shape[0]
-        out = {name: np.empty((N, 7)) for name in FRAMES}
-        out["O"][:] = (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
+        vehicle, tool = np.empty((N, 7)), np.empty((N, 7))
         for r in range(N):
             d.qpos[:] = qpos[r]
             mj.mj_kinematics(m, d)
-            out["vehicle"][r, :3], out["vehicle"][r, 3:] = d.xpos[vb], d.xquat[vb]
-            out["B"][r] = compose(d.xpos[vb], d.xquat[vb], self.b_offset)
-            out["E"][r] = compose(d.xpos[tb], d.xquat[tb], self.e_offset)
-            out["target"][r] = compose(mocap[r, :3], mocap[r, 3:], self.target_offset)
-        return out
+            vehicle[r, :3], vehicle[r, 3:] = d.xpos[vb], d.xquat[vb]
+            tool[r, :3], tool[r, 3:] = d.xpos[tb], d.xquat[tb]
+        return {
+            "vehicle": vehicle,
+            "B": compose(vehicle, self.b_offset),
+            "O": np.tile((0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0), (N, 1)),
+            "E": compose(tool, self.e_offset),
+            "target": compose(mocap, self.target_offset),
+        }
 
 
-def compose(p: FloatArray, quat: FloatArray, offset: FloatArray) -> FloatArray:
-    """The pose ``offset`` (position, ``(w, x, y, z)``) of a body at ``(p, quat)``, as (7,)."""
-    from .mujoco_tools import mujoco_module
+def compose(pose: FloatArray, offset: FloatArray) -> FloatArray:
+    """The pose ``offset`` (position, ``(w, x, y, z)``) of bodies at ``pose``, both ``(..., 7)``.
 
-    mj = mujoco_module()
-    out = np.empty(7)
-    R = np.empty(9)
-    mj.mju_quat2Mat(R, quat)
-    out[:3] = p + R.reshape(3, 3) @ offset[:3]
-    mj.mju_mulQuat(out[3:], quat, offset[3:])
+    Row by row: ``p + R(q) o_p`` and the Hamilton product ``q o_q``.
+    """
+    p, (w, x, y, z) = pose[..., :3], np.moveaxis(pose[..., 3:], -1, 0)
+    o, (ow, ox, oy, oz) = offset[:3], offset[3:]
+    # R(q) o, as v + 2 w (u x v) + 2 u x (u x v) with u the quaternion's vector part
+    u = pose[..., 4:]
+    c = np.cross(u, o)
+    out = np.empty(np.broadcast_shapes(pose.shape, offset.shape))
+    out[..., :3] = p + o + 2.0 * (w[..., None] * c + np.cross(u, c))
+    out[..., 3] = w * ow - x * ox - y * oy - z * oz
+    out[..., 4] = w * ox + x * ow + y * oz - z * oy
+    out[..., 5] = w * oy - x * oz + y * ow + z * ox
+    out[..., 6] = w * oz + x * oy - y * ox + z * ow
     return out
 
 

@@ -24,12 +24,12 @@ for a ``.gif``, Pillow. Both are the ``video`` extra:
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .._validate import FloatArray
 from ..exceptions import ExtraNotInstalled, InputError, RenderingError
@@ -37,6 +37,9 @@ from .mujoco_tools import mujoco_module
 from .scene import PosedRun, Scene, spatial_wrench
 
 __all__ = ["VIDEO_FORMATS", "encoders", "render"]
+
+#: A frame's pixels: (rows, columns, channels) bytes.
+Pixels = NDArray[np.uint8]
 
 #: The containers :func:`render` writes, with the codec ffmpeg is given (``None``: Pillow).
 VIDEO_FORMATS = {".mp4": "libx264", ".mkv": "libx264", ".webm": "libvpx-vp9", ".gif": None}
@@ -49,6 +52,9 @@ PATH_RGBA = (0.2, 0.2, 0.2, 0.8)
 WORKPIECE_RGBA = (0.7, 0.7, 0.75, 0.35)
 #: The sea behind the scene (RGB, top and bottom of the frame): lit from above.
 SEA = ((0.10, 0.19, 0.30), (0.04, 0.09, 0.21))
+#: x264's options: its fastest preset, on one thread (the renderer has the other core; 2.0
+#: against 2.7 ms of CPU a frame at 640 x 480, the same file).
+_X264 = ["-preset", "ultrafast", "-threads", "1"]
 #: Pillow's lookup table of a lit pixel's mask: black (the background) 0, anything else 255.
 _LIT = [0] + [255] * 255
 #: The arrows' colours (RGBA): f_e, the measured w_e, the current's w_d.
@@ -58,6 +64,8 @@ ARROWS = {
     "w_d": (0.15, 0.35, 0.95, 0.9),
 }
 LABELS = {"f_e": "f_e task", "w_e": "w_e measured", "w_d": "w_d current at B"}
+#: A new arrow's size, position and orientation, before mjv_connector sets them.
+_ZERO, _EYE = np.zeros(3), np.eye(3).ravel()
 
 
 def render(
@@ -106,8 +114,7 @@ def render(
     w, h = _size(size, even=suffix != ".gif")
     scene, qpos, mocap = result.posed()
     mj = mujoco_module()
-    model = visual_model(scene, w, h)
-    trail = _path(mocap[:, :3])
+    model = visual_model(scene, w, h, path=_path(mocap[:, :3]))
     data = mj.MjData(model)
     renderer = _renderer(mj, model, w, h)
     rows = _rows(result.t, fps)
@@ -117,32 +124,29 @@ def render(
     arrows = _arrows(result, poses)
     cam = _camera(mj, poses, scene)
     path.parent.mkdir(parents=True, exist_ok=True)
-    frames: list[Any] = []
     writer = None
     if encoder is not None:
         writer = encoder.write_frames(
             str(path), (w, h), fps=fps, codec=VIDEO_FORMATS[suffix], quality=7,
             pix_fmt_out="yuv420p", macro_block_size=2, ffmpeg_log_level="error",
-            output_params=["-preset", "ultrafast"] if VIDEO_FORMATS[suffix] == "libx264" else None,
+            output_params=_X264 if VIDEO_FORMATS[suffix] == "libx264" else None,
         )  # fmt: skip
         writer.send(None)
+    sink = _Sink(lambda pixels, r: draw(renderer.image(pixels), r), writer, Image)
     try:
         for i, r in enumerate(rows):
             data.qpos[:] = qpos[r]
             data.mocap_pos[0], data.mocap_quat[0] = mocap[r, :3], mocap[r, 3:]
             mj.mj_kinematics(model, data)
-            renderer.update_scene(data, cam)
-            _lines(mj, renderer.scene, trail, PATH_RGBA)
+            renderer.update(data, cam)
             for start, vec, width, rgba in arrows(r):
                 _arrow(mj, renderer.scene, start, vec, width, rgba)
-            frame = draw(renderer.render(), r)
-            if writer is not None:
-                writer.send(np.ascontiguousarray(frame))
-            else:
-                frames.append(Image.fromarray(frame).quantize(colors=128))
+            sink.put(renderer.render(), r)  # decoded, composed and encoded on the sink's thread
             if bar is not None:
                 bar(i + 1, len(rows))
+        frames = sink.close()
     finally:
+        sink.close()
         renderer.close()
         if writer is not None:
             writer.close()
@@ -153,17 +157,22 @@ def render(
     return path
 
 
-def visual_model(scene: Scene, width: int = 640, height: int = 480) -> Any:
+def visual_model(
+    scene: Scene, width: int = 640, height: int = 480, path: FloatArray | None = None
+) -> Any:
     """The plant's model with what the video draws: link capsules, the hull, the structure.
 
-    The geoms added are visual only (no contact, no mass: every body has its
-    inertia given), so the model poses exactly as the simulated one.
+    ``path`` (points [m], world axes) is the tool target's path, drawn as one
+    thin tube in the world (one mesh: OpenGL draws it in one call, where a
+    line per segment cost a millisecond a frame). The geoms added are visual
+    only (no contact, no mass: every body has its inertia given), so the
+    model poses exactly as the simulated one.
     """
     mj = mujoco_module()
     spec = mj.MjSpec.from_string(scene.xml)
     spec.visual.quality.shadowsize = 0  # no shadow map, no multisampling: 3 ms a frame
     spec.visual.quality.offsamples = 0
-    spec.visual.quality.numslices, spec.visual.quality.numstacks = 16, 8  # coarser capsules
+    spec.visual.quality.numslices, spec.visual.quality.numstacks = 8, 4  # capsules ~10 px wide
     spec.visual.global_.offwidth, spec.visual.global_.offheight = width, height
     base = mj.MjModel.from_xml_string(scene.xml)
     d = mj.MjData(base)
@@ -195,6 +204,12 @@ def visual_model(scene: Scene, width: int = 640, height: int = 480) -> Any:
                                      group=1)  # fmt: skip
     spec.worldbody.add_geom(type=mj.mjtGeom.mjGEOM_BOX, size=[0.04 * extent] * 3,
                             rgba=STRUCTURE_RGBA, contype=0, conaffinity=0, group=1)  # fmt: skip
+    if path is not None and len(path) > 1:
+        vert, face = _tube(path, 0.3 * radius)
+        spec.add_mesh(name="video_path", uservert=vert.ravel(), userface=face.ravel(),
+                      inertia=mj.mjtMeshInertia.mjMESH_INERTIA_SHELL)  # fmt: skip
+        spec.worldbody.add_geom(type=mj.mjtGeom.mjGEOM_MESH, meshname="video_path",
+                                rgba=PATH_RGBA, contype=0, conaffinity=0, group=1)  # fmt: skip
     # No skybox: rasterising it in software cost twice the scene itself (10 of 16 ms a frame
     # at 640 x 480 under OSMesa); the sea is laid behind the scene by the overlay instead.
     return spec.compile()
@@ -256,12 +271,12 @@ def _ffmpeg() -> Any:
     return imageio_ffmpeg
 
 
-def _renderer(mj: Any, model: Any, w: int, h: int) -> Any:
-    """MuJoCo's offscreen renderer, or :class:`RenderingError` saying what to install."""
+def _renderer(mj: Any, model: Any, w: int, h: int) -> _Offscreen:
+    """MuJoCo's offscreen rendering, or :class:`RenderingError` saying what to install."""
     import os
 
     try:
-        return mj.Renderer(model, height=h, width=w)
+        return _Offscreen(mj, model, w, h)
     except Exception as exc:
         gl = os.environ.get("MUJOCO_GL", "glfw (MuJoCo's default)")
         raise RenderingError(
@@ -269,6 +284,71 @@ def _renderer(mj: Any, model: Any, w: int, h: int) -> Any:
             "OSMesa (apt-get install libosmesa6) or EGL, or set MUJOCO_GL=osmesa|egl "
             "before mujoco is first imported"
         ) from None
+
+
+class _Offscreen:
+    """MuJoCo's offscreen framebuffer: a scene, its rendering, and the pixels read back.
+
+    What :class:`mujoco.Renderer` does, from MuJoCo's public API, but read in
+    the framebuffer's own byte order: glReadPixels in BGRA is a copy, where
+    the RGB that ``mjr_readPixels`` asks for is converted pixel by pixel by
+    software OpenGL (0.5 ms a frame at 640 x 480). Pillow flips the rows and
+    reorders the bytes as it decodes them, on the encoder's thread
+    (:meth:`image`). Without PyOpenGL (which MuJoCo's OSMesa and EGL contexts
+    bring) it reads RGB through ``mjr_readPixels``.
+    """
+
+    def __init__(self, mj: Any, model: Any, w: int, h: int) -> None:
+        self.mj, self.model, self.w, self.h = mj, model, w, h
+        self.con = None
+        self.gl = mj.GLContext(w, h)
+        self.gl.make_current()  # rendered on this thread only, until close
+        self.con = mj.MjrContext(model, mj.mjtFontScale.mjFONTSCALE_150)
+        mj.mjr_setBuffer(mj.mjtFramebuffer.mjFB_OFFSCREEN, self.con)
+        self.scene = mj.MjvScene(model, maxgeom=1000)
+        self.option = mj.MjvOption()
+        self.rect = mj.MjrRect(0, 0, w, h)
+        self.GL: Any = None
+        try:
+            from OpenGL import GL
+
+            self.GL = GL
+        except ImportError:  # pragma: no cover - MuJoCo's own contexts import it
+            pass
+
+    def update(self, data: Any, cam: Any) -> None:
+        """The scene at ``data``'s pose, seen by ``cam``."""
+        mj = self.mj
+        mj.mjv_updateScene(self.model, data, self.option, None, cam, mj.mjtCatBit.mjCAT_ALL,
+                           self.scene)  # fmt: skip
+
+    def render(self) -> Pixels:
+        """The scene rendered: the framebuffer's rows, bottom first (see :meth:`image`)."""
+        self.mj.mjr_render(self.rect, self.scene, self.con)
+        if self.GL is None:
+            rgb = np.empty((self.h, self.w, 3), dtype=np.uint8)
+            self.mj.mjr_readPixels(rgb, None, self.rect, self.con)
+            return rgb
+        out = np.empty((self.h, self.w, 4), dtype=np.uint8)
+        self.GL.glReadPixels(0, 0, self.w, self.h, self.GL.GL_BGRA, self.GL.GL_UNSIGNED_BYTE, out)
+        return out
+
+    def image(self, pixels: Pixels) -> Any:
+        """``render``'s pixels as a Pillow RGB image, top row first."""
+        from PIL import Image
+
+        raw = "BGRX" if pixels.shape[2] == 4 else "RGB"
+        return Image.frombuffer("RGB", (self.w, self.h), pixels, "raw", raw, 0, -1)
+
+    def close(self) -> None:
+        """Free MuJoCo's GL resources, then the context."""
+        if self.con is not None:
+            with self.gl.as_current():
+                self.con.free()
+            self.con = None
+        if self.gl is not None:
+            self.gl.free()
+            self.gl = None
 
 
 def _rows(t: FloatArray, fps: float) -> FloatArray:
@@ -324,17 +404,28 @@ def _path(points: FloatArray, segments: int = 60) -> FloatArray:
     return out
 
 
-def _lines(mj: Any, scn: Any, pts: FloatArray, rgba: Any) -> None:
-    """A polyline of 2-pixel lines in MuJoCo's scene (lines cost little to draw)."""
-    colour = np.asarray(rgba, dtype=np.float32)
-    for a, b in itertools.pairwise(pts):
-        if scn.ngeom >= scn.maxgeom:
-            return
-        g = scn.geoms[scn.ngeom]
-        mj.mjv_initGeom(g, mj.mjtGeom.mjGEOM_LINE, np.zeros(3), np.zeros(3), np.eye(3).ravel(),
-                        colour)  # fmt: skip
-        mj.mjv_connector(g, mj.mjtGeom.mjGEOM_LINE, 2.0, a, b)
-        scn.ngeom += 1
+def _tube(points: FloatArray, radius: float) -> tuple[FloatArray, Any]:
+    """A polyline as a tube of triangular prisms: vertices (6 m, 3) and faces (8 m, 3).
+
+    Each of the ``m`` segments is its own closed prism (three sides and two
+    caps), wound counter-clockwise seen from outside, as OpenGL's face
+    culling keeps them.
+    """
+    p = np.asarray(points, dtype=float)
+    a, b = p[:-1], p[1:]
+    axis = (b - a) / np.linalg.norm(b - a, axis=1, keepdims=True)
+    helper = np.where(np.abs(axis[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
+    u = np.cross(axis, helper)
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    v = np.cross(axis, u)
+    angle = 2 * np.pi * np.arange(3) / 3
+    ring = radius * (np.cos(angle)[:, None] * u[:, None] + np.sin(angle)[:, None] * v[:, None])
+    verts = np.concatenate((a[:, None] + ring, b[:, None] + ring), axis=1)  # (m, 6, 3)
+    prism = [(0, 2, 1), (3, 4, 5)]  # the caps at a and b, then each side's two triangles
+    for i, j in ((0, 1), (1, 2), (2, 0)):
+        prism += [(i, j, 3 + i), (j, 3 + j, 3 + i)]
+    faces = 6 * np.arange(len(a))[:, None, None] + np.array(prism)[None]
+    return verts.reshape(-1, 3), faces.reshape(-1, 3)
 
 
 def _arrow(mj: Any, scn: Any, start: FloatArray, vec: FloatArray, width: float, rgba: Any) -> None:
@@ -342,8 +433,7 @@ def _arrow(mj: Any, scn: Any, start: FloatArray, vec: FloatArray, width: float, 
     if scn.ngeom >= scn.maxgeom or np.linalg.norm(vec) < 1e-9:
         return
     g = scn.geoms[scn.ngeom]
-    mj.mjv_initGeom(g, mj.mjtGeom.mjGEOM_ARROW, np.zeros(3), np.zeros(3), np.eye(3).ravel(),
-                    np.asarray(rgba, dtype=np.float32))  # fmt: skip
+    mj.mjv_initGeom(g, mj.mjtGeom.mjGEOM_ARROW, _ZERO, _ZERO, _EYE, np.asarray(rgba, np.float32))
     mj.mjv_connector(g, mj.mjtGeom.mjGEOM_ARROW, width, np.asarray(start, dtype=float),
                      np.asarray(start + vec, dtype=float))  # fmt: skip
     scn.ngeom += 1
@@ -371,6 +461,59 @@ def _camera(mj: Any, frames: dict[str, FloatArray], scene: Scene) -> Any:
     else:
         cam.azimuth, cam.elevation, cam.distance = 205.0, -30.0, 2.0 * extent
     return cam
+
+
+class _Sink:
+    """The second stage of the render: the overlay and the encoder, on their own thread.
+
+    MuJoCo releases the GIL while OpenGL rasterises, so the frame before is
+    composed and piped to ffmpeg (or quantised for Pillow's GIF) while the next
+    one renders. Frames keep their order (one worker, a first-in-first-out
+    queue of two); an error on the worker is raised by the next :meth:`put` or
+    by :meth:`close`.
+    """
+
+    def __init__(self, draw: Callable[[Pixels, int], Pixels], writer: Any, Image: Any) -> None:
+        import queue
+        import threading
+
+        self.draw, self.writer, self.Image = draw, writer, Image
+        self.frames: list[Any] = []
+        self.error: BaseException | None = None
+        self.queue: queue.Queue[tuple[Pixels, int] | None] = queue.Queue(maxsize=2)
+        self.thread = threading.Thread(target=self._work, name="video-encoder", daemon=True)
+        self.thread.start()
+
+    def _work(self) -> None:
+        while (item := self.queue.get()) is not None:
+            if self.error is not None:
+                continue  # drain, so that put never blocks on a dead worker
+            try:
+                frame = self.draw(*item)
+                if self.writer is not None:
+                    self.writer.send(np.ascontiguousarray(frame))
+                else:
+                    self.frames.append(self.Image.fromarray(frame).quantize(colors=128))
+            except BaseException as exc:  # raised on the caller's thread
+                self.error = exc
+
+    def put(self, frame: Pixels, row: int) -> None:
+        """Queue a rendered frame (the renderer's own copy) and its recorded row."""
+        self._raise()
+        self.queue.put((frame, row))
+
+    def close(self) -> list[Any]:
+        """Wait for the frames queued; the GIF's frames (none for ffmpeg)."""
+        if self.thread.is_alive():
+            self.queue.put(None)
+            self.thread.join()
+        self._raise()
+        return self.frames
+
+    def _raise(self) -> None:
+        if self.error is not None:
+            error, self.error = self.error, None
+            raise error
 
 
 class _Overlay:
@@ -410,31 +553,62 @@ class _Overlay:
         self.inset = drawn[y0 : y1 + 1, x0 : x1 + 1].copy()  # the inset's box, opaque
         self.legend = drawn[8:y, 8:140].copy()  # the legend's glyphs, over the scene
         self.legend_mask = self.legend.any(axis=2, keepdims=True)
+        self.label = _Label(f"{self.method}   t = ", Image, ImageDraw)
 
-    def __call__(self, frame: FloatArray, r: int) -> FloatArray:
-        """``frame`` (the renderer's own copy) on the sea, with the inset, its cursor and the time.
+    def __call__(self, frame: Any, r: int) -> Pixels:
+        """``frame`` (RGB, an array or a Pillow image) on the sea, with the inset and the time.
 
         The scene is rendered on black (no skybox): its pixels left black are
         the background, and get the sea's gradient (every colour of the scene is
-        lit, so none of its own pixels is black). Pillow composes it (a third
-        of numpy's time here).
+        lit, so none of its own pixels is black). Pillow composes it within the
+        box of the lit pixels (outside it all is sea).
         """
-        img = self.Image.fromarray(frame)
-        frame = np.array(self.Image.composite(img, self.sea, img.convert("L").point(_LIT)))
+        img = frame if isinstance(frame, self.Image.Image) else self.Image.fromarray(frame)
+        out = self.sea.copy()
+        if (box := img.getbbox()) is not None:
+            lit = img.crop(box)
+            out.paste(lit, box[:2], lit.convert("L").point(_LIT))
+        pixels: Pixels = np.array(out)
         x0, y0, x1, y1 = self.box
-        frame[y0 : y1 + 1, x0 : x1 + 1] = self.inset
+        pixels[y0 : y1 + 1, x0 : x1 + 1] = self.inset
         lh, lw = self.legend.shape[:2]
-        np.copyto(frame[8 : 8 + lh, 8 : 8 + lw], self.legend, where=self.legend_mask)
+        np.copyto(pixels[8 : 8 + lh, 8 : 8 + lw], self.legend, where=self.legend_mask)
         x = round(self.xs[r])
         _, py0, _, py1 = self.plot
-        frame[py0 : py1 + 1, max(x - 1, 0) : x + 1] = (220, 30, 30)
-        label = self.Image.new("RGB", (200, 14))
-        self.ImageDraw.Draw(label).text(
-            (0, 0), f"{self.method}   t = {self.t[r]:6.2f} s", fill=(255, 255, 255)
-        )
-        text = np.asarray(label)
-        h = frame.shape[0]
-        box = frame[h - 18 : h - 4, 8 : 8 + min(200, frame.shape[1] - 8)]
-        glyphs = text[:, : box.shape[1]]
-        np.copyto(box, glyphs, where=glyphs.any(axis=2, keepdims=True))
-        return frame
+        pixels[py0 : py1 + 1, max(x - 1, 0) : x + 1] = (220, 30, 30)
+        h = pixels.shape[0]
+        self.label.draw(pixels[h - 18 : h - 4, 8:], f"{self.t[r]:6.2f} s")
+        return pixels
+
+
+class _Label:
+    """A line of text on a frame, a fixed prefix then a varying tail, from glyphs drawn once.
+
+    Pillow draws each character of the tail once, at its advance; a frame's
+    label is their copy side by side (drawing the text anew cost 0.5 ms a frame).
+    """
+
+    def __init__(self, prefix: str, Image: Any, ImageDraw: Any, height: int = 14) -> None:
+        pen = ImageDraw.Draw(Image.new("RGB", (1, 1)))
+        self.height = height
+        self.prefix = self._drawn(prefix, round(pen.textlength(prefix)), Image, ImageDraw)
+        self.glyphs = {}
+        for c in "0123456789.-+e s":  # what a time's format writes
+            self.glyphs[c] = self._drawn(c, round(pen.textlength(c)), Image, ImageDraw)
+
+    def _drawn(self, text: str, width: int, Image: Any, ImageDraw: Any) -> Pixels:
+        img = Image.new("RGB", (max(width, 1), self.height))
+        ImageDraw.Draw(img).text((0, 0), text, fill=(255, 255, 255))
+        out: Pixels = np.asarray(img)
+        return out
+
+    def draw(self, region: Pixels, tail: str) -> None:
+        """The prefix and ``tail`` written into ``region`` (its lit pixels; clipped to it)."""
+        x = 0
+        for glyph in (self.prefix, *(self.glyphs.get(c, self.glyphs[" "]) for c in tail)):
+            w = min(glyph.shape[1], region.shape[1] - x)
+            if w <= 0:
+                return
+            dst, src = region[: self.height, x : x + w], glyph[: region.shape[0], :w]
+            np.copyto(dst, src, where=src.any(axis=2, keepdims=True))
+            x += glyph.shape[1]
