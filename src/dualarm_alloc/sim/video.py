@@ -16,10 +16,12 @@ at a recorded row and draws, on top of MuJoCo's own scene:
   and the method and the time.
 
 OpenGL comes from :func:`~dualarm_alloc.sim.mujoco_tools.choose_gl` (EGL or
-OSMesa, chosen before MuJoCo is imported); encoding from ``imageio-ffmpeg``
-(the ffmpeg it ships: H.264 in ``.mp4`` and ``.mkv``, VP9 in ``.webm``) or,
-for a ``.gif``, Pillow. Both are the ``video`` extra:
-``pip install 'dualarm_alloc[video]'``.
+OSMesa, chosen before MuJoCo is imported). A frame is rendered on the calling
+thread while the one before it is composed and encoded on another
+(:class:`_Sink`: MuJoCo releases the GIL while OpenGL rasterises). Encoding
+is by ``imageio-ffmpeg`` (the ffmpeg it ships: H.264 in ``.mp4`` and
+``.mkv``, VP9 in ``.webm``) or, for a ``.gif``, Pillow. Both are the
+``video`` extra: ``pip install 'dualarm_alloc[video]'``.
 """
 
 from __future__ import annotations
@@ -116,7 +118,6 @@ def render(
     mj = mujoco_module()
     model = visual_model(scene, w, h, path=_path(mocap[:, :3]))
     data = mj.MjData(model)
-    renderer = _renderer(mj, model, w, h)
     rows = _rows(result.t, fps)
     bar = _bar(progress)
     draw = _Overlay(result, w, h, Image, ImageDraw)
@@ -124,16 +125,17 @@ def render(
     arrows = _arrows(result, poses)
     cam = _camera(mj, poses, scene)
     path.parent.mkdir(parents=True, exist_ok=True)
-    writer = None
-    if encoder is not None:
-        writer = encoder.write_frames(
-            str(path), (w, h), fps=fps, codec=VIDEO_FORMATS[suffix], quality=7,
-            pix_fmt_out="yuv420p", macro_block_size=2, ffmpeg_log_level="error",
-            output_params=_X264 if VIDEO_FORMATS[suffix] == "libx264" else None,
-        )  # fmt: skip
-        writer.send(None)
-    sink = _Sink(lambda pixels, r: draw(renderer.image(pixels), r), writer, Image)
+    renderer = _renderer(mj, model, w, h)
+    writer, sink = None, None
     try:
+        if encoder is not None:
+            writer = encoder.write_frames(
+                str(path), (w, h), fps=fps, codec=VIDEO_FORMATS[suffix], quality=7,
+                pix_fmt_out="yuv420p", macro_block_size=2, ffmpeg_log_level="error",
+                output_params=_X264 if VIDEO_FORMATS[suffix] == "libx264" else None,
+            )  # fmt: skip
+            writer.send(None)
+        sink = _Sink(lambda pixels, r: draw(renderer.image(pixels), r), writer, Image)
         for i, r in enumerate(rows):
             data.qpos[:] = qpos[r]
             data.mocap_pos[0], data.mocap_quat[0] = mocap[r, :3], mocap[r, 3:]
@@ -146,7 +148,8 @@ def render(
                 bar(i + 1, len(rows))
         frames = sink.close()
     finally:
-        sink.close()
+        if sink is not None:
+            sink.stop()
         renderer.close()
         if writer is not None:
             writer.close()
@@ -504,11 +507,15 @@ class _Sink:
 
     def close(self) -> list[Any]:
         """Wait for the frames queued; the GIF's frames (none for ffmpeg)."""
+        self.stop()
+        self._raise()
+        return self.frames
+
+    def stop(self) -> None:
+        """Wait for the frames queued, raising nothing (after an error elsewhere)."""
         if self.thread.is_alive():
             self.queue.put(None)
             self.thread.join()
-        self._raise()
-        return self.frames
 
     def _raise(self) -> None:
         if self.error is not None:
