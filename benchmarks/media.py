@@ -6,7 +6,7 @@ in the same run.
 
 - Rendering: a 10 s planar simulation at 1 kHz, then its video at 25 fps,
   640 x 480 (MuJoCo offscreen, H.264 by imageio-ffmpeg); the render's wall time
-  over the simulation's own (goal <= 3x), each the best of three, interleaved.
+  over the simulation's own (goal <= 3x), each the best of five, interleaved.
 - Bags: that run written as a rosbag2 (MCAP), read back by rosbags and by
   mcap; every message's stamp and values against the SimResult (goal: equal).
 - Replay: a 60 s, 100 Hz joint-state bag of the UVMS (written by rosbags'
@@ -34,7 +34,7 @@ def _render(quick: bool, tmp: Path) -> dict[str, Any]:
     from dualarm_alloc.sim import simulate
 
     duration = 2.0 if quick else 10.0
-    repeats = 1 if quick else 3
+    repeats = 1 if quick else 5
     simulate(duration=0.05)  # warm: MuJoCo's model, the compiled step
     sims, renders = [], []
     for _ in range(repeats):  # interleaved; the best of each (the machine's speed varies)

@@ -202,3 +202,25 @@ def test_an_error_while_encoding_reaches_the_caller(run, tmp_path, monkeypatch) 
     with pytest.raises(ZeroDivisionError, match="in the overlay"):
         run.render(tmp_path / "run.mp4", fps=25, size=(64, 48), progress=False)
     assert len(calls) == 3  # nothing composed after the error
+
+
+def test_opengls_alpha_says_what_was_drawn(run) -> None:
+    """From OpenGL's BGRA (rows bottom first), a drawn black pixel stays black and an
+    undrawn one gets the sea: the mask is the alpha, not the colour."""
+    from PIL import ImageDraw
+
+    from dualarm_alloc.sim.video import SEA, _Offscreen, _Overlay
+
+    w, h = 320, 240
+    gl = np.zeros((h, w, 4), dtype=np.uint8)  # OpenGL's rows: bottom first
+    gl[h - 140 : h - 100, 50:90] = (30, 120, 200, 255)  # a lit body (B, G, R, A)
+    gl[h - 1 - 150, 60] = (0, 0, 0, 255)  # drawn, and black
+    reader = object.__new__(_Offscreen)
+    reader.w, reader.h = w, h
+    out = _Overlay(run, w, h, PIL, ImageDraw)(reader.image(gl), 0)
+    np.testing.assert_array_equal(
+        out[100:140, 50:90], np.broadcast_to((200, 120, 30), (40, 40, 3))
+    )
+    assert tuple(out[150, 60]) == (0, 0, 0)
+    top, bottom = (np.round(255 * np.array(c)) for c in SEA)
+    np.testing.assert_allclose(out[h // 2, 5], (top + bottom) / 2, atol=2)

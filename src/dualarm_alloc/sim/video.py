@@ -337,11 +337,16 @@ class _Offscreen:
         return out
 
     def image(self, pixels: Pixels) -> Any:
-        """``render``'s pixels as a Pillow RGB image, top row first."""
+        """``render``'s pixels as a Pillow image, top row first.
+
+        RGBA from OpenGL's BGRA (its alpha is zero exactly where nothing was
+        drawn), else RGB.
+        """
         from PIL import Image
 
-        raw = "BGRX" if pixels.shape[2] == 4 else "RGB"
-        return Image.frombuffer("RGB", (self.w, self.h), pixels, "raw", raw, 0, -1)
+        if pixels.shape[2] == 4:
+            return Image.frombuffer("RGBA", (self.w, self.h), pixels, "raw", "BGRA", 0, -1)
+        return Image.frombuffer("RGB", (self.w, self.h), pixels, "raw", "RGB", 0, -1)
 
     def close(self) -> None:
         """Free MuJoCo's GL resources, then the context."""
@@ -565,16 +570,18 @@ class _Overlay:
     def __call__(self, frame: Any, r: int) -> Pixels:
         """``frame`` (RGB, an array or a Pillow image) on the sea, with the inset and the time.
 
-        The scene is rendered on black (no skybox): its pixels left black are
-        the background, and get the sea's gradient (every colour of the scene is
-        lit, so none of its own pixels is black). Pillow composes it within the
-        box of the lit pixels (outside it all is sea).
+        The scene is rendered on black (no skybox): its pixels left undrawn are
+        the background, and get the sea's gradient. They are those of alpha zero
+        in an RGBA frame (OpenGL's), and the black ones in an RGB frame (every
+        colour of the scene is lit, so none of its own pixels is black). Pillow
+        composes it within the box of the drawn pixels (outside it all is sea).
         """
         img = frame if isinstance(frame, self.Image.Image) else self.Image.fromarray(frame)
         out = self.sea.copy()
         if (box := img.getbbox()) is not None:
             lit = img.crop(box)
-            out.paste(lit, box[:2], lit.convert("L").point(_LIT))
+            drawn = lit.getchannel("A") if lit.mode == "RGBA" else lit.convert("L")
+            out.paste(lit, box[:2], drawn.point(_LIT))
         pixels: Pixels = np.array(out)
         x0, y0, x1, y1 = self.box
         pixels[y0 : y1 + 1, x0 : x1 + 1] = self.inset
