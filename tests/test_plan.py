@@ -71,6 +71,83 @@ def test_dynamic_jacobians_reach_two_knots_either_way() -> None:
         assert np.abs(d[near]).max() > 100 * tol["atol"]  # the accelerations' reach
 
 
+def test_a_receding_windows_dynamic_torques_take_its_seam() -> None:
+    """A window in the middle of the task, under two currents: each knot's dynamic torque is
+    allocate()'s with the rates of the realised knots before it and the window's own
+    (np.gradient over them all), and its Jacobians, the seam's knot too, are the re-closed
+    torques' central differences."""
+    from dualarm_alloc.scenario.current import CurrentSeries
+
+    fast = ScenarioConfig(steps=21, seed=3, task=ArcTask(duration=3.0))
+    full = _problem(fast, dynamic=True)
+    rng = np.random.default_rng(5)
+    Q = full.evaluate(full.u0() + rng.uniform(-0.03, 0.03, full.u0().size))["Q"]
+    path = motion(fast)
+    real, _, _ = disturbance_along(fast, path, fast.seed, fast.current_scale)
+    r, end = 6, 14
+    w = slice(r, end + 1)
+    currents = [CurrentSeries(path.t[w], real.speed[w], real.angle[w]),
+                CurrentSeries(path.t[w], 1.2 * real.speed[w], real.angle[w] + 0.3)]  # fmt: skip
+    robot = path.robot
+
+    def window() -> _Problem:
+        return _Problem(robot, path.t[w], path.poses[w], path.f_e[w], currents, fast.drag,
+                        Q[w], Bounds(0.1, 0.05, 0.1, 0.05),
+                        history=np.array([robot.kinematics(Q[r - 1]).x_b]), dynamic=True,
+                        history_q=Q[r - 2 : r])  # fmt: skip
+
+    P = window()
+    u = P.u0() + rng.uniform(-0.02, 0.02, P.u0().size)
+    e = P.evaluate(u)
+    assert not e["bad"] and P.S == 2
+    knots = np.vstack((Q[r - 2 : r], e["Q"]))
+    t = path.t[r - 2 : end + 1]
+    qd = np.gradient(knots, t, axis=0)
+    qdd = np.gradient(qd, t, axis=0)
+    for s, c in enumerate(currents):
+        water = c.water()
+        for k in range(P.N):
+            tau = allocate(robot, e["Q"][k], P.f_e[k], e["w_d"][s * P.N + k], "exact",
+                           qd=qd[k + 2], qdd=qdd[k + 2], water=water[k]).tau  # fmt: skip
+            np.testing.assert_allclose(e["load"][s * P.N + k], tau, atol=1e-8)
+    h = 1e-5
+    for knot, joint in ((0, 1), (4, 0), (8, 2)):
+        i = knot * P.m + joint
+        up, um = u.copy(), u.copy()
+        up[i] += h
+        um[i] -= h
+        d = (window().evaluate(up)["load"] - window().evaluate(um)["load"]) / (2 * h)
+        tol = {"rtol": 1e-5, "atol": 1e-5 * np.abs(d).max()}
+        rows = [s * P.N + knot for s in range(P.S)]
+        np.testing.assert_allclose(e["dload"][rows][:, :, joint], d[rows], **tol)
+        for o, D in e["dload_side"].items():  # D[k] = d tau_k / d u_{k+o}
+            if 0 <= knot - o < P.N:
+                rows = [s * P.N + knot - o for s in range(P.S)]
+                np.testing.assert_allclose(D[rows][:, :, joint], d[rows], **tol)
+
+
+def test_a_receding_horizon_plans_the_robot_in_motion() -> None:
+    """feedforward='dynamic' with a receding horizon: closed, within the vehicle's bounds, the
+    start kept, and the realised value the dynamic exact torque's along the whole motion."""
+    fast = ScenarioConfig(steps=21, seed=3, task=ArcTask(duration=5.0))
+    p = plan_motion(fast, feedforward="dynamic", horizon=2.0, replan_every=1.0,
+                    vehicle_speed=0.2, vehicle_accel=0.2)  # fmt: skip
+    assert p.feedforward == "dynamic" and p.horizon == 2.0 and p.windows >= 4
+    assert p.status in ("optimal", "improved", "worse")
+    assert (p.status == "worse") == (p.value > p.baseline_value)
+    np.testing.assert_array_equal(p.q[0], p.baseline_q[0])
+    robot = DualArm.paper()
+    x_b = np.array([robot.kinematics(q).x_b for q in p.q])
+    for k, q in enumerate(p.q):
+        assert np.abs(robot.loop_residual(q, p.poses[k])).max() <= 1e-9
+    dt = p.t[1] - p.t[0]
+    assert np.linalg.norm(np.diff(x_b[:, :2], axis=0), axis=1).max() <= 0.2 * dt * (1 + 1e-5)
+    assert np.linalg.norm(np.diff(x_b[:, :2], 2, axis=0), axis=1).max() <= 0.2 * dt**2 * (1 + 1e-5)
+    tau = _dynamic_torques(fast, p.q, p.t, p.f_e, p.w_d)
+    np.testing.assert_allclose(p.tau, tau, atol=1e-8)
+    assert p.value == pytest.approx(np.abs(tau).max())
+
+
 def test_a_plan_with_the_dynamic_allocation_is_judged_by_it() -> None:
     """feedforward='dynamic': the plan's and the baseline's values are the dynamic exact
     torque's along them (allocate with qd, qdd, water), and the plan is no worse."""
@@ -84,9 +161,6 @@ def test_a_plan_with_the_dynamic_allocation_is_judged_by_it() -> None:
     base = _dynamic_torques(fast, p.baseline_q, p.t, p.f_e, p.baseline_w_d)
     assert p.baseline_value == pytest.approx(np.abs(base).max())
     assert p.value < p.baseline_value
-    with pytest.raises(InputError, match="receding") as info:
-        plan_motion(fast, feedforward="dynamic", horizon=2.0)
-    assert info.value.field == "feedforward"
     # The capability of the robot in motion: the QP's platform wrench left, in motion too.
     from dualarm_alloc import Limits
     from dualarm_alloc.batch import allocate_batch

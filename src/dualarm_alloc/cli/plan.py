@@ -74,9 +74,9 @@ def run(args: argparse.Namespace) -> int:
     if not uvms and args.objective == "thrust":
         raise UsageError("--objective thrust is the UVMS's (--robot uvms): the paper robot's "
                          "plans have no thrusters")  # fmt: skip
-    if args.feedforward == "dynamic" and args.horizon is not None:
-        raise UsageError("--feedforward dynamic plans with the whole current known: no "
-                         "--horizon")  # fmt: skip
+    if uvms and args.feedforward == "dynamic" and args.horizon is not None:
+        raise UsageError("--feedforward dynamic plans the UVMS with the whole current known: "
+                         "no --horizon")  # fmt: skip
     if args.objective == "capability" and args.tau_max is None:
         raise UsageError("--objective capability needs --tau-max (the QP's limit)")
     if args.objective != "capability" and args.tau_max is not None:

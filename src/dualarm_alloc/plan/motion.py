@@ -98,8 +98,10 @@ def plan_motion(
         default), or in motion (``"dynamic"``: every knot's allocation carries
         the motion's inertial load, its rates and accelerations ``np.gradient``'s
         of the knots, in the current's water: the vehicle's inertia and added
-        mass, which a moving plan must push). With the whole current known only
-        (no ``horizon``).
+        mass, which a moving plan must push). The paper robot's receding
+        windows take it too (each window's rates from the two knots realised
+        before it); the UVMS's plans it with the whole current known only (no
+        ``horizon``).
 
     Raises
     ------
@@ -134,10 +136,10 @@ def plan_motion(
     bounds = Bounds(vehicle_speed, vehicle_accel, yaw_rate, yaw_accel)
     if feedforward not in ("static", "dynamic"):
         raise InputError("feedforward", f"expected 'static' or 'dynamic', got {feedforward!r}")
-    if feedforward == "dynamic" and (horizon is not None or replan_every is not None):
-        raise InputError("feedforward", "the dynamic allocation is planned with the whole "
-                         "current known: no receding horizon for now")  # fmt: skip
     if spatial:
+        if feedforward == "dynamic" and (horizon is not None or replan_every is not None):
+            raise InputError("feedforward", "the UVMS's dynamic allocation is planned with the "
+                             "whole current known: no receding horizon for now")  # fmt: skip
         if objective not in SPATIAL_OBJECTIVES:
             raise InputError("objective", f"the UVMS plans one of {SPATIAL_OBJECTIVES}, got "
                              f"{objective!r}")  # fmt: skip

@@ -222,19 +222,25 @@ class _Problem:
 
     def __init__(self, robot: Any, t: FloatArray, poses: FloatArray, f_e: FloatArray,
                  current: Any, drag: Any, q_base: FloatArray, bounds: Bounds,
-                 history: FloatArray | None = None, dynamic: bool = False) -> None:  # fmt: skip
+                 history: FloatArray | None = None, dynamic: bool = False,
+                 history_q: FloatArray | None = None) -> None:  # fmt: skip
         """One scenario's problem on the knots ``t``.
 
         ``current``: a CurrentSeries at ``t``, or a list of them (scenarios: the
         torques are those of each, stacked); ``history``: B's poses (h, 3) at the
         knots before ``t[0]``, fixed (a seam); ``dynamic``: the torques of the
-        robot in motion (one current, no seam), the rates and accelerations
-        ``np.gradient``'s of the knots, in the current's water.
+        robot in motion, the rates and accelerations ``np.gradient``'s of the
+        knots, in each current's water; ``history_q``: the joints at the (at
+        most two) knots before ``t[0]``, whose differences the first knots'
+        rates and accelerations take (a receding window's seam: the motion
+        realised so far).
         """
-        if dynamic and (history is not None or isinstance(current, list | tuple)):
-            raise InputError("feedforward", "the dynamic allocation is planned with the whole "
-                             "current known (no receding horizon) for now")  # fmt: skip
+        if history_q is not None and not dynamic:
+            raise ValueError("history_q is the dynamic allocation's seam")
         self.dynamic = dynamic
+        n_joints = q_base.shape[1]
+        self.history_q = (np.zeros((0, n_joints)) if history_q is None
+                          else np.atleast_2d(history_q)[-2:])  # fmt: skip
         self.robot, self.t, self.poses, self.f_e = robot, t, poses, f_e
         self.currents = list(current) if isinstance(current, list | tuple) else [current]
         self.S = len(self.currents)
@@ -357,16 +363,24 @@ class _Problem:
         return result
 
     def motion(self, Q: FloatArray) -> dict[str, FloatArray]:
-        """The robot in motion along the knots ``Q`` (..., N, n), under the one current.
+        """The robot in motion along the knots ``Q`` (..., N, n), under the first current.
 
-        Stacked rows of ``qd`` and ``qdd`` (``np.gradient``'s over the knots) and
-        the current's ``water``, as :func:`~dualarm_alloc.batch.allocate_batch` takes them.
+        Stacked rows of ``qd`` and ``qdd`` (``np.gradient``'s over the knots, the
+        seam's :attr:`history_q` before them) and the current's ``water``, as
+        :func:`~dualarm_alloc.batch.allocate_batch` takes them.
         """
-        qd = np.gradient(Q, self.t, axis=-2)
+        h = len(self.history_q)
+        lead = Q.shape[:-2]
+        if h:
+            hist = np.broadcast_to(self.history_q, (*lead, h, self.n))
+            Q = np.concatenate((hist, Q), axis=-2)
+        t = np.concatenate((self.t[0] + self.dt * np.arange(-h, 0), self.t))
+        qd = np.gradient(Q, t, axis=-2)
+        qdd = np.gradient(qd, t, axis=-2)
         water = self.currents[0].water()
-        sets = int(np.prod(Q.shape[:-2], dtype=int))
-        return {"qd": qd.reshape(-1, self.n),
-                "qdd": np.gradient(qd, self.t, axis=-2).reshape(-1, self.n),
+        sets = int(np.prod(lead, dtype=int))
+        return {"qd": qd[..., h:, :].reshape(-1, self.n),
+                "qdd": qdd[..., h:, :].reshape(-1, self.n),
                 "water": np.tile(water, (sets, 1))}  # fmt: skip
 
     def torques(
@@ -387,6 +401,9 @@ class _Problem:
         QS = np.broadcast_to(Q.reshape(sets[0], 1, self.N, n), (*sets, n))
         f_e = np.broadcast_to(self.f_e, (*sets, 3))
         mo = self.motion(QS.reshape(-1, self.N, n)) if self.dynamic else {}
+        if self.dynamic and self.S > 1:  # each current's own water
+            waters = np.stack([c.water() for c in self.currents])  # (S, N, 2)
+            mo["water"] = np.broadcast_to(waters, (sets[0], *waters.shape)).reshape(-1, 2)
         tau = allocate_batch(self.robot, QS.reshape(-1, n), f_e.reshape(-1, 3),
                              w_d.reshape(-1, 3), "exact", qd=mo.get("qd"), qdd=mo.get("qdd"),
                              water=mo.get("water")).tau  # fmt: skip
@@ -437,16 +454,18 @@ class _Problem:
         colour = np.arange(N) % every
         steps = np.concatenate([step * (colour == c)[None, :, None] for c in range(every)])
         t = self.torques(np.concatenate((Q + steps, Q - steps)))[0]  # (2 5 m, N, n)
-        half = every * m
-        d = ((t[:half] - t[half:]) / (2 * FD_STEP)).reshape(every, m, N, self.n)
+        half, S = every * m, self.S
+        d = ((t[:half] - t[half:]) / (2 * FD_STEP)).reshape(every, m, S, N, self.n)
         k = np.arange(N)
-        own = np.moveaxis(d[colour, :, k], 1, 2)  # (N, n, m): knot k stepped with its colour
+        # (S N, n, m): knot k of each current, stepped with its colour
+        own = np.concatenate([np.moveaxis(d[colour, :, s, k], 1, 2) for s in range(S)])
         side = {}
         for o in (-2, -1, 1, 2):  # d tau_k / d u_{k+o}: the colour of knot k + o stepped
-            D = np.zeros_like(own)
+            D = np.zeros((S, N, self.n, m))
             ok = (k + o >= 0) & (k + o < N)
-            D[ok] = np.moveaxis(d[colour[k[ok] + o], :, k[ok]], 1, 2)
-            side[o] = D
+            for s in range(S):
+                D[s, ok] = np.moveaxis(d[colour[k[ok] + o], :, s, k[ok]], 1, 2)
+            side[o] = D.reshape(S * N, self.n, m)
         return own, side
 
     # --- the vehicle's constraints ------------------------------------------------
@@ -533,9 +552,6 @@ def plan_planar(
     if K > config.steps:
         raise InputError("knots", f"at most the scenario's {config.steps} steps, got {K}")
     replan_every = check_horizon(horizon, replan_every, config.task.duration / (K - 1))
-    if dynamic and horizon is not None:
-        raise InputError("feedforward", "the dynamic allocation is planned with the whole "
-                         "current known: no receding horizon for now")  # fmt: skip
     if isinstance(robust, bool) or not isinstance(robust, int | float) or not 0 <= robust < 10:
         raise InputError("robust", f"expected a number in [0, 10) [standard deviations], got "
                          f"{robust!r}")  # fmt: skip
@@ -559,7 +575,7 @@ def plan_planar(
         assert replan_every is not None
         knot_q, nit, message, success, history, windows = _receding(
             coarse, real, config.current.scaled(scale), config.drag, bounds, horizon,
-            replan_every, controls, start == "fixed", progress, opts, robust,
+            replan_every, controls, start == "fixed", progress, opts, robust, dynamic,
         )  # fmt: skip
     q = knot_q if K == config.steps else resample(coarse.robot, coarse.t, knot_q, fine.t,
                                                    fine.poses)  # fmt: skip
@@ -751,14 +767,15 @@ def _optimise(
         inertial load through the rates and accelerations).
         """
         J = np.einsum("kij,kl->kilj", ahead_of(e["dload"]), np.tile(B[ahead:], (P.S, 1)))
-        # One current: {o: d load_k / d u_{k+o}}, through the basis's row k + o.
+        # {o: d load_k / d u_{k+o}} (each current's knots in turn), through the basis's row
+        # k + o.
         for o, d in e.get("dload_side", {}).items():
             Bs = np.zeros_like(B)
             if o > 0:
                 Bs[:-o] = B[o:]
             else:
                 Bs[-o:] = B[:o]
-            J += np.einsum("kij,kl->kilj", d[ahead:], Bs[ahead:])
+            J += np.einsum("kij,kl->kilj", ahead_of(d), np.tile(Bs[ahead:], (P.S, 1)))
         out: FloatArray = J.reshape(-1, nc)
         return out
 
@@ -875,6 +892,7 @@ def _receding(
     progress: Callable[[int, float], None] | None,
     opts: dict[str, Any],
     robust: float,
+    dynamic: bool = False,
 ) -> tuple[FloatArray, int, str, bool, list[float], int]:
     """The receding horizon along ``path``'s knots (see the module).
 
@@ -884,6 +902,10 @@ def _receding(
     plan, and beyond its end from the minimum change with the plan's offset held
     (:func:`_window_bases`); the first, from the start. One that finds nothing feasible
     keeps to the last plan while it lasts.
+
+    With ``dynamic``, a window's rates and accelerations take the two knots
+    realised before it (its seam), and its first knot's torque counts: the
+    accelerations planned there are the window's to choose.
     """
     from ..batch import batch_kinematics
 
@@ -894,18 +916,19 @@ def _receding(
         w = slice(r, end + 1)
         forecast = _scenarios(model, float(t[r]), float(real.speed[r]), float(real.angle[r]),
                               t[w], robust)  # fmt: skip
-        hist = None
+        hist, hist_q = None, None
         if r > 0:
             hist = batch_kinematics(robot, Q[r - 1 : r], nullspace=False)["x_b"]
+            hist_q = Q[max(0, r - 2) : r] if dynamic else None
         for base in _window_bases(robot, path.q, Q[r], last, r, end, poses):
             P = _Problem(robot, t[w], poses[w], f_e[w], forecast, drag, base, bounds,
-                         history=hist)  # fmt: skip
+                         history=hist, dynamic=dynamic, history_q=hist_q)  # fmt: skip
             if not P.evaluate(P.u0())["bad"]:
                 break  # it closes and is not singular (else: the last one offered)
         k = max(4, min(controls, math.ceil(controls * (end - r) / (N - 1)) + 3))
         free = r == 0 and not fixed_start
         Bw = basis(t[w], k, fixed_start=not free, flat_end=end < N - 1)
-        return r, _optimise(P, Bw, ahead=0 if free else 1,
+        return r, _optimise(P, Bw, ahead=0 if free or dynamic else 1,
                             progress=progress if r == 0 else None, **opts)  # fmt: skip
 
     return recede(path.q[0], t, horizon, replan_every, window)
