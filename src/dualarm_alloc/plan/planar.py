@@ -52,7 +52,9 @@ the current: every ``replan_every`` seconds it plans the next ``horizon`` from
 the configuration it has reached, under the Gauss–Markov model's conditional
 mean from the current measured then (:meth:`CurrentModel.forecast`), and moves
 along that plan until the next replanning; the vehicle's acceleration bound
-holds across each seam (the knot before it is a fixed history). The value
+holds across each seam (the knot before it is a fixed history). With the
+dynamic allocation, a window's rates and accelerations take the two knots
+realised before it, so that they are the realised motion's. The value
 reported is the one realised under the real current, even where it is worse
 than the minimum-change motion's (status ``"worse"``): a controller replanning
 on forecasts cannot fall back on what it learns only afterwards.
