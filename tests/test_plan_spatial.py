@@ -328,8 +328,8 @@ def test_plan_cli_uvms(tmp_path, capsys) -> None:
     assert main(argv) == 0
     report = (out / "dyn" / "report.md").read_text()
     assert "dynamic allocation" in report and "inertial load" in report
-    assert main(["plan", "--feedforward", "dynamic", "--horizon", "2", "--out",
-                 str(out / "x")]) == 2  # fmt: skip
+    assert main(["plan", "--robot", "uvms", "--feedforward", "dynamic", "--horizon", "2",
+                 "--out", str(out / "x")]) == 2  # fmt: skip
     assert "no --horizon" in capsys.readouterr().err
     assert main(["plan", "--robot", "paper", "--objective", "thrust", "--out", str(out)]) == 2
     err = capsys.readouterr().err

@@ -57,7 +57,7 @@ SEA = ((0.10, 0.19, 0.30), (0.04, 0.09, 0.21))
 #: x264's options: its fastest preset, on one thread (the renderer has the other core; 2.0
 #: against 2.7 ms of CPU a frame at 640 x 480, the same file).
 _X264 = ["-preset", "ultrafast", "-threads", "1"]
-#: Pillow's lookup table of a lit pixel's mask: black (the background) 0, anything else 255.
+#: Pillow's lookup table of the drawn pixels' mask: 0 (nothing drawn) 0, anything else 255.
 _LIT = [0] + [255] * 255
 #: The arrows' colours (RGBA): f_e, the measured w_e, the current's w_d.
 ARROWS = {
