@@ -41,6 +41,27 @@ def _dynamic_torques(config: ScenarioConfig, q: np.ndarray, t: np.ndarray, f_e, 
                               water=water[k]).tau for k in range(len(t))])  # fmt: skip
 
 
+def _banded_check(e, make, u, knot: int, joint: int, N: int, S: int = 1) -> tuple:
+    """A dynamic problem's banded Jacobians of its load at ``u`` (its evaluation ``e``)
+    against central differences along ``u``'s entry (knot, joint), each side re-closed on a
+    fresh problem from ``make()``: the knot's own rows and its neighbours' (``dload_side``),
+    under each of the ``S`` currents. Answers the differences (S N, n) and the tolerance."""
+    h = 1e-5
+    m = len(u) // N
+    up, um = u.copy(), u.copy()
+    up[knot * m + joint] += h
+    um[knot * m + joint] -= h
+    d = (make().evaluate(up)["load"] - make().evaluate(um)["load"]) / (2 * h)
+    tol = {"rtol": 1e-5, "atol": 1e-5 * np.abs(d).max()}
+    rows = [s * N + knot for s in range(S)]
+    np.testing.assert_allclose(e["dload"][rows][:, :, joint], d[rows], **tol)
+    for o, D in e["dload_side"].items():  # D[k] = d tau_k / d u_{k+o}
+        if 0 <= knot - o < N:
+            rows = [s * N + knot - o for s in range(S)]
+            np.testing.assert_allclose(D[rows][:, :, joint], d[rows], **tol)
+    return d, tol
+
+
 def test_dynamic_jacobians_reach_two_knots_either_way() -> None:
     """With the robot in motion, a knot's torque moves with the knots two either way."""
     fast = ScenarioConfig(steps=21, seed=3, task=ArcTask(duration=3.0))
@@ -52,19 +73,8 @@ def test_dynamic_jacobians_reach_two_knots_either_way() -> None:
     # The load is the dynamic exact torque, by allocate() with np.gradient's rates.
     np.testing.assert_allclose(e["load"], _dynamic_torques(fast, e["Q"], P.t, P.f_e, e["w_d"]),
                                atol=1e-8)  # fmt: skip
-    h = 1e-5
     for knot, joint in ((0, 0), (7, 1), (20, 2)):
-        i = knot * P.m + joint
-        up, um = u.copy(), u.copy()
-        up[i] += h
-        um[i] -= h
-        fresh = _problem(fast, dynamic=True)
-        d = (fresh.evaluate(up)["load"] - fresh.evaluate(um)["load"]) / (2 * h)
-        tol = {"rtol": 1e-5, "atol": 1e-5 * np.abs(d).max()}
-        np.testing.assert_allclose(e["dload"][knot][:, joint], d[knot], **tol)
-        for o, D in e["dload_side"].items():  # D[k] = d tau_k / d u_{k+o}
-            if 0 <= knot - o < P.N:
-                np.testing.assert_allclose(D[knot - o][:, joint], d[knot - o], **tol)
+        d, tol = _banded_check(e, lambda: _problem(fast, dynamic=True), u, knot, joint, P.N)
         far = [k for k in range(P.N) if abs(k - knot) > 2]
         assert np.abs(d[far]).max() <= tol["atol"]
         near = [k for k in (knot - 2, knot + 2) if 0 <= k < P.N]
@@ -110,20 +120,8 @@ def test_a_receding_windows_dynamic_torques_take_its_seam() -> None:
             tau = allocate(robot, e["Q"][k], P.f_e[k], e["w_d"][s * P.N + k], "exact",
                            qd=qd[k + 2], qdd=qdd[k + 2], water=water[k]).tau  # fmt: skip
             np.testing.assert_allclose(e["load"][s * P.N + k], tau, atol=1e-8)
-    h = 1e-5
     for knot, joint in ((0, 1), (4, 0), (8, 2)):
-        i = knot * P.m + joint
-        up, um = u.copy(), u.copy()
-        up[i] += h
-        um[i] -= h
-        d = (window().evaluate(up)["load"] - window().evaluate(um)["load"]) / (2 * h)
-        tol = {"rtol": 1e-5, "atol": 1e-5 * np.abs(d).max()}
-        rows = [s * P.N + knot for s in range(P.S)]
-        np.testing.assert_allclose(e["dload"][rows][:, :, joint], d[rows], **tol)
-        for o, D in e["dload_side"].items():  # D[k] = d tau_k / d u_{k+o}
-            if 0 <= knot - o < P.N:
-                rows = [s * P.N + knot - o for s in range(P.S)]
-                np.testing.assert_allclose(D[rows][:, :, joint], d[rows], **tol)
+        _banded_check(e, window, u, knot, joint, P.N, P.S)
 
 
 def test_a_receding_horizon_plans_the_robot_in_motion() -> None:

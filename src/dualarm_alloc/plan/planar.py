@@ -240,15 +240,16 @@ class _Problem:
         if history_q is not None and not dynamic:
             raise ValueError("history_q is the dynamic allocation's seam")
         self.dynamic = dynamic
-        n_joints = q_base.shape[1]
-        self.history_q = (np.zeros((0, n_joints)) if history_q is None
-                          else np.atleast_2d(history_q)[-2:])  # fmt: skip
         self.robot, self.t, self.poses, self.f_e = robot, t, poses, f_e
         self.currents = list(current) if isinstance(current, list | tuple) else [current]
         self.S = len(self.currents)
         self.drag = drag
         self.q_base = q_base
         self.N, self.n = q_base.shape
+        self.history_q = (np.zeros((0, self.n)) if history_q is None
+                          else np.atleast_2d(history_q)[-2:])  # fmt: skip
+        # each current's water (S, N, 2), which the robot in motion moves through
+        self.water = np.stack([c.water() for c in self.currents])
         self.ind = list(robot.independent)
         self.dt = float(t[1] - t[0])
         self.bounds_v = (bounds.speed * self.dt, bounds.accel * self.dt**2)
@@ -365,11 +366,12 @@ class _Problem:
         return result
 
     def motion(self, Q: FloatArray) -> dict[str, FloatArray]:
-        """The robot in motion along the knots ``Q`` (..., N, n), under the first current.
+        """The robot in motion along the knots ``Q``, as ``allocate_batch`` takes it.
 
-        Stacked rows of ``qd`` and ``qdd`` (``np.gradient``'s over the knots, the
-        seam's :attr:`history_q` before them) and the current's ``water``, as
-        :func:`~dualarm_alloc.batch.allocate_batch` takes them.
+        ``Q`` is (..., S, N, n), each set of knots under each current in turn,
+        or (N, n) under the first. Stacked rows of ``qd`` and ``qdd``
+        (``np.gradient``'s over the knots, the seam's :attr:`history_q` before
+        them) and the current's ``water``.
         """
         h = len(self.history_q)
         lead = Q.shape[:-2]
@@ -379,11 +381,11 @@ class _Problem:
         t = np.concatenate((self.t[0] + self.dt * np.arange(-h, 0), self.t))
         qd = np.gradient(Q, t, axis=-2)
         qdd = np.gradient(qd, t, axis=-2)
-        water = self.currents[0].water()
-        sets = int(np.prod(lead, dtype=int))
+        water = (self.water[0] if not lead
+                 else np.broadcast_to(self.water, (*lead[:-1], self.S, self.N, 2)))  # fmt: skip
         return {"qd": qd[..., h:, :].reshape(-1, self.n),
                 "qdd": qdd[..., h:, :].reshape(-1, self.n),
-                "water": np.tile(water, (sets, 1))}  # fmt: skip
+                "water": water.reshape(-1, 2)}  # fmt: skip
 
     def torques(
         self, Q: FloatArray, x_b: FloatArray | None = None
@@ -402,10 +404,7 @@ class _Problem:
         sets = (int(np.prod(lead, dtype=int)), self.S, self.N)
         QS = np.broadcast_to(Q.reshape(sets[0], 1, self.N, n), (*sets, n))
         f_e = np.broadcast_to(self.f_e, (*sets, 3))
-        mo = self.motion(QS.reshape(-1, self.N, n)) if self.dynamic else {}
-        if self.dynamic and self.S > 1:  # each current's own water
-            waters = np.stack([c.water() for c in self.currents])  # (S, N, 2)
-            mo["water"] = np.broadcast_to(waters, (sets[0], *waters.shape)).reshape(-1, 2)
+        mo = self.motion(QS) if self.dynamic else {}
         tau = allocate_batch(self.robot, QS.reshape(-1, n), f_e.reshape(-1, 3),
                              w_d.reshape(-1, 3), "exact", qd=mo.get("qd"), qdd=mo.get("qdd"),
                              water=mo.get("water")).tau  # fmt: skip
