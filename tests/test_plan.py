@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from dualarm_alloc import DualArm, allocate
-from dualarm_alloc.exceptions import InputError
+from dualarm_alloc.exceptions import InputError, LoopClosureError
 from dualarm_alloc.plan import plan_motion
 from dualarm_alloc.plan.planar import BRANCH_MARGIN, REACH_MARGIN, Bounds, _Problem, _window_bases
 from dualarm_alloc.scenario import ScenarioConfig
@@ -418,6 +418,19 @@ def test_a_window_continues_the_last_plan_with_its_offset_held() -> None:
     xb0 = np.array([robot.kinematics(q).x_b for q in path.q[last - 3 : last + 5]])
     acc, acc0 = np.diff(xb[:, :2], 2, axis=0), np.diff(xb0[:, :2], 2, axis=0)
     assert np.abs(acc - acc0).max() <= 0.2 * np.abs(acc0).max() + 1e-6
+
+
+def test_a_receding_motion_is_judged_by_its_own_closure() -> None:
+    """Seed 6's windows take the clamping arm where a Newton from the minimum change lands on
+    the other branch: the realised motion is judged closed from itself (it was reported as
+    "baseline" and thrown away, though it closes, keeps every bound and needs less)."""
+    config = ScenarioConfig(steps=21, seed=6)
+    p = plan_motion(config, horizon=2.0, replan_every=1.0)
+    assert p.knot_q is not None
+    with pytest.raises(LoopClosureError):  # what the judge did: close from the minimum change
+        _problem(config).closed(p.knot_q[:, list(p.robot.independent)].ravel())
+    _check_plan(p, config, (0.1, 0.05, 0.1, 0.05))  # closed, bounded, its value recomputed
+    assert p.status in ("optimal", "improved") and p.value < p.baseline_value
 
 
 def test_a_receding_horizon_that_realises_worse_says_so() -> None:

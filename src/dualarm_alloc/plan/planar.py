@@ -273,6 +273,10 @@ class _Problem:
         out: FloatArray = self.q_base[:, self.ind].ravel()
         return out
 
+    def start_from(self, Q: FloatArray) -> None:
+        """Start the next closures from the knots ``Q`` (N, n): a motion judged, not searched."""
+        self._Q = np.array(Q, dtype=float)
+
     def closed(self, u: FloatArray) -> FloatArray:
         """The closed configurations of the independent joints ``u`` (Newton per knot).
 
@@ -640,8 +644,15 @@ def check_horizon(horizon: float | None, replan_every: float | None, dt: float) 
     return replan_every
 
 
-def _keeps(P: _Problem, Q: FloatArray) -> bool:
-    """Whether the knots ``Q`` keep the vehicle's bounds of ``P`` (to 1e-6 of each row)."""
+def _keeps(P: Problem, Q: FloatArray) -> bool:
+    """Whether the knots ``Q`` keep the vehicle's bounds of ``P`` (to 1e-6 of each row).
+
+    ``Q`` is closed from itself (:meth:`_Problem.start_from`): a motion planned
+    elsewhere, a receding horizon's window by window, can lie far from where ``P``'s
+    closures last started, and a Newton from there can take the other branch of a
+    motion that closes.
+    """
+    P.start_from(Q)
     e = P.evaluate(Q[:, P.ind].ravel())
     return not e["bad"] and bool(P.vehicle(e)[0].min() >= -1e-6)
 
@@ -692,7 +703,8 @@ class Problem(Protocol):
     ``load`` (S N, width) (the torques or the thrust whose peak or effort is the
     objective) and ``dload`` (S N, width, m) its derivative by each knot's own
     independent joints (and ``dload_side``, by its neighbours', where they move it).
-    ``vehicle(e)`` and ``reach(u)`` are rows ``g >= 0`` and their Jacobians over u.
+    ``vehicle(e)`` and ``reach(u)`` are rows ``g >= 0`` and their Jacobians over u;
+    ``start_from(Q)`` starts the next closures from the knots ``Q``.
     """
 
     N: int
@@ -702,8 +714,10 @@ class Problem(Protocol):
     width: int
     dt: float
     slack: float  # the vehicle's rows are given to SLSQP less this (0: as they are)
+    ind: list[int]  # the independent joints, u's columns
 
     def u0(self) -> FloatArray: ...
+    def start_from(self, Q: FloatArray) -> None: ...
     def evaluate(self, u: FloatArray) -> dict[str, Any]: ...
     def vehicle(self, e: dict[str, Any]) -> tuple[FloatArray, FloatArray]: ...
     def reach(self, u: FloatArray) -> tuple[FloatArray, FloatArray]: ...

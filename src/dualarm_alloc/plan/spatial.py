@@ -169,6 +169,10 @@ class _SpatialProblem:
         out: FloatArray = self.q_base[:, self.ind].ravel()
         return out
 
+    def start_from(self, Q: FloatArray) -> None:
+        """Start the next closures from the knots ``Q`` (N, n): a motion judged, not searched."""
+        self._Q = np.array(Q, dtype=float)
+
     # --- closure and the loads ----------------------------------------------------
     def closed(self, u: FloatArray) -> tuple[FloatArray, list[Any]]:
         """The closed configurations of ``u`` and their kinematics.
@@ -545,8 +549,8 @@ def plan_uvms(config: Any, *, objective: str, bounds: Any, start: str, max_joint
         P0 = _SpatialProblem(robot, coarse.t, coarse.X_e, coarse.f_e, coarse.water,
                              config.damping, coarse.q, bounds, objective, thrusters,
                              dynamic)  # fmt: skip
-        keeps = moved and _keeps(P0, knot_q)  # type: ignore[arg-type]
-        base_keeps = _keeps(P0, coarse.q)  # type: ignore[arg-type]
+        keeps = moved and _keeps(P0, knot_q)
+        base_keeps = _keeps(P0, coarse.q)
     if horizon is not None and keeps and value > base_value:
         # A receding horizon cannot fall back in hindsight: what it realised is its answer.
         status = "worse"
