@@ -131,7 +131,7 @@ def test_the_background_is_the_sea_and_the_scene_is_kept(run, tmp_path) -> None:
     scene[150, 60] = (1, 1, 1)  # the darkest lit pixel is kept too
     from PIL import ImageDraw
 
-    out = _Overlay(run, w, h, PIL, ImageDraw)(scene.copy(), 0)
+    out = np.asarray(_Overlay(run, w, h, PIL, ImageDraw)(scene.copy(), 0))
     np.testing.assert_array_equal(out[100:140, 50:90], scene[100:140, 50:90])
     assert tuple(out[150, 60]) == (1, 1, 1)
     top, bottom = (np.round(255 * np.array(c)) for c in SEA)
@@ -217,7 +217,7 @@ def test_opengls_alpha_says_what_was_drawn(run) -> None:
     gl[h - 1 - 150, 60] = (0, 0, 0, 255)  # drawn, and black
     reader = object.__new__(_Offscreen)
     reader.w, reader.h = w, h
-    out = _Overlay(run, w, h, PIL, ImageDraw)(reader.image(gl), 0)
+    out = np.asarray(_Overlay(run, w, h, PIL, ImageDraw)(reader.image(gl), 0))
     np.testing.assert_array_equal(
         out[100:140, 50:90], np.broadcast_to((200, 120, 30), (40, 40, 3))
     )

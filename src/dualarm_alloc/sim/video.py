@@ -481,7 +481,7 @@ class _Sink:
     by :meth:`close`.
     """
 
-    def __init__(self, draw: Callable[[Pixels, int], Pixels], writer: Any, Image: Any) -> None:
+    def __init__(self, draw: Callable[[Pixels, int], Any], writer: Any, Image: Any) -> None:
         import queue
         import threading
 
@@ -497,11 +497,11 @@ class _Sink:
             if self.error is not None:
                 continue  # drain, so that put never blocks on a dead worker
             try:
-                frame = self.draw(*item)
+                frame = self.draw(*item)  # a Pillow image
                 if self.writer is not None:
-                    self.writer.send(np.ascontiguousarray(frame))
+                    self.writer.send(frame.tobytes())
                 else:
-                    self.frames.append(self.Image.fromarray(frame).quantize(colors=128))
+                    self.frames.append(frame.quantize(colors=128))
             except BaseException as exc:  # raised on the caller's thread
                 self.error = exc
 
@@ -562,44 +562,47 @@ class _Overlay:
             pen.text((28, y), LABELS[key], fill=(255, 255, 255))
             y += 14
         drawn = np.asarray(base)
-        self.inset = drawn[y0 : y1 + 1, x0 : x1 + 1].copy()  # the inset's box, opaque
-        self.legend = drawn[8:y, 8:140].copy()  # the legend's glyphs, over the scene
-        self.legend_mask = self.legend.any(axis=2, keepdims=True)
+        # the inset's box, opaque; the legend's glyphs, over the scene
+        self.inset = Image.fromarray(drawn[y0 : y1 + 1, x0 : x1 + 1])
+        legend = drawn[8:y, 8:140]
+        self.legend = Image.fromarray(legend)
+        self.legend_mask = Image.fromarray(np.where(legend.any(axis=2), 255, 0).astype(np.uint8))
         self.label = _Label(f"{self.method}   t = ", Image, ImageDraw)
+        self.h = h
 
-    def __call__(self, frame: Any, r: int) -> Pixels:
+    def __call__(self, frame: Any, r: int) -> Any:
         """``frame`` (RGB, an array or a Pillow image) on the sea, with the inset and the time.
 
         The scene is rendered on black (no skybox): its pixels left undrawn are
         the background, and get the sea's gradient. They are those of alpha zero
         in an RGBA frame (OpenGL's), and the black ones in an RGB frame (every
         colour of the scene is lit, so none of its own pixels is black). Pillow
-        composes it within the box of the drawn pixels (outside it all is sea).
+        composes it within the box of the drawn pixels (outside it all is sea),
+        then pastes the inset, the legend, the cursor and the time on it: the frame,
+        an RGB Pillow image, is never copied out to an array.
         """
-        img = frame if isinstance(frame, self.Image.Image) else self.Image.fromarray(frame)
+        Image = self.Image
+        img = frame if isinstance(frame, Image.Image) else Image.fromarray(frame)
         out = self.sea.copy()
         if (box := img.getbbox()) is not None:
             lit = img.crop(box)
             drawn = lit.getchannel("A") if lit.mode == "RGBA" else lit.convert("L")
             out.paste(lit, box[:2], drawn.point(_LIT))
-        pixels: Pixels = np.array(out)
-        x0, y0, x1, y1 = self.box
-        pixels[y0 : y1 + 1, x0 : x1 + 1] = self.inset
-        lh, lw = self.legend.shape[:2]
-        np.copyto(pixels[8 : 8 + lh, 8 : 8 + lw], self.legend, where=self.legend_mask)
+        out.paste(self.inset, self.box[:2])
+        out.paste(self.legend, (8, 8), self.legend_mask)
         x = round(self.xs[r])
         _, py0, _, py1 = self.plot
-        pixels[py0 : py1 + 1, max(x - 1, 0) : x + 1] = (220, 30, 30)
-        h = pixels.shape[0]
-        self.label.draw(pixels[h - 18 : h - 4, 8:], f"{self.t[r]:6.2f} s")
-        return pixels
+        out.paste((220, 30, 30), (max(x - 1, 0), py0, x + 1, py1 + 1))
+        self.label.paste(out, (8, self.h - 18), f"{self.t[r]:6.2f} s")
+        return out
 
 
 class _Label:
     """A line of text on a frame, a fixed prefix then a varying tail, from glyphs drawn once.
 
-    Pillow draws each character of the tail once, at its advance; a frame's
-    label is their copy side by side (drawing the text anew cost 0.5 ms a frame).
+    Pillow draws each character of the tail once, at its advance, with the mask of
+    its lit pixels; a frame's label is their pastes side by side (drawing the text
+    anew cost 0.5 ms a frame).
     """
 
     def __init__(self, prefix: str, Image: Any, ImageDraw: Any, height: int = 14) -> None:
@@ -610,19 +613,15 @@ class _Label:
         for c in "0123456789.-+e s":  # what a time's format writes
             self.glyphs[c] = self._drawn(c, round(pen.textlength(c)), Image, ImageDraw)
 
-    def _drawn(self, text: str, width: int, Image: Any, ImageDraw: Any) -> Pixels:
+    def _drawn(self, text: str, width: int, Image: Any, ImageDraw: Any) -> tuple[Any, Any]:
+        """``text`` drawn in white on black, and the mask of its lit pixels."""
         img = Image.new("RGB", (max(width, 1), self.height))
         ImageDraw.Draw(img).text((0, 0), text, fill=(255, 255, 255))
-        out: Pixels = np.asarray(img)
-        return out
+        return img, img.convert("L").point(_LIT)
 
-    def draw(self, region: Pixels, tail: str) -> None:
-        """The prefix and ``tail`` written into ``region`` (its lit pixels; clipped to it)."""
-        x = 0
-        for glyph in (self.prefix, *(self.glyphs.get(c, self.glyphs[" "]) for c in tail)):
-            w = min(glyph.shape[1], region.shape[1] - x)
-            if w <= 0:
-                return
-            dst, src = region[: self.height, x : x + w], glyph[: region.shape[0], :w]
-            np.copyto(dst, src, where=src.any(axis=2, keepdims=True))
-            x += glyph.shape[1]
+    def paste(self, image: Any, at: tuple[int, int], tail: str) -> None:
+        """The prefix and ``tail`` written on ``image`` from ``at`` (its lit pixels; clipped)."""
+        x, y = at
+        for glyph, mask in (self.prefix, *(self.glyphs.get(c, self.glyphs[" "]) for c in tail)):
+            image.paste(glyph, (x, y), mask)
+            x += glyph.width
