@@ -19,7 +19,9 @@ current's forecast) and with hindsight. It writes ``plan.md`` and ``plan.json``:
   within the URDF's effort limits on every step, on ``--uvms-seeds`` current
   seeds (goal: at least 30 % lower than on the minimum-change motion, on every
   seed); planned and judged with the statics, and again with the robot in
-  motion (``feedforward="dynamic"``: the vehicle's inertia and added mass).
+  motion (``feedforward="dynamic"``: the vehicle's inertia and added mass); and
+  on a receding horizon (2 s ahead, replanned every 1 s, under the 3-D current's
+  forecast), recorded against its plan with hindsight.
 """
 
 from __future__ import annotations
@@ -43,17 +45,17 @@ def plan_goals(seeds: int = 10, uvms_seeds: int = 3) -> dict[str, Any]:
     for seed in range(uvms_seeds):
         for ff in ("static", "dynamic"):
             u = plan_motion(SpatialConfig(seed=seed), objective="thrust", feedforward=ff)
-            pb = np.array([u.robot.kinematics(q).p_b for q in u.q])  # B on the judged steps
-            dt = float(u.t[1] - u.t[0])
-            uvms.append({"seed": seed, "feedforward": ff, "base": u.baseline_value,
-                         "plan": u.value, "reduction": u.improvement, "s": u.elapsed,
-                         "status": u.status, "iterations": u.iterations,
-                         "speed": float(np.linalg.norm(np.diff(pb, axis=0), axis=1).max() / dt),
-                         "accel": float(np.linalg.norm(np.diff(pb, 2, axis=0), axis=1).max()
-                                        / dt**2),
-                         "travel": float(np.linalg.norm(pb[-1] - pb[0]))})  # fmt: skip
+            uvms.append(_uvms_row(seed, ff, u))
             print(f"uvms seed {seed} ({ff}): peak thrust {u.baseline_value:.1f} -> "
                   f"{u.value:.1f} N ({u.status}, {u.elapsed:.0f} s)", file=sys.stderr)  # fmt: skip
+        hindsight = uvms[-2]["plan"]  # the static plan's, made with the whole current known
+        u = plan_motion(SpatialConfig(seed=seed), objective="thrust", horizon=2.0,
+                        replan_every=1.0)  # fmt: skip
+        uvms.append({**_uvms_row(seed, "static, receding 2 s every 1 s", u),
+                     "hindsight": hindsight})  # fmt: skip
+        print(f"uvms seed {seed} (receding): peak thrust {u.baseline_value:.1f} -> "
+              f"{u.value:.1f} N ({u.status}, {u.elapsed:.0f} s; hindsight {hindsight:.1f})",
+              file=sys.stderr)  # fmt: skip
 
     rows = []
     for seed in range(seeds):
@@ -74,6 +76,18 @@ def plan_goals(seeds: int = 10, uvms_seeds: int = 3) -> dict[str, Any]:
               f"({c.elapsed:.1f} s); receding {r.value:.1f} N·m ({r.elapsed:.1f} s)",
               file=sys.stderr)  # fmt: skip
     return {"rows": rows, "uvms": uvms}
+
+
+def _uvms_row(seed: int, allocation: str, u: Any) -> dict[str, Any]:
+    """A UVMS plan's row: its thrust against the minimum change's, and B on the judged steps."""
+    pb = np.array([u.robot.kinematics(q).p_b for q in u.q])
+    dt = float(u.t[1] - u.t[0])
+    return {"seed": seed, "feedforward": allocation, "base": u.baseline_value, "plan": u.value,
+            "reduction": u.improvement, "s": u.elapsed, "status": u.status,
+            "iterations": u.iterations,
+            "speed": float(np.linalg.norm(np.diff(pb, axis=0), axis=1).max() / dt),
+            "accel": float(np.linalg.norm(np.diff(pb, 2, axis=0), axis=1).max() / dt**2),
+            "travel": float(np.linalg.norm(pb[-1] - pb[0]))}  # fmt: skip
 
 
 def report(r: dict[str, Any]) -> str:
@@ -122,6 +136,7 @@ def report(r: dict[str, Any]) -> str:
         f"{100 * (np.median(ratio) - 1):+.1f} % (range {100 * (ratio.min() - 1):+.1f} to "
         f"{100 * (ratio.max() - 1):+.1f} %) | {'met' if np.median(ratio) <= 1.15 else 'missed'} |",
         *uvms_goal,
+        *_uvms_receding(uv),
         "",
         "| seed | peak min-change [N·m] | peak planned [N·m] | reduction | time [s] | "
         "left by the QP min-change [N] | planned [N] | time [s] | start kept: hindsight "
@@ -155,6 +170,21 @@ def report(r: dict[str, Any]) -> str:
             "added mass), against the minimum-change motion judged the same way.",
         ]
     return "\n".join([*lines, ""])
+
+
+def _uvms_receding(uv: list[dict[str, Any]]) -> list[str]:
+    """The Goals row of the UVMS's receding horizon against its plan with hindsight (recorded)."""
+    rh = [x for x in uv if "hindsight" in x]
+    if not rh:
+        return []
+    gap = np.array([x["plan"] / x["hindsight"] - 1 for x in rh])
+    kept = sum(x["status"] in ("optimal", "improved") for x in rh)
+    return [
+        f"| UVMS plate circle: receding horizon (2 s, every 1 s) against hindsight, start "
+        f"kept, the default bounds | recorded | {100 * np.median(gap):+.1f} % median (range "
+        f"{100 * gap.min():+.1f} to {100 * gap.max():+.1f} %); within the bounds and below the "
+        f"minimum change on {kept} of {len(rh)} seeds | - |"
+    ]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -141,7 +141,7 @@ def test_a_dynamic_uvms_plan_is_judged_by_the_dynamic_allocation(peak_plan) -> N
     accelerations the differences of its steps; the static plan of the same
     scenario, judged the same way, needs more.
     """
-    p = plan_motion(CONFIG, objective="peak_torque", feedforward="dynamic", max_iter=60)
+    p = plan_motion(CONFIG, objective="peak_torque", feedforward="dynamic", max_iter=100)
     assert p.feedforward == "dynamic" and p.status in ("optimal", "improved")
     assert p.value < p.baseline_value
     robot = SpatialDualArm.uvms()
@@ -205,6 +205,34 @@ def test_a_uvms_receding_horizon_keeps_its_bounds_and_reports_what_it_realised()
     with pytest.raises(InputError) as info:
         plan_motion(CONFIG, objective="thrust", horizon=4.0, replan_every=5.0)
     assert info.value.field == "replan_every"
+
+
+def test_a_uvms_window_holds_its_offset_from_the_reference() -> None:
+    """Beyond the last plan's end a window starts from the reference (the plan made at the
+    start under the forecast), the plan's last offset from it held, the clamping arm closed."""
+    from dualarm_alloc.plan.spatial import _window_base
+
+    robot = SpatialDualArm.uvms()
+    c = spatial_plan(CONFIG, robot)
+    ind, dep = list(robot.independent), list(robot.dependent)
+
+    def moved(q: np.ndarray, k: int, by: float) -> np.ndarray:
+        g = q.copy()
+        g[ind] += by
+        return robot.close_loop(g, c.X_e[k], joints=dep)
+
+    reference = np.array([moved(q, k, 0.02) for k, q in enumerate(c.q)])
+    plan = np.array([moved(reference[k], k, -0.01) for k in range(5)])  # knots 0-4
+    Q = np.zeros_like(c.q)
+    Q[:4] = plan[:4]  # realised to knot 3
+    base = _window_base(robot, reference, Q, (0, plan), 2, 3, 8, c.X_e, ind, dep)
+    np.testing.assert_array_equal(base[:2], Q[2:4])  # the history and the present
+    np.testing.assert_array_equal(base[2], plan[4])  # the last plan to its end
+    for k in range(5, 9):  # then the plan's last offset from the reference, held
+        q = base[k - 2]
+        np.testing.assert_allclose(q[ind] - reference[k, ind], plan[4, ind] - reference[4, ind],
+                                   atol=1e-12)  # fmt: skip
+        assert np.abs(robot.kinematics(q).X_e - c.X_e[k]).max() <= 1e-8
 
 
 def test_a_uvms_plan_that_finds_nothing_within_the_bounds_says_so() -> None:

@@ -51,6 +51,9 @@ mean), and followed to the next replanning (:func:`_receding`). A window starts 
 knot back with that knot and the present held, so that the vehicle's rows run
 across the seam; the extrapolated-end rows stay at the task's real ends only, and a
 window that ends before the task ends flat (its offsets' slope and curvature zero).
+Windows plan about a reference: the minimum-change motion where it keeps the
+vehicle's bounds, else the whole task planned once at the start under the forecast
+from then (a window ending flat onto a motion that breaks them inherits that).
 The value reported is the one realised under the real current (status ``"worse"``
 where that is worse than the minimum-change motion).
 
@@ -85,6 +88,10 @@ __all__ = ["SPATIAL_KNOTS", "SPATIAL_OBJECTIVES", "plan_uvms", "resample_spatial
 SPATIAL_OBJECTIVES = ("thrust", "peak_torque", "effort")
 #: Knots a UVMS plan is made on by default (the scenario's steps, if fewer).
 SPATIAL_KNOTS = 51
+#: A receding window's B-splines per joint, at least: with
+#: its history held and its end flat, fewer left too little to repair a seam (seed 0: windows
+#: of 12 knots on 3 free coefficients each found nothing within the vehicle's bounds).
+WINDOW_CONTROLS = 8
 #: The step of the loads' central differences along Γ [rad].
 FD_STEP = 1e-6
 #: The largest change of a dependent joint between two closures of one knot [rad]: more is
@@ -592,9 +599,9 @@ def _receding(robot: Any, coarse: Any, config: Any, bounds: Any, horizon: float,
     starts one knot back, that knot and the present held, so that B's speed and
     acceleration rows run across the seam; its extrapolated-end rows are kept only
     at the task's real ends. Beyond the last plan's end a window's base is the
-    minimum change with the plan's offset of the independent joints held, the
-    clamping arm closed on it. One that finds nothing feasible keeps to the last
-    plan while it lasts.
+    reference (see the module) with the plan's offset of the independent joints
+    held, the clamping arm closed on it. One that finds nothing feasible keeps to
+    the last plan while it lasts.
     """
     from .planar import _optimise, basis, recede
 
@@ -603,6 +610,22 @@ def _receding(robot: Any, coarse: Any, config: Any, bounds: Any, horizon: float,
     ind, dep = list(robot.independent), list(robot.dependent)
     real = config.current.sample(t, config.seed)  # what the current does: measured as it goes
     R_G = robot.kinematics(coarse.q[0]).R_b  # the scenario's geographic axes (its start's)
+    # The reference the windows plan about: the minimum-change motion where it keeps the
+    # vehicle's bounds, else the whole task planned at the start under the forecast from then
+    # (all that is known at t = 0). Where the plate circle drives B faster than the bounds, a
+    # window ending flat onto the minimum change inherits that; onto the reference it inherits
+    # a motion that keeps them.
+    from .planar import _keeps
+
+    now = tuple(float(c[0]) for c in real)
+    water0 = config.current.forecast(float(t[0]), now, t, R_G)
+    P = _SpatialProblem(robot, t, X, f_e, water0, config.damping, coarse.q, bounds, objective,
+                        thrusters, dynamic)  # fmt: skip
+    reference = coarse.q
+    if not _keeps(P, coarse.q):
+        nominal = _optimise(P, basis(t, controls, fixed_start=fixed_start), progress=progress,
+                            **opts)  # fmt: skip
+        reference = nominal.Q if nominal.feasible else coarse.q
 
     def window(r: int, end: int, last: Any, Q: FloatArray) -> tuple[int, Any]:
         lo = max(0, min(r - 1, end - 4))  # one knot back at least, five knots in all
@@ -610,40 +633,45 @@ def _receding(robot: Any, coarse: Any, config: Any, bounds: Any, horizon: float,
         ahead = config.current.forecast(float(t[r]), tuple(float(c[r]) for c in real),
                                         t[r : end + 1], R_G)  # fmt: skip
         water = np.vstack((coarse.water[lo:r], ahead))  # the past knot's current is known
-        base = _window_base(robot, coarse.q, Q, last, lo, r, end, X, ind, dep)
+        base = _window_base(robot, reference, Q, last, lo, r, end, X, ind, dep)
         P = _SpatialProblem(robot, t[w], X[w], f_e[w], water, config.damping, base, bounds,
                             objective, thrusters, dynamic,
                             ends=(r == 0, end == N - 1))  # fmt: skip
-        k = max(4, min(controls, math.ceil(controls * (end - lo) / (N - 1)) + 3))
+        # the task's density of controls, and at least WINDOW_CONTROLS
+        k = max(WINDOW_CONTROLS, min(controls, math.ceil(controls * (end - lo) / (N - 1)) + 3))
         free = r == 0 and not fixed_start
         B = basis(t[w], k, fixed_start=not free, flat_end=end < N - 1)
         held = r - lo + 1 if not free else 0  # the history and the present: realised
         B[:held] = 0.0
-        return lo, _optimise(P, B, ahead=held, progress=progress if r == 0 else None, **opts)
+        return lo, _optimise(P, B, ahead=held, **opts)
 
-    return recede(coarse.q[0], t, horizon, replan_every, window)
+    return recede(reference[0], t, horizon, replan_every, window)
 
 
-def _window_base(robot: Any, q_min: FloatArray, Q: FloatArray, last: Any, lo: int, r: int,
+def _window_base(robot: Any, ref: FloatArray, Q: FloatArray, last: Any, lo: int, r: int,
                  end: int, X: FloatArray, ind: list[int],
                  dep: list[int]) -> FloatArray:  # fmt: skip
-    """A window's start: the realised knots to ``r``, the last plan, then its offset held."""
-    base: FloatArray = q_min[lo : end + 1].copy()
+    """A window's start: the realised knots to ``r``, the last plan, then its offset held.
+
+    The offset is the plan's last one from the reference ``ref``, which the knots
+    beyond the plan follow.
+    """
+    base: FloatArray = ref[lo : end + 1].copy()
     base[: r - lo + 1] = Q[lo : r + 1]
     if last is None:
         return base
     first, plan = last
     stop = min(end, first + len(plan) - 1)  # the last plan covers the knots to here
     base[r - lo + 1 : stop - lo + 1] = plan[r + 1 - first : stop + 1 - first]
-    offset = plan[-1][ind] - q_min[first + len(plan) - 1][ind]
+    offset = plan[-1][ind] - ref[first + len(plan) - 1][ind]
     q = base[stop - lo].copy()
     for k in range(stop + 1, end + 1):  # the plan's offset held, the clamping arm closed on it
         guess = q.copy()
-        guess[ind] = q_min[k][ind] + offset
+        guess[ind] = ref[k][ind] + offset
         try:
             q = robot.close_loop(guess, X[k], joints=dep)
         except (LoopClosureError, SingularConfigurationError):
-            base[k - lo :] = q_min[k : end + 1]  # past reach: the minimum change from here
+            base[k - lo :] = ref[k : end + 1]  # past reach: the reference from here
             break
         base[k - lo] = q
     return base
