@@ -88,9 +88,9 @@ __all__ = ["SPATIAL_KNOTS", "SPATIAL_OBJECTIVES", "plan_uvms", "resample_spatial
 SPATIAL_OBJECTIVES = ("thrust", "peak_torque", "effort")
 #: Knots a UVMS plan is made on by default (the scenario's steps, if fewer).
 SPATIAL_KNOTS = 51
-#: A receding window's B-splines per joint, at least: with
-#: its history held and its end flat, fewer left too little to repair a seam (seed 0: windows
-#: of 12 knots on 3 free coefficients each found nothing within the vehicle's bounds).
+#: A receding window's B-splines per joint, at least: with its history held and its end flat,
+#: fewer left too little to repair a seam (seed 0: windows of 12 knots on 3 free coefficients
+#: each found nothing within the vehicle's bounds).
 WINDOW_CONTROLS = 8
 #: The step of the loads' central differences along Γ [rad].
 FD_STEP = 1e-6
