@@ -515,7 +515,7 @@ def plan_uvms(config: Any, *, objective: str, bounds: Any, start: str, max_joint
 
     from ..scenario.spatial import spatial_plan
     from ..spatial.model import SpatialDualArm
-    from .planar import PlannedMotion, _optimise, basis
+    from .planar import PlannedMotion, _keeps, _optimise, basis
 
     t0 = perf_counter()
     robot = SpatialDualArm.uvms()
@@ -529,35 +529,29 @@ def plan_uvms(config: Any, *, objective: str, bounds: Any, start: str, max_joint
     opts: dict[str, Any] = {"objective": "effort" if objective == "effort" else "peak_torque",
                             "max_joint_change": max_joint_change, "max_iter": max_iter,
                             "tol": tol}  # fmt: skip
+    # The problem under the real current: the hindsight plan's, and the judge of the bounds of
+    # whatever a receding horizon realises.
+    P0 = _SpatialProblem(robot, coarse.t, coarse.X_e, coarse.f_e, coarse.water, config.damping,
+                         coarse.q, bounds, objective, thrusters, dynamic)  # fmt: skip
     if horizon is None:
-        P = _SpatialProblem(robot, coarse.t, coarse.X_e, coarse.f_e, coarse.water,
-                            config.damping, coarse.q, bounds, objective, thrusters,
-                            dynamic)  # fmt: skip
-        sol = _optimise(P, basis(coarse.t, controls, fixed_start=start == "fixed"),
+        sol = _optimise(P0, basis(coarse.t, controls, fixed_start=start == "fixed"),
                         progress=progress, **opts)  # fmt: skip
         knot_q, nit, message, success = sol.Q, sol.nit, sol.message, sol.success
-        history, windows, feasible = sol.history, 1, sol.feasible
+        history, windows, base_keeps = sol.history, 1, sol.feasible
     else:
         assert replan_every is not None
+        base_keeps = _keeps(P0, coarse.q)
         knot_q, nit, message, success, history, windows = _receding(
             robot, coarse, config, bounds, horizon, replan_every, controls, start == "fixed",
-            objective, thrusters, dynamic, progress, opts,
+            objective, thrusters, dynamic, progress, opts, base_keeps,
         )  # fmt: skip
-        feasible = True
     fine = spatial_plan(config, robot)
     moved = not np.array_equal(knot_q, coarse.q)
     q = resample_spatial(robot, coarse.t, knot_q, fine.t, fine.X_e) if moved else fine.q
     value, run = judge(config, robot, q, objective, thrusters, dynamic)
     base_value, base = judge(config, robot, None, objective, thrusters, dynamic)
-    keeps, base_keeps = moved, feasible
-    if horizon is not None:  # the realised knots, judged by the bounds of the whole task
-        from .planar import _keeps
-
-        P0 = _SpatialProblem(robot, coarse.t, coarse.X_e, coarse.f_e, coarse.water,
-                             config.damping, coarse.q, bounds, objective, thrusters,
-                             dynamic)  # fmt: skip
-        keeps = moved and _keeps(P0, knot_q)
-        base_keeps = _keeps(P0, coarse.q)
+    # the realised knots of a receding horizon, judged by the bounds of the whole task
+    keeps = moved if horizon is None else moved and _keeps(P0, knot_q)
     if horizon is not None and keeps and value > base_value:
         # A receding horizon cannot fall back in hindsight: what it realised is its answer.
         status = "worse"
@@ -588,8 +582,8 @@ def plan_uvms(config: Any, *, objective: str, bounds: Any, start: str, max_joint
 
 def _receding(robot: Any, coarse: Any, config: Any, bounds: Any, horizon: float,
               replan_every: float, controls: int, fixed_start: bool, objective: str,
-              thrusters: Any, dynamic: bool, progress: Any,
-              opts: dict[str, Any]) -> tuple[Any, ...]:  # fmt: skip
+              thrusters: Any, dynamic: bool, progress: Any, opts: dict[str, Any],
+              base_keeps: bool) -> tuple[Any, ...]:  # fmt: skip
     """The UVMS's receding horizon on the knots of ``coarse`` (see :func:`plan_uvms`).
 
     Every ``replan_every`` the next ``horizon`` is planned from the configuration
@@ -601,7 +595,8 @@ def _receding(robot: Any, coarse: Any, config: Any, bounds: Any, horizon: float,
     at the task's real ends. Beyond the last plan's end a window's base is the
     reference (see the module) with the plan's offset of the independent joints
     held, the clamping arm closed on it. One that finds nothing feasible keeps to
-    the last plan while it lasts.
+    the last plan while it lasts. ``base_keeps``: whether the minimum-change motion
+    keeps the vehicle's bounds (then it is the reference).
     """
     from .planar import _optimise, basis, recede
 
@@ -611,18 +606,16 @@ def _receding(robot: Any, coarse: Any, config: Any, bounds: Any, horizon: float,
     real = config.current.sample(t, config.seed)  # what the current does: measured as it goes
     R_G = robot.kinematics(coarse.q[0]).R_b  # the scenario's geographic axes (its start's)
     # The reference the windows plan about: the minimum-change motion where it keeps the
-    # vehicle's bounds, else the whole task planned at the start under the forecast from then
-    # (all that is known at t = 0). Where the plate circle drives B faster than the bounds, a
-    # window ending flat onto the minimum change inherits that; onto the reference it inherits
-    # a motion that keeps them.
-    from .planar import _keeps
-
-    now = tuple(float(c[0]) for c in real)
-    water0 = config.current.forecast(float(t[0]), now, t, R_G)
-    P = _SpatialProblem(robot, t, X, f_e, water0, config.damping, coarse.q, bounds, objective,
-                        thrusters, dynamic)  # fmt: skip
+    # vehicle's bounds (``base_keeps``), else the whole task planned at the start under the
+    # forecast from then (all that is known at t = 0). Where the plate circle drives B faster
+    # than the bounds, a window ending flat onto the minimum change inherits that; onto the
+    # reference it inherits a motion that keeps them.
     reference = coarse.q
-    if not _keeps(P, coarse.q):
+    if not base_keeps:
+        now = tuple(float(c[0]) for c in real)
+        water0 = config.current.forecast(float(t[0]), now, t, R_G)
+        P = _SpatialProblem(robot, t, X, f_e, water0, config.damping, coarse.q, bounds,
+                            objective, thrusters, dynamic)  # fmt: skip
         nominal = _optimise(P, basis(t, controls, fixed_start=fixed_start), progress=progress,
                             **opts)  # fmt: skip
         reference = nominal.Q if nominal.feasible else coarse.q

@@ -135,7 +135,7 @@ def render(
                 output_params=_X264 if VIDEO_FORMATS[suffix] == "libx264" else None,
             )  # fmt: skip
             writer.send(None)
-        sink = _Sink(lambda pixels, r: draw(renderer.image(pixels), r), writer, Image)
+        sink = _Sink(lambda pixels, r: draw(renderer.image(pixels), r), writer)
         for i, r in enumerate(rows):
             data.qpos[:] = qpos[r]
             data.mocap_pos[0], data.mocap_quat[0] = mocap[r, :3], mocap[r, 3:]
@@ -481,11 +481,11 @@ class _Sink:
     by :meth:`close`.
     """
 
-    def __init__(self, draw: Callable[[Pixels, int], Any], writer: Any, Image: Any) -> None:
+    def __init__(self, draw: Callable[[Pixels, int], Any], writer: Any) -> None:
         import queue
         import threading
 
-        self.draw, self.writer, self.Image = draw, writer, Image
+        self.draw, self.writer = draw, writer
         self.frames: list[Any] = []
         self.error: BaseException | None = None
         self.queue: queue.Queue[tuple[Pixels, int] | None] = queue.Queue(maxsize=2)
@@ -532,8 +532,8 @@ class _Overlay:
     """What is drawn on each frame: the drift's inset with its cursor, the legend, the time."""
 
     def __init__(self, result: PosedRun, w: int, h: int, Image: Any, ImageDraw: Any) -> None:
-        self.Image, self.ImageDraw = Image, ImageDraw
-        self.t, self.method = result.t, result.method
+        self.Image = Image
+        self.t = result.t
         iw, ih = int(0.34 * w), int(0.24 * h)
         self.box = (w - iw - 8, 8, w - 8, 8 + ih)  # left, top, right, bottom
         x0, y0, x1, y1 = self.box
@@ -567,7 +567,7 @@ class _Overlay:
         legend = drawn[8:y, 8:140]
         self.legend = Image.fromarray(legend)
         self.legend_mask = Image.fromarray(np.where(legend.any(axis=2), 255, 0).astype(np.uint8))
-        self.label = _Label(f"{self.method}   t = ", Image, ImageDraw)
+        self.label = _Label(f"{result.method}   t = ", Image, ImageDraw)
         self.h = h
 
     def __call__(self, frame: Any, r: int) -> Any:
