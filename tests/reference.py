@@ -16,9 +16,15 @@ cp = __import__("pytest").importorskip("cvxpy")
 CLARABEL = {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12, "max_iter": 1000}
 
 
-def _solve(prob) -> None:
+class InaccurateReference(Exception):
+    """Clarabel stopped at its reduced tolerances: the level is not vouched for to 1e-8."""
+
+
+def _solve(prob, accurate: bool = False) -> None:
     prob.solve(solver=cp.CLARABEL, **CLARABEL)
     assert prob.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE), prob.status
+    if accurate and prob.status != cp.OPTIMAL:
+        raise InaccurateReference(prob.status)
 
 
 def reference_loop(
@@ -30,8 +36,13 @@ def reference_loop(
     thrusters=None,
     weight=None,
     order=("task", "compensation", "effort"),
+    accurate=False,
 ):
-    """Residual norms of each level, and tau, of the strict loop-statics cascade."""
+    """Residual norms of each level, and tau, of the strict loop-statics cascade.
+
+    ``accurate``: raise :class:`InaccurateReference` where a level is solved only to
+    Clarabel's reduced tolerances (a comparison at 1e-8 cannot trust it).
+    """
     n, d = kin.n, kin.J_e.shape[0]
     tau, w_e, s_r = cp.Variable(n), cp.Variable(d), cp.Variable(d)
     m = 0 if thrusters is None else thrusters.m
@@ -60,7 +71,7 @@ def reference_loop(
     for name in order:
         expr = levels[name]
         prob = cp.Problem(cp.Minimize(cp.sum_squares(expr)), cons)
-        _solve(prob)
+        _solve(prob, accurate)
         value = np.asarray(expr.value, dtype=float)
         norms[name] = float(np.linalg.norm(value))
         cons = [*cons, expr == value]

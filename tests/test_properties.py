@@ -239,8 +239,8 @@ def test_every_level_matches_the_reference_cascade(case) -> None:
     if thr is not None:
         assert np.all(res.u <= thr.u_max + 1e-9) and np.all(res.u >= thr.u_min - 1e-9)
     try:
-        ref, _ = reference_loop(kin, f_e, w_d, lo, hi, thrusters=thr)
-    except Exception:  # the reference itself failed (Clarabel); nothing to compare
+        ref, _ = reference_loop(kin, f_e, w_d, lo, hi, thrusters=thr, accurate=True)
+    except Exception:  # the reference failed or is inaccurate (Clarabel); nothing to compare
         assume(False)
     # Lexicographic: a level better than the reference's (its solver leaves ~1e-8 of slack)
     # frees the levels below it; one worse by more than LEVEL_RTOL fails.
